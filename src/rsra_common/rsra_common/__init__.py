@@ -1,0 +1,1 @@
+"""rsra_common package of rsra-hil."""

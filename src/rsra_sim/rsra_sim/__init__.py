@@ -1,0 +1,1 @@
+"""rsra_sim package of rsra-hil."""

@@ -1,0 +1,25 @@
+from setuptools import find_packages, setup
+
+package_name = 'rsra_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'tests']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='rsra-hil maintainers',
+    maintainer_email='rsra-hil@users.noreply.github.com',
+    description='RSRA hover rotorcraft simulator node and stability augmentation (SAS) node.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'sim_node = rsra_sim.sim_node:main',
+            'sas_node = rsra_sim.sas_node:main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""rsra_tools package of rsra-hil."""

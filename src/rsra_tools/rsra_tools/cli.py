@@ -1,0 +1,83 @@
+"""The ``rsra`` command-line tool.
+
+Subcommand registry
+-------------------
+Each subcommand ``<name>`` lives in its own module ``rsra_tools.cmd_<name>``
+(dashes become underscores: ``replay-check`` -> ``rsra_tools/cmd_replay_check.py``)
+exposing two functions::
+
+    def add_arguments(parser: argparse.ArgumentParser) -> None: ...
+    def run(args: argparse.Namespace) -> int: ...          # process exit code
+
+To add a subcommand, add its name and one-line help to ``COMMANDS`` below and
+create the module. Modules are imported lazily: ``rsra --help`` imports none,
+``rsra <name> ...`` imports only ``cmd_<name>``. A listed subcommand whose
+module does not exist yet prints ``rsra <name>: not implemented yet`` to
+stderr and exits 2.
+"""
+import argparse
+import importlib
+import sys
+
+# name -> one-line help. Order is the order shown by ``rsra --help``.
+COMMANDS = {
+    'design': 'design the vibration controller (filters, gains) from the model config',
+    'run': 'run the node graph (simulator, SAS, controller, recorder) and record MCAP',
+    'analyze': 'analyze a recorded run (vibration levels, spectra, plots)',
+    'replay-check': 'replay a recording through the controller and compare outputs',
+    'bench': 'benchmark the control-law step and the node graph timing',
+}
+
+NOT_IMPLEMENTED = 2
+
+
+def module_name(command):
+    return 'rsra_tools.cmd_' + command.replace('-', '_')
+
+
+def load_command(command):
+    """The cmd_<name> module, or None if it does not exist (yet)."""
+    name = module_name(command)
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        if exc.name == name:  # the module itself is missing, not one it imports
+            return None
+        raise
+
+
+def build_parser(argv):
+    parser = argparse.ArgumentParser(
+        prog='rsra',
+        description='rsra-hil: Gupta & Du Val (1981) RSRA active vibration control '
+                    'reproduced as a ROS 2 node graph.')
+    sub = parser.add_subparsers(dest='command', metavar='<command>')
+    sub.required = True
+    # Only the selected subcommand's module is imported (lazy); the others get a
+    # bare parser so that `rsra --help` lists them without importing anything.
+    selected = next((a for a in argv if not a.startswith('-')), None)
+    for command, help_text in COMMANDS.items():
+        p = sub.add_parser(command, help=help_text, description=help_text)
+        p.set_defaults(_command=command, _module=None)
+        if command == selected:
+            module = load_command(command)
+            if module is not None:
+                module.add_arguments(p)
+                p.set_defaults(_module=module)
+    return parser
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
+    args, extra = parser.parse_known_args(argv)
+    if args._module is None:
+        print(f'rsra {args._command}: not implemented yet', file=sys.stderr)
+        return NOT_IMPLEMENTED
+    if extra:
+        parser.error('unrecognized arguments: ' + ' '.join(extra))
+    return int(args._module.run(args) or 0)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

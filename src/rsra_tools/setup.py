@@ -1,0 +1,27 @@
+from setuptools import find_packages, setup
+
+package_name = 'rsra_tools'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'tests']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='rsra-hil maintainers',
+    maintainer_email='rsra-hil@users.noreply.github.com',
+    description='rsra-hil run orchestration, MCAP recorder, replay, echo node and the rsra command-line tool.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'recorder = rsra_tools.recorder_node:main',
+            'replay = rsra_tools.replay_node:main',
+            'echo_node = rsra_tools.echo_node:main',
+            'rsra = rsra_tools.cli:main',
+        ],
+    },
+)

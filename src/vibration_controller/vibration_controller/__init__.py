@@ -1,0 +1,1 @@
+"""vibration_controller package of rsra-hil."""
