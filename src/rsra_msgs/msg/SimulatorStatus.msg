@@ -1,0 +1,12 @@
+# Simulator run facts, published every status period (and at the end of a run).
+std_msgs/Header header    # stamp = simulation time
+uint64 step               # current step index k
+string clock_mode         # "lockstep" or "realtime"
+float64 step_rate_hz      # integration step rate [Hz]
+uint64 lockstep_timeouts  # lockstep waits for a command that timed out
+uint64 deadline_misses    # real-time steps that started after their deadline
+uint64 rejected_commands  # commands refused (unknown source, future stamp, non-finite)
+uint64 stale_commands     # steps on which a source's command was stale and decayed
+float64 latency_p99_us    # real-time: p99 lateness of step start [us]
+bool diverged             # the divergence guard fired; the run stops
+string message            # human-readable note (e.g. which state crossed its bound)
