@@ -30,5 +30,7 @@ case ":${CMAKE_PREFIX_PATH:-}:" in *":$VIRTUAL_ENV:"*) ;; *)
 eval "$_rsra_old_opts"
 unset _rsra_old_opts
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# colcon-library-path leaves a trailing ":" (= the current directory) in LD_LIBRARY_PATH.
+LD_LIBRARY_PATH="${LD_LIBRARY_PATH%:}"; export LD_LIBRARY_PATH
 # `rsra` (installed by colcon as install/rsra_tools/lib/rsra_tools/rsra, the
 # ament_python layout) is linked into the venv's bin/ by scripts/setup.sh.
