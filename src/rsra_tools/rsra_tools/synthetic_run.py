@@ -1,0 +1,208 @@
+"""Synthetic rsra-hil runs written as rosbag2 MCAP bags (tests, benchmarks; no ROS).
+
+:func:`synthetic_signals` makes the run's signals with known N/rev content,
+switch-on time and time constants; :func:`write_run_bag` writes them with
+rosbags' MCAP writer exactly as the data contract's topics and types;
+:func:`write_synthetic_run` does both.
+
+Signal model (sim time ``t`` [s], ``w = N * omega``)::
+
+    axis(t)  = a_k * e(t) * cos(w t + phi_k) + b_k * cos(2 w t + psi_k) + noise
+    e(t)     = 1 before t_on, r + (1 - r) exp(-(t - t_on)/tau) after
+    A1s_vib  = c * (1 - exp(-(t - t_on)/tau_c)) * cos(w t + phi_c) after t_on
+    applied  = sas + vibration (sas: a small N/rev on each channel)
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from .bagio import TOPICS, received_counts_custom_data, repo_typestore
+
+AXES = ('u_dot', 'v_dot', 'w_dot', 'p_dot', 'q_dot', 'r_dot')
+CHANNELS = ('b1s', 'theta_c', 'a1s', 'theta_tr')
+
+#: N/rev amplitude per axis before switch-on (ft/s^2, rad/s^2), paper-like.
+DEFAULT_NREV = {'u_dot': 0.3, 'v_dot': 0.4, 'w_dot': 1.5, 'p_dot': np.radians(1.5),
+                'q_dot': np.radians(3.0), 'r_dot': np.radians(0.5)}
+#: Residual N/rev ratio after switch-on (r in e(t)); unweighted axes unchanged.
+DEFAULT_RESIDUAL = {'u_dot': 1.0, 'v_dot': 1.0, 'w_dot': 0.05, 'p_dot': 0.05,
+                    'q_dot': 0.05, 'r_dot': 1.0}
+#: Steady-state vibration-controller N/rev command amplitude [rad].
+DEFAULT_CMD = {'b1s': np.radians(0.15), 'theta_c': np.radians(0.2),
+               'a1s': np.radians(0.1), 'theta_tr': 0.0}
+
+
+def synthetic_signals(duration: float = 3.0, rate_hz: float = 500.0, omega: float = 22.6,
+                      n_blades: int = 5, t_on: float | None = 1.0, tau: float = 0.1,
+                      tau_cmd: float = 0.25, nrev: Mapping[str, float] | None = None,
+                      residual: Mapping[str, float] | None = None,
+                      cmd: Mapping[str, float] | None = None, two_nrev: float = 0.3,
+                      noise: float = 0.0, seed: int = 0) -> dict:
+    """Run signals as arrays.
+
+    Parameters
+    ----------
+    duration : float
+        Run length [s]; samples at ``k / rate_hz``, k = 0 .. n-1.
+    rate_hz : float
+        Sample rate of every topic [Hz].
+    omega : float
+        Rotor speed [rad/s].
+    n_blades : int
+    t_on : float or None
+        Controller switch-on [s]; None = open loop.
+    tau, tau_cmd : float
+        Time constants of the acceleration envelope decay and of the
+        vibration-command rise [s].
+    nrev, residual, cmd : mapping, optional
+        See :data:`DEFAULT_NREV`, :data:`DEFAULT_RESIDUAL`, :data:`DEFAULT_CMD`.
+    two_nrev : float
+        2N/rev amplitude as a fraction of each axis' N/rev amplitude (unchanged).
+    noise : float
+        White-noise standard deviation as a fraction of each N/rev amplitude.
+
+    Returns
+    -------
+    dict
+        ``t`` (n,), ``omega``, ``n_blades``, ``t_on``, ``accel`` {axis: (n,)},
+        ``vibration`` {channel: (n,)}, ``sas`` {channel: (n,)},
+        ``applied`` {channel: (n,)}, ``enabled`` (n,) bool, ``fade`` (n,).
+    """
+    nrev = {**DEFAULT_NREV, **(nrev or {})}
+    residual = {**DEFAULT_RESIDUAL, **(residual or {})}
+    cmd = {**DEFAULT_CMD, **(cmd or {})}
+    rng = np.random.default_rng(seed)
+    n = int(round(duration * rate_hz))
+    t = np.arange(n) / rate_hz
+    w = n_blades * omega
+    on = np.zeros(n, bool) if t_on is None else t >= t_on
+    dt_on = np.where(on, t - (t_on or 0.0), 0.0)
+    accel = {}
+    for i, ax in enumerate(AXES):
+        r = residual[ax]
+        env = np.where(on, r + (1 - r) * np.exp(-dt_on / tau), 1.0)
+        a = nrev[ax]
+        accel[ax] = (a * env * np.cos(w * t + 0.7 * i)
+                     + two_nrev * a * np.cos(2 * w * t + 0.3 * i)
+                     + noise * a * rng.standard_normal(n))
+    rise = np.where(on, 1 - np.exp(-dt_on / tau_cmd), 0.0)
+    vib = {ch: cmd[ch] * rise * np.cos(w * t + 1.1 + 0.5 * i) for i, ch in enumerate(CHANNELS)}
+    sas = {ch: np.radians(0.02) * np.cos(w * t + 0.2 * i) for i, ch in enumerate(CHANNELS)}
+    applied = {ch: vib[ch] + sas[ch] for ch in CHANNELS}
+    return {'t': t, 'omega': omega, 'n_blades': n_blades, 't_on': t_on, 'accel': accel,
+            'vibration': vib, 'sas': sas, 'applied': applied, 'enabled': on,
+            'fade': np.clip(dt_on / 0.05, 0, 1) * on}
+
+
+def write_run_bag(bag_dir: str | os.PathLike, sig: Mapping, *, status_every: int = 1,
+                  topics: Mapping[str, str] | None = None,
+                  received: Mapping[str, int] | None = None,
+                  clock_mode: str = 'lockstep', chunk_size: int | None = None) -> Path:
+    """Write the signals of :func:`synthetic_signals` as a rosbag2 MCAP bag.
+
+    Parameters
+    ----------
+    bag_dir : path
+        New directory (must not exist).
+    sig : mapping
+        As returned by :func:`synthetic_signals`.
+    status_every : int
+        Publish ``/rsra/sim/status`` every this many steps (1 = every step).
+    topics : mapping, optional
+        Subset of :data:`rsra_tools.bagio.TOPICS` to write (default all).
+    received : mapping, optional
+        Recorder received counts to store in the metadata (default: the
+        written counts); pass ``{}`` to store none.
+    clock_mode : str
+    chunk_size : int, optional
+        MCAP chunk size [bytes] (rosbags' default otherwise); small chunks
+        make truncation tests meaningful.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    store = repo_typestore()
+    T = store.types
+    topics = dict(TOPICS if topics is None else topics)
+    bag_dir = Path(bag_dir)
+    writer = Writer(bag_dir, version=9, storage_plugin=StoragePlugin.MCAP)
+    counts = dict.fromkeys(topics, 0)
+    n_blades = int(sig['n_blades'])
+    omega = float(sig['omega'])
+    with writer:
+        if chunk_size is not None and hasattr(writer.storage, 'chunk_size'):
+            writer.storage.chunk_size = chunk_size
+        conns = {tp: writer.add_connection(tp, ty, typestore=store) for tp, ty in topics.items()}
+        ser = store.serialize_cdr
+        Time, Header = T['builtin_interfaces/msg/Time'], T['std_msgs/msg/Header']
+        t = sig['t']
+        zeros_n = np.zeros(n_blades)
+        stale_events = 0
+        for k in range(len(t)):
+            sec = int(t[k] // 1)
+            nsec = int(round((t[k] - sec) * 1e9))
+            if nsec >= 1_000_000_000:
+                sec, nsec = sec + 1, nsec - 1_000_000_000
+            stamp = Time(sec=sec, nanosec=nsec)
+            hdr = Header(stamp=stamp, frame_id='base_link')
+            ts = sec * 1_000_000_000 + nsec
+            msgs = {}
+            if '/clock' in topics:
+                msgs['/clock'] = T['rosgraph_msgs/msg/Clock'](clock=stamp)
+            if '/rsra/fuselage/accel' in topics:
+                a = sig['accel']
+                msgs['/rsra/fuselage/accel'] = T['rsra_msgs/msg/FuselageAccel'](
+                    header=hdr, step=k, **{ax: float(a[ax][k]) for ax in AXES})
+            if '/rsra/fuselage/state' in topics:
+                msgs['/rsra/fuselage/state'] = T['rsra_msgs/msg/FuselageState'](
+                    header=hdr, step=k, u=0.0, v=0.0, w=0.0, p=0.0, q=0.0, r=0.0,
+                    phi=0.0, theta=0.0, psi=0.0)
+            if '/rsra/rotor/state' in topics:
+                msgs['/rsra/rotor/state'] = T['rsra_msgs/msg/RotorState'](
+                    header=hdr, step=k, azimuth=float((omega * t[k]) % (2 * np.pi)),
+                    omega=omega, n_blades=n_blades, blade_flap=zeros_n,
+                    blade_flap_rate=zeros_n, mbc=zeros_n, mbc_rate=zeros_n)
+            for name, src in (('sas', 'sas'), ('vibration', 'vibration_controller'),
+                              ('applied', 'applied')):
+                tp = f'/rsra/swashplate/{name}'
+                if tp in topics:
+                    s = sig[name]
+                    msgs[tp] = T['rsra_msgs/msg/SwashplateCommand'](
+                        header=hdr, step=k, source=src,
+                        **{ch: float(s[ch][k]) for ch in CHANNELS},
+                        saturated=False, rate_limited=False, stale_hold=False)
+            if '/rsra/controller/status' in topics:
+                msgs['/rsra/controller/status'] = T['rsra_msgs/msg/ControllerStatus'](
+                    header=hdr, step=k, mode='rotor_and_filter',
+                    enabled=bool(sig['enabled'][k]), fade=float(sig['fade'][k]),
+                    filter_names=['z1w', 'z2w', 'z1q', 'z2q', 'z1p', 'z2p'],
+                    filter_states=np.zeros(6), saturated=False, rate_limited=False,
+                    stale=False, nonfinite_input=False, stale_events=stale_events,
+                    nonfinite_events=0, compute_time_us=12.5)
+            if '/rsra/sim/status' in topics and (k % status_every == 0 or k == len(t) - 1):
+                msgs['/rsra/sim/status'] = T['rsra_msgs/msg/SimulatorStatus'](
+                    header=hdr, step=k, clock_mode=clock_mode, step_rate_hz=500.0,
+                    lockstep_timeouts=0, deadline_misses=0, rejected_commands=0,
+                    stale_commands=0, latency_p99_us=0.0, diverged=False, message='')
+            for tp, msg in msgs.items():
+                writer.write(conns[tp], ts, ser(msg, topics[tp]))
+                counts[tp] += 1
+        rec = counts if received is None else received
+        if rec:
+            writer.set_custom_data(*received_counts_custom_data(rec))
+    return bag_dir
+
+
+def write_synthetic_run(bag_dir: str | os.PathLike, *, status_every: int = 1,
+                        topics: Mapping[str, str] | None = None,
+                        received: Mapping[str, int] | None = None,
+                        chunk_size: int | None = None, **signal_kw) -> tuple[Path, dict]:
+    """Write a synthetic run bag; returns ``(bag_dir, signals)``.
+
+    ``signal_kw`` go to :func:`synthetic_signals`.
+    """
+    sig = synthetic_signals(**signal_kw)
+    return write_run_bag(bag_dir, sig, status_every=status_every, topics=topics,
+                         received=received, chunk_size=chunk_size), sig
