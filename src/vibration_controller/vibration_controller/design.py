@@ -178,24 +178,30 @@ def _check_stabilizable_detectable(aug: AugmentedModel, rtol: float = 1e-9) -> N
     which is exactly what the paper reports for the RSRA fuselage roots.
     """
     A, B = aug.A, aug.B
+    n = A.shape[0]
     evals, right = np.linalg.eig(A)
-    left = np.linalg.inv(right).conj().T  # column i: left eigenvector of evals[i]
-    weight = np.sqrt(np.abs(np.diag(aug.Q)))
-    b_norm = np.linalg.norm(B)
+    C = np.diag(np.sqrt(np.abs(np.diag(aug.Q))))
+    a_norm = max(1.0, np.linalg.norm(A, 2))
     axis_tol = 1e-7 * max(1.0, np.abs(evals).max())
+    seen = []
     for i, lam in enumerate(evals):
         if lam.real < -axis_tol or lam.imag < -axis_tol:  # stable, or the conjugate twin
             continue
+        if any(abs(lam - mu) <= axis_tol for mu in seen):  # repeated: tested once, by rank
+            continue
+        seen.append(lam)
         where = (f"mode {lam.real:+.4g}{lam.imag:+.4g}j (mostly "
                  f"{_dominant_states(right[:, i], aug.state_names)})")
-        w = left[:, i] / np.linalg.norm(left[:, i])
-        if np.linalg.norm(w.conj() @ B) < rtol * b_norm:
+        # Rank tests (not eigenvector tests), so repeated eigenvalues such as
+        # several filters tuned to the same frequency are judged correctly.
+        ctrl = np.linalg.svd(np.hstack([lam * np.eye(n) - A, B]), compute_uv=False)
+        if ctrl[-1] <= rtol * a_norm:
             raise DesignError("design", f"not stabilizable: {where} cannot be moved by any control")
         if abs(lam.real) <= axis_tol:
-            v = right[:, i] / np.linalg.norm(right[:, i])
-            if np.linalg.norm(weight * v) < rtol * max(1.0, weight.max()):
+            obs = np.linalg.svd(np.vstack([lam * np.eye(n) - A, C]), compute_uv=False)
+            if obs[-1] <= rtol * a_norm:
                 hint = ""
-                if _dominant_states(v, aug.state_names, 1).startswith("z"):
+                if _dominant_states(right[:, i], aug.state_names, 1).startswith("z"):
                     hint = " (a filter channel with zero weight leaves its undamped filter undetectable)"
                 raise DesignError("design", f"not detectable: {where} lies on the imaginary axis "
                                             f"and carries no state weight{hint}")

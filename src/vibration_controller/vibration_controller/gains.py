@@ -1,0 +1,190 @@
+"""Gains files: the interface between ``rsra design --out`` and the controller node.
+
+A gains file is JSON (exact float round trip, readable in any language)::
+
+    {"format": "rsra-gains/1", "convention": "u = -K x",
+     "state_names": [...], "control_names": [...], "K": [[...], ...],
+     "omega_rad_s": 22.15, "n_blades": 5,
+     "filters": [{"channel": "w_dot", "harmonic": 5, "omega_rad_s": 110.75,
+                  "input_gain": 1.0, "damping": 0.0}, ...],
+     "sample_rate_hz": null, ...}
+
+``sample_rate_hz`` is null for a continuous-time design (the controller
+discretizes the filters for its own period); a discrete design names its rate
+and is refused at any other rate.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from rsra_common.model import ACCEL_CHANNELS, RotorcraftModel
+
+__all__ = ["FilterSpec", "Gains", "GainsError", "FORMAT"]
+
+FORMAT = "rsra-gains/1"
+
+
+class GainsError(ValueError):
+    """A gains file is malformed or does not match the model; names the field."""
+
+    def __init__(self, field: str, reason: str):
+        self.field = field
+        self.reason = reason
+        super().__init__(f"gains {field}: {reason}")
+
+
+@dataclass(frozen=True)
+class FilterSpec:
+    """One second-order filter ``z1'' + 2 zeta w z1' + w^2 z1 = g a_channel``."""
+
+    channel: str          # acceleration channel, e.g. "q_dot"
+    harmonic: float       # multiple of Omega the filter is tuned to
+    omega_rad_s: float    # tuning w = harmonic * Omega [rad/s]
+    input_gain: float     # g [1, 1/s or 1/s^2 by the design's scaling]
+    damping: float = 0.0  # zeta
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Constant feedback gains over model and filter states, ``u = -K x_aug``.
+
+    Attributes
+    ----------
+    K : ndarray, shape (m, n + 2 nf)
+    state_names : tuple of str
+        Model states (the paper's order) then filter states ``z1w, z2w, ...``.
+    filters : tuple of FilterSpec
+        One per filter pair, in state order.
+    """
+
+    K: np.ndarray
+    state_names: tuple
+    control_names: tuple
+    omega_rad_s: float
+    n_blades: int
+    filters: tuple
+    sample_rate_hz: float | None = None
+    model_name: str = ""
+    convention: str = "u = -K x"
+
+    @property
+    def n_model_states(self) -> int:
+        return len(self.state_names) - 2 * len(self.filters)
+
+    @classmethod
+    def from_design(cls, result) -> "Gains":
+        """From a :class:`vibration_controller.design.DesignResult`."""
+        spec = result.aug.spec
+        filters = tuple(FilterSpec(ch, float(h), float(w), float(g), float(spec.filter_damping))
+                        for ch, h, w, g in result.aug.filter_channels)
+        model = result.aug.model
+        return cls(K=np.array(result.K, dtype=float), state_names=tuple(result.state_names),
+                   control_names=tuple(model.control_names), omega_rad_s=float(model.omega),
+                   n_blades=int(model.n_blades), filters=filters, model_name=model.name,
+                   convention=result.convention)
+
+    def to_dict(self) -> dict:
+        return {
+            "format": FORMAT,
+            "convention": self.convention,
+            "model": self.model_name,
+            "state_names": list(self.state_names),
+            "control_names": list(self.control_names),
+            "K": self.K.tolist(),
+            "omega_rad_s": self.omega_rad_s,
+            "n_blades": self.n_blades,
+            "filters": [{"channel": f.channel, "harmonic": f.harmonic,
+                         "omega_rad_s": f.omega_rad_s, "input_gain": f.input_gain,
+                         "damping": f.damping} for f in self.filters],
+            "sample_rate_hz": self.sample_rate_hz,
+        }
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1) + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Gains":
+        """Read and structurally validate a gains file (shape, names, numbers)."""
+        try:
+            d = json.loads(Path(path).read_text())
+        except OSError as exc:
+            raise GainsError("file", f"cannot read {path}: {exc.strerror or exc}") from None
+        except json.JSONDecodeError as exc:
+            raise GainsError("file", f"{path} is not valid JSON: {exc}") from None
+        return cls.from_dict(d)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Gains":
+        if not isinstance(d, dict):
+            raise GainsError("file", "expected a JSON object")
+        if d.get("format") != FORMAT:
+            raise GainsError("format", f"expected {FORMAT!r}, got {d.get('format')!r}")
+        if d.get("convention") != "u = -K x":
+            raise GainsError("convention", f"expected 'u = -K x', got {d.get('convention')!r}")
+        names = d.get("state_names")
+        controls = d.get("control_names")
+        if not isinstance(names, list) or not all(isinstance(s, str) for s in names):
+            raise GainsError("state_names", "expected a list of names")
+        if not isinstance(controls, list) or not all(isinstance(s, str) for s in controls):
+            raise GainsError("control_names", "expected a list of names")
+        try:
+            K = np.array(d.get("K"), dtype=float)
+        except (TypeError, ValueError):
+            raise GainsError("K", "expected a numeric matrix") from None
+        if K.shape != (len(controls), len(names)):
+            raise GainsError("K", f"shape {K.shape} does not match {len(controls)} controls x "
+                                  f"{len(names)} states")
+        if not np.all(np.isfinite(K)):
+            raise GainsError("K", "contains non-finite entries")
+        filters = []
+        for i, f in enumerate(d.get("filters") or []):
+            try:
+                spec = FilterSpec(str(f["channel"]), float(f["harmonic"]), float(f["omega_rad_s"]),
+                                  float(f["input_gain"]), float(f.get("damping", 0.0)))
+            except (KeyError, TypeError, ValueError) as exc:
+                raise GainsError(f"filters[{i}]", f"malformed filter entry: {exc}") from None
+            if spec.channel not in ACCEL_CHANNELS:
+                raise GainsError(f"filters[{i}].channel", f"unknown channel {spec.channel!r}")
+            filters.append(spec)
+        if not filters:
+            raise GainsError("filters", "no filters: a vibration controller needs at least one")
+        if len(names) <= 2 * len(filters):
+            raise GainsError("state_names", "fewer states than the filters need")
+        omega = d.get("omega_rad_s")
+        if not isinstance(omega, (int, float)) or not omega > 0:
+            raise GainsError("omega_rad_s", f"expected a positive number, got {omega!r}")
+        rate = d.get("sample_rate_hz")
+        if rate is not None and (not isinstance(rate, (int, float)) or not rate > 0):
+            raise GainsError("sample_rate_hz", f"expected null or a positive number, got {rate!r}")
+        return cls(K=K, state_names=tuple(names), control_names=tuple(controls),
+                   omega_rad_s=float(omega), n_blades=int(d.get("n_blades", 0)),
+                   filters=tuple(filters), sample_rate_hz=rate, model_name=str(d.get("model", "")))
+
+    def check_against(self, model: RotorcraftModel, sample_rate_hz: float | None = None,
+                      omega_rtol: float = 1e-9) -> None:
+        """Refuse gains designed for another model, rotor speed or sample rate."""
+        n = self.n_model_states
+        if tuple(self.state_names[:n]) != tuple(model.state_names):
+            raise GainsError("state_names", f"model states {list(self.state_names[:n])} do not "
+                                            f"match the model's {list(model.state_names)}")
+        if tuple(self.control_names) != tuple(model.control_names):
+            raise GainsError("control_names", f"{list(self.control_names)} do not match the "
+                                              f"model's {list(model.control_names)}")
+        if not math.isclose(self.omega_rad_s, model.omega, rel_tol=omega_rtol):
+            raise GainsError("omega_rad_s", f"designed for Omega = {self.omega_rad_s:g} rad/s, "
+                                            f"the model has {model.omega:g} rad/s")
+        if self.n_blades and self.n_blades != model.n_blades:
+            raise GainsError("n_blades", f"designed for N = {self.n_blades}, model has {model.n_blades}")
+        if sample_rate_hz is not None and self.sample_rate_hz is not None and \
+                not math.isclose(self.sample_rate_hz, sample_rate_hz, rel_tol=1e-9):
+            raise GainsError("sample_rate_hz", f"designed at {self.sample_rate_hz:g} Hz, the "
+                                               f"controller runs at {sample_rate_hz:g} Hz")
+        for i, f in enumerate(self.filters):
+            if not math.isclose(f.omega_rad_s, f.harmonic * model.omega, rel_tol=omega_rtol):
+                raise GainsError(f"filters[{i}].omega_rad_s",
+                                 f"{f.omega_rad_s:g} rad/s is not {f.harmonic:g} x Omega")
