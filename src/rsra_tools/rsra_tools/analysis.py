@@ -326,34 +326,37 @@ def rotor_reference(run, warnings) -> tuple[float, int, float]:
     return omega, n_blades, psi0
 
 
-def _psd(t, y, seg, fs):
+def _psd(t, y, seg, fs, nperseg):
     from scipy.signal import welch
     if seg is None:
         return None
     m = _segment(t, *seg)
-    n = int(m.sum())
-    if n < 16:
+    if int(m.sum()) < nperseg:
         return None
-    f, p = welch(y[m], fs=fs, nperseg=min(n, max(16, int(fs))), detrend='linear')
-    return f, p
+    return welch(y[m], fs=fs, nperseg=nperseg, detrend='linear')
 
 
 def compute_psds(run, result: dict) -> dict[str, dict]:
     """Welch PSDs of each acceleration axis before and after switch-on.
 
+    One segment length for both windows (at most 1 s, so ~1 Hz resolution;
+    shorter if a window is shorter) so the two curves share frequencies.
+
     Returns
     -------
     dict
-        ``{axis: {'f': (m,) [Hz], 'before': (m,) or None, 'after': ... }}``,
-        PSD in unit^2/Hz.
+        ``{axis: {'f': (m,) [Hz], 'before': (m,) or None, 'after': ...}}``,
+        PSD in unit^2/Hz (one-sided).
     """
     acc = run.topics[ACCEL]
     fs = 1.0 / float(np.median(np.diff(acc.t)))
     seg = result['segments_s']
+    lengths = [int(_segment(acc.t, *s).sum()) for s in seg.values() if s is not None]
+    nperseg = max(16, min([int(fs)] + lengths))
     out = {}
     for ax in AXES:
-        b = _psd(acc.t, acc[ax], seg['before'], fs)
-        a = _psd(acc.t, acc[ax], seg['after'], fs)
+        b = _psd(acc.t, acc[ax], seg['before'], fs, nperseg)
+        a = _psd(acc.t, acc[ax], seg['after'], fs, nperseg)
         f = (b or a or (None,))[0]
         out[ax] = {'f': f, 'before': None if b is None else b[1],
                    'after': None if a is None else a[1]}

@@ -101,7 +101,7 @@ def synthetic_signals(duration: float = 3.0, rate_hz: float = 500.0, omega: floa
 def write_run_bag(bag_dir: str | os.PathLike, sig: Mapping, *, status_every: int = 1,
                   topics: Mapping[str, str] | None = None,
                   received: Mapping[str, int] | None = None,
-                  clock_mode: str = 'lockstep', chunk_size: int | None = None) -> Path:
+                  clock_mode: str = 'lockstep') -> Path:
     """Write the signals of :func:`synthetic_signals` as a rosbag2 MCAP bag.
 
     Parameters
@@ -118,9 +118,6 @@ def write_run_bag(bag_dir: str | os.PathLike, sig: Mapping, *, status_every: int
         Recorder received counts to store in the metadata (default: the
         written counts); pass ``{}`` to store none.
     clock_mode : str
-    chunk_size : int, optional
-        MCAP chunk size [bytes] (rosbags' default otherwise); small chunks
-        make truncation tests meaningful.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
     store = repo_typestore()
@@ -132,8 +129,6 @@ def write_run_bag(bag_dir: str | os.PathLike, sig: Mapping, *, status_every: int
     n_blades = int(sig['n_blades'])
     omega = float(sig['omega'])
     with writer:
-        if chunk_size is not None and hasattr(writer.storage, 'chunk_size'):
-            writer.storage.chunk_size = chunk_size
         conns = {tp: writer.add_connection(tp, ty, typestore=store) for tp, ty in topics.items()}
         ser = store.serialize_cdr
         Time, Header = T['builtin_interfaces/msg/Time'], T['std_msgs/msg/Header']
@@ -197,12 +192,11 @@ def write_run_bag(bag_dir: str | os.PathLike, sig: Mapping, *, status_every: int
 
 def write_synthetic_run(bag_dir: str | os.PathLike, *, status_every: int = 1,
                         topics: Mapping[str, str] | None = None,
-                        received: Mapping[str, int] | None = None,
-                        chunk_size: int | None = None, **signal_kw) -> tuple[Path, dict]:
+                        received: Mapping[str, int] | None = None, **signal_kw) -> tuple[Path, dict]:
     """Write a synthetic run bag; returns ``(bag_dir, signals)``.
 
     ``signal_kw`` go to :func:`synthetic_signals`.
     """
     sig = synthetic_signals(**signal_kw)
     return write_run_bag(bag_dir, sig, status_every=status_every, topics=topics,
-                         received=received, chunk_size=chunk_size), sig
+                         received=received), sig

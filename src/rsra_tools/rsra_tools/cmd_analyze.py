@@ -1,0 +1,83 @@
+"""``rsra analyze BAG [--json] [--plots DIR] [--report FILE]``: analyse a recorded run.
+
+Reads the bag with :func:`rsra_tools.bagio.read_run` (rosbags; no ROS
+needed), runs :func:`rsra_tools.analysis.analyze`, and prints a table or,
+with ``--json``, exactly one JSON object on stdout (warnings go to stderr).
+Exit status: 0 ok, 2 bad input (missing/empty/corrupt bag, missing topics).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('bag', help='rosbag2 MCAP bag directory (or .mcap file)')
+    parser.add_argument('--json', action='store_true',
+                        help='print one JSON object on stdout (warnings to stderr)')
+    parser.add_argument('--plots', metavar='DIR',
+                        help='write time-history and PSD plots (PNG) into DIR')
+    parser.add_argument('--report', metavar='FILE',
+                        help='write a Markdown report (plots embedded by relative path; '
+                             'implies plots next to FILE unless --plots is given)')
+    parser.add_argument('--skip', type=float, default=0.2, metavar='S',
+                        help='initial transient skipped before the "before" window [s] '
+                             '(default 0.2)')
+    parser.add_argument('--after', type=float, default=1.0, metavar='S',
+                        help='steady-state window: the last S seconds (default 1.0)')
+
+
+def _table(result: dict) -> str:
+    from .report import axes_table, controls_table
+    r = result
+    head = [f'bag: {r.get("bag", "")}',
+            f'duration {r["duration_s"]:.3f} s, clock {r.get("clock_mode") or "unknown"}, '
+            f'omega {r["omega_rad_s"]:.4g} rad/s, N = {r["n_blades"]}, '
+            f'N/rev {r["n_rev_hz"]:.2f} Hz',
+            'open loop: whole run analysed as one segment ("before")' if r['open_loop']
+            else f'switch-on at {r["switch_on_s"]:.3f} s']
+    if r['truncated']:
+        head.append('TRUNCATED bag: analysed as far as it goes')
+    taus = ', '.join(f'{k} {"–" if v is None else f"{v:.3f}"}'
+                     for k, v in r['time_constant_s'].items())
+    msgs = '\n'.join(f'  {t}: {n}' for t, n in r['messages'].items())
+    return '\n'.join(head + [''] + axes_table(r) + [''] + controls_table(r)
+                     + ['', f'time constants [s]: {taus}', 'messages:', msgs])
+
+
+def run(args: argparse.Namespace) -> int:
+    from .analysis import analyze
+    from .bagio import BagError, read_run
+    prog = 'rsra analyze'
+    try:
+        data = read_run(args.bag)
+        result = analyze(data, skip_s=args.skip, after_s=args.after)
+    except BagError as err:
+        print(f'{prog}: {err}', file=sys.stderr)
+        return 2
+    except ValueError as err:  # e.g. no rotor speed, too few samples
+        print(f'{prog}: cannot analyse {args.bag}: {err}', file=sys.stderr)
+        return 2
+    result = {'bag': str(args.bag), **result}
+    plot_dir = args.plots
+    if args.report and not plot_dir:
+        plot_dir = str(Path(args.report).resolve().parent / (Path(args.report).stem + '_plots'))
+    plots = {}
+    if plot_dir:
+        from .report import write_plots
+        plots = write_plots(data, result, plot_dir)
+    if args.report:
+        from .report import markdown_report
+        rep = Path(args.report)
+        rel = {k: os.path.relpath(p, rep.resolve().parent) for k, p in plots.items()}
+        rep.write_text(markdown_report(result, bag=str(args.bag), plots=rel))
+    for w in result['warnings']:
+        print(f'{prog}: warning: {w}', file=sys.stderr)
+    if args.json:
+        sys.stdout.write(json.dumps(result, allow_nan=False) + '\n')
+    else:
+        print(_table(result))
+    return 0
