@@ -5,7 +5,8 @@
 #   scripts/setup.sh            set up / bring up to date (idempotent, resumable)
 #   scripts/setup.sh --quiet    print nothing unless something fails
 #   scripts/setup.sh --force    rebuild the workspace even if the stamps match
-#   scripts/setup.sh --relock   re-resolve requirements.in and rewrite requirements.lock
+#   scripts/setup.sh --relock   install requirements.in additions, rewrite requirements.lock
+#                               (to upgrade everything: rm -rf .venv requirements.lock; rerun)
 #
 # Each step is skipped when its stamp matches:
 #   deps   .venv/.rsra-stamps/deps          sha256(requirements.lock + python version)
@@ -27,7 +28,7 @@ for arg in "$@"; do
     -q|--quiet) QUIET=1 ;;
     --force) FORCE=1 ;;
     --relock) RELOCK=1 ;;
-    -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "rsra setup: unknown option '$arg' (see scripts/setup.sh --help)" >&2; exit 2 ;;
   esac
 done
