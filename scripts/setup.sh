@@ -28,7 +28,7 @@ for arg in "$@"; do
     -q|--quiet) QUIET=1 ;;
     --force) FORCE=1 ;;
     --relock) RELOCK=1 ;;
-    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,/^set /{/^#/p}' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "rsra setup: unknown option '$arg' (see scripts/setup.sh --help)" >&2; exit 2 ;;
   esac
 done
