@@ -1,0 +1,75 @@
+# rsra_sim simulator settings (loaded by rsra_sim.settings.load_simulator_settings).
+# Every key is required and validated; unknown keys are refused. Units: ft, s, rad
+# (per-second rates rad/s). See src/rsra_sim/PHYSICS.md for the physics.
+
+step_rate_hz: 500            # plant/SAS/controller step rate [Hz]; 1000 works too
+
+initial_state:
+  # rest: x = 0.  forced_steady_state: start on the periodic response of the bare plant to the
+  # airloads (no rotor start-up transient; vibration present from t = 0 as in the paper's Fig. 4).
+  mode: forced_steady_state
+  offset: {}                 # model state -> value added at t = 0, e.g. {phi: 0.02}
+
+rotor:
+  azimuth0_rad: 0.0          # blade-1 azimuth at t = 0 [rad]
+  omega_scale: 1.0           # plant rotor speed / design Omega (1.02 = "rotor speed 2 % off")
+  kinematic_terms: true      # move the gyroscopic/centrifugal MBC terms to the plant speed
+  F_scale: 1.0               # factor on the rotor rows (beta_0'', beta_1c'', beta_1s'') of F
+  G_scale: 1.0               # factor on the same rows of G
+
+airloads:
+  # Higher MBC coordinates (beta_2c, beta_2s for N = 5): uncoupled blade flap equation
+  # beta'' + c beta' + k beta = f with c, k from the model's beta_0 row.
+  flap_damping_1_s: 35.5
+  flap_stiffness_1_s2: 597.0
+  # Flap forcing per blade, f_i = sum cos*cos(h psi_i) + sin*sin(h psi_i) [rad/s^2].
+  # Calibrated (rsra_sim.calibration.calibrate_airloads, SAS on, design Omega) to the
+  # steady-state fuselage levels: 5/rev p_dot 0.026 rad/s^2 (1.49 deg/s^2, paper Fig. 4a),
+  # q_dot 0.010 rad/s^2 (0.57 deg/s^2), w_dot 1.0 ft/s^2; 10/rev p_dot 0.0104 (0.4 x),
+  # q_dot 0.004, w_dot 0.4 ft/s^2.
+  flap:
+    - {harmonic: 4,  cos: -4.2165, sin: -2.6074}
+    - {harmonic: 5,  cos:  0.5,    sin:  0.2}
+    - {harmonic: 6,  cos: -4.5114, sin: -2.7716}
+    - {harmonic: 9,  cos: -4.4810, sin:  1.8980}
+    - {harmonic: 10, cos:  0.2,    sin:  0.1}
+    - {harmonic: 11, cos: -3.3840, sin:  1.9651}
+  # Vertical hub shear per blade into w_dot (+ down) [ft/s^2]; summed over the N blades.
+  hub_shear:
+    - {harmonic: 5,  cos: 0.1745, sin:  0.0935}
+    - {harmonic: 10, cos: 0.0278, sin: -0.0761}
+
+sensors:                     # noise off for the paper case; one seeded PCG64 stream
+  accel_noise_std: {u_dot: 0.0, v_dot: 0.0, w_dot: 0.0, p_dot: 0.0, q_dot: 0.0, r_dot: 0.0}
+  accel_bias:      {u_dot: 0.0, v_dot: 0.0, w_dot: 0.0, p_dot: 0.0, q_dot: 0.0, r_dot: 0.0}
+  fuselage_noise_std: {u: 0.0, v: 0.0, w: 0.0, p: 0.0, q: 0.0, r: 0.0, phi: 0.0, theta: 0.0, psi: 0.0}
+  blade_flap_noise_std_rad: 0.0
+  blade_flap_rate_noise_std_rad_s: 0.0
+
+actuation:
+  trim_rad:         {B1s: 0.0, theta_C: 0.0, A1s: 0.0, theta_TR: 0.0}   # perturbation model: 0
+  authority_rad:    {B1s: 0.1, theta_C: 0.1, A1s: 0.1, theta_TR: 0.1}   # |u - trim| limit
+  rate_limit_rad_s: {B1s: 2.0, theta_C: 2.0, A1s: 2.0, theta_TR: 2.0}
+  actuator_lag: {enabled: false, time_constant_s: 0.02}   # paper: perfect actuators
+  sources: [sas, vibration_controller]
+  stale_after_steps: 5       # older last-valid command -> stale
+  stale_decay_time_s: 0.05   # stale/non-finite source: last valid value decays with this tau
+
+divergence_guard:            # |state| bounds; crossing one stops the run (Diverged)
+  u: 200.0                   # ft/s
+  v: 200.0
+  w: 200.0
+  p: 3.0                     # rad/s
+  q: 3.0
+  r: 3.0
+  phi: 1.0                   # rad
+  theta: 1.0
+  beta: 0.5                  # every MBC flap coordinate [rad]
+
+sas:
+  enabled: true
+  roll_rate_lowpass_hz: 2.0  # the paper's 2-Hz low-pass on the roll-rate feedback
+  # u_B1s = k_q q + k_theta theta; u_A1s = k_p p_f + k_phi phi; u_TR = k_r r; u_C = k_w w
+  # [rad per rad/s, rad per rad, rad per ft/s]. Chosen by minimising the largest real part of
+  # plant+SAS and plant+SAS+vibration controller (rotor_and_filter); see PHYSICS.md.
+  gains: {k_p: 0.01, k_phi: -0.07, k_q: 0.15, k_theta: 0.15, k_r: 0.25, k_w: 0.0}

@@ -1,0 +1,309 @@
+"""Plant interface and the exactly discretised linear rotor/fuselage plant.
+
+:class:`LinearPlant` integrates the paper's 14-state model ``x' = F x + G u + d(t)`` together
+with the yaw angle ``psi' = r``, the higher MBC coordinates of :mod:`rsra_sim.airloads`, and the
+airload exosystem ``w' = S w``. The joint system is linear time-invariant, so one matrix
+exponential at construction gives the exact zero-order-hold transition over a step:
+
+    X = [x (14); psi (1); q_h (nh); q_h' (nh); w (nw)]
+    X_{k+1} = Ad X_k + Bd u_k,     [[Ad, Bd], [0, I]] = expm([[A, B], [0, 0]] dt)
+
+The periodic forcing is not sampled: it is part of the state, so the discretisation is exact
+for it as well (only u is held).
+"""
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from rsra_common.mbc import mbc_names
+from rsra_common.model import RotorcraftModel
+
+from .airloads import AirloadSpec, build_exosystem, higher_mbc_dynamics, higher_mbc_names
+
+__all__ = ["Plant", "LinearPlant", "RotorPerturbation", "perturbed_model_matrices"]
+
+_MODEL_ROTOR = ("beta_0", "beta_1c", "beta_1s")
+
+
+class Plant(abc.ABC):
+    """A plant advanced in fixed steps of ``dt`` [s] with a zero-order-held input ``u`` [rad].
+
+    A second (nonlinear blade-element) plant implements the same interface.
+    """
+
+    dt: float
+    n_blades: int
+    omega: float           #: plant rotor speed [rad/s]
+    state_names: tuple     #: names of :attr:`state` entries
+
+    @abc.abstractmethod
+    def reset(self, seed: int | None = None) -> None:
+        """Return to the initial condition at t = 0 (``seed`` for plants with randomness)."""
+
+    @abc.abstractmethod
+    def step(self, u: np.ndarray, evaluate_accelerations: bool = True) -> None:
+        """Advance one step with ``u`` (shape (m,)) held over [t, t + dt)."""
+
+    @property
+    @abc.abstractmethod
+    def state(self) -> np.ndarray:
+        """Model state x, shape (n,), in ``state_names`` order (a view: do not modify)."""
+
+    @property
+    @abc.abstractmethod
+    def accelerations(self) -> np.ndarray:
+        """State derivative ``x'`` (shape (n,)) at the start of the last step with its u."""
+
+    @abc.abstractmethod
+    def state_derivative(self, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``x' = F x + G u + d(t)`` (shape (n,)) at the current state and time with input u."""
+
+    @property
+    @abc.abstractmethod
+    def yaw(self) -> float:
+        """Heading psi [rad] = integral of r."""
+
+    @abc.abstractmethod
+    def rotor_mbc(self) -> tuple[np.ndarray, np.ndarray]:
+        """All N MBC coordinates and rates [rad, rad/s], shapes (N,), in MBC order."""
+
+    @property
+    @abc.abstractmethod
+    def azimuth(self) -> float:
+        """Blade-1 azimuth [rad], unwrapped."""
+
+    @property
+    @abc.abstractmethod
+    def step_index(self) -> int:
+        """Number of steps taken since reset; time is ``step_index * dt`` [s]."""
+
+    @property
+    def time(self) -> float:
+        return self.step_index * self.dt
+
+
+@dataclass(frozen=True)
+class RotorPerturbation:
+    """Documented rotor-coefficient perturbation (robustness scenarios).
+
+    Attributes
+    ----------
+    F_scale : float
+        Factor on the rotor acceleration rows (beta_0'', beta_1c'', beta_1s'') of F.
+    G_scale : float
+        Factor on the same rows of G (swashplate effectiveness on flapping).
+    omega_rad_s : float or None
+        Plant rotor speed [rad/s]; None = the model's (design) Omega. The airloads always
+        follow it; with ``kinematic_terms`` the speed-dependent kinematic entries of the cyclic
+        rows follow it as well (see :func:`perturbed_model_matrices`).
+    kinematic_terms : bool
+    """
+
+    F_scale: float = 1.0
+    G_scale: float = 1.0
+    omega_rad_s: float | None = None
+    kinematic_terms: bool = True
+
+
+def perturbed_model_matrices(model: RotorcraftModel, pert: RotorPerturbation):
+    """F, G of the plant after :class:`RotorPerturbation`.
+
+    Rotor rows are scaled first. Then, for a plant speed ``W' = W + dW``, the terms that the MBC
+    transformation itself introduces in the cyclic rows (Johnson's hover equations) are moved to
+    the new speed: gyroscopic ``-/+ 2 W`` (beta_1c'' on beta_1s', beta_1s'' on beta_1c'),
+    centrifugal ``-W^2`` on the direct stiffness, and the damping cross-stiffness ``-/+ c W``
+    (601, 597: scaled by W'/W). Aerodynamic derivatives (fuselage coupling, control power,
+    which scale like W^2 for fixed pitch) are left at the design values: a first-order
+    approximation, documented in PHYSICS.md.
+    """
+    F = model.F.copy()
+    G = model.G.copy()
+    idx = [model.state_index(s) for s in _MODEL_ROTOR]
+    dd = [model.state_index(s + "_dot") for s in _MODEL_ROTOR]
+    F[dd] *= pert.F_scale
+    G[dd] *= pert.G_scale
+    W = model.omega
+    Wp = W if pert.omega_rad_s is None else pert.omega_rad_s
+    if pert.kinematic_terms and Wp != W:
+        r1c, r1s = dd[1], dd[2]
+        b1c, b1s = idx[1], idx[2]
+        F[r1c, dd[2]] += -2.0 * (Wp - W)
+        F[r1s, dd[1]] += 2.0 * (Wp - W)
+        F[r1c, b1c] -= Wp * Wp - W * W
+        F[r1s, b1s] -= Wp * Wp - W * W
+        F[r1c, b1s] *= Wp / W
+        F[r1s, b1c] *= Wp / W
+    return F, G
+
+
+def _as_index(idx: list):
+    """A slice when the indices are contiguous (fast view), else an index array."""
+    if idx == list(range(idx[0], idx[0] + len(idx))):
+        return slice(idx[0], idx[0] + len(idx))
+    return np.array(idx)
+
+
+class LinearPlant(Plant):
+    """Exact ZOH discretisation of the linear model + airloads + higher MBC + yaw.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+        14-state model (names beta_0, beta_1c, beta_1s [, _dot] required).
+    airloads : AirloadSpec
+    dt : float
+        Step [s]; default 1/500.
+    perturbation : RotorPerturbation, optional
+    initial_state : {'rest', 'forced_steady_state'}
+        'forced_steady_state' starts on the periodic response of the bare (open-loop) plant to
+        the airloads, so runs begin without the start-up transient of the lightly damped rotor.
+    initial_offset : dict, optional
+        Added to the initial model state, name -> value (e.g. ``{'phi': 0.02}`` [rad]).
+
+    Attributes
+    ----------
+    A, B : ndarray
+        Continuous joint system, shapes (nX, nX), (nX, m).
+    Ad, Bd : ndarray
+        Its exact ZOH discretisation.
+    """
+
+    def __init__(self, model: RotorcraftModel, airloads: AirloadSpec, dt: float = 1.0 / 500.0,
+                 perturbation: RotorPerturbation | None = None, initial_state: str = "rest",
+                 initial_offset: dict | None = None):
+        if not dt > 0:
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        self.model = model
+        self.dt = float(dt)
+        self.n_blades = model.n_blades
+        if self.n_blades < 3:
+            raise ValueError("the 14-state model has 1c/1s coordinates: needs N >= 3 blades")
+        self.perturbation = perturbation or RotorPerturbation()
+        self.omega = float(self.perturbation.omega_rad_s or model.omega)
+        self.airloads = airloads
+        self.state_names = model.state_names
+        n, m = model.n_states, model.n_controls
+        self.F, self.G = perturbed_model_matrices(model, self.perturbation)
+        self.exo = build_exosystem(airloads, self.n_blades, self.omega)
+        nh = len(higher_mbc_names(self.n_blades))
+        nw = self.exo.n_exo
+        self._n, self._nh, self._nw, self._m = n, nh, nw, m
+        self.i_psi = n
+        self.i_qh = n + 1
+        self.i_w = n + 1 + 2 * nh
+        nX = self.i_w + nw
+        A = np.zeros((nX, nX))
+        B = np.zeros((nX, m))
+        A[:n, :n] = self.F
+        B[:n] = self.G
+        A[n, model.state_index("r")] = 1.0
+        A[self.i_qh:self.i_w, self.i_qh:self.i_w] = higher_mbc_dynamics(
+            self.n_blades, self.omega, airloads.flap_damping, airloads.flap_stiffness)
+        rows = [model.state_index(s + "_dot") for s in _MODEL_ROTOR]
+        A[rows, self.i_w:] = self.exo.C_mbc[:3]
+        A[model.state_index("w"), self.i_w:] += self.exo.C_w_dot
+        A[self.i_qh + nh:self.i_w, self.i_w:] = self.exo.C_mbc[3:]
+        A[self.i_w:, self.i_w:] = self.exo.S
+        self.A, self.B = A, B
+        M = np.zeros((nX + m, nX + m))
+        M[:nX, :nX] = A * self.dt
+        M[:nX, nX:] = B * self.dt
+        E = scipy.linalg.expm(M)
+        self.Ad, self.Bd = E[:nX, :nX].copy(), E[:nX, nX:].copy()
+        # hot path: z = [X; u]; X_{k+1} = [Ad Bd] z; x' = [A B][:n] z
+        self._Md = np.ascontiguousarray(E[:nX, :])
+        self._Mc = np.ascontiguousarray(np.hstack([A[:n], B[:n]]))
+        self._z = np.zeros(nX + m)
+        self._X = self._z[:nX]
+        self._u = self._z[nX:]
+        self._tmp = np.empty(nX)
+        self._acc = np.zeros(n)
+        self._k = 0
+        self._X0 = self._initial(initial_state, initial_offset or {})
+        self._rot_idx = _as_index([model.state_index(s) for s in _MODEL_ROTOR])
+        self._rot_rate_idx = _as_index([model.state_index(s + "_dot") for s in _MODEL_ROTOR])
+        self.mbc_names = mbc_names(self.n_blades)
+        self.reset()
+
+    def _initial(self, mode: str, offset: dict) -> np.ndarray:
+        X0 = np.zeros(self._X.shape[0])
+        X0[self.i_w:] = self.exo.w0
+        if mode == "forced_steady_state":
+            # Pi S = A_x Pi + A_xw  ->  periodic response x = Pi w of the bare plant (u = 0);
+            # the yaw integrator is excluded (0 eigenvalue) and starts at 0.
+            keep = [i for i in range(self.i_w) if i != self.i_psi]
+            Ax = self.A[np.ix_(keep, keep)]
+            Axw = self.A[np.ix_(keep, range(self.i_w, X0.size))]
+            Pi = scipy.linalg.solve_sylvester(Ax, -self.exo.S, -Axw)
+            X0[keep] = Pi @ self.exo.w0
+        elif mode != "rest":
+            raise ValueError(f"initial_state must be 'rest' or 'forced_steady_state', got {mode!r}")
+        for name, value in offset.items():
+            X0[self.model.state_index(name)] += float(value)
+        return X0
+
+    # -- Plant interface -------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> None:
+        self._X[:] = self._X0
+        self._u[:] = 0.0
+        self._acc[:] = 0.0
+        self._k = 0
+
+    def step(self, u: np.ndarray, evaluate_accelerations: bool = True) -> None:
+        self._u[:] = u
+        if evaluate_accelerations:
+            np.dot(self._Mc, self._z, out=self._acc)
+        np.dot(self._Md, self._z, out=self._tmp)
+        self._X[:] = self._tmp
+        self._k += 1
+
+    def state_derivative(self, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        self._u[:] = u
+        if out is None:
+            out = np.empty(self._n)
+        np.dot(self._Mc, self._z, out=out)
+        return out
+
+    @property
+    def state(self) -> np.ndarray:
+        return self._X[:self._n]
+
+    @property
+    def full_state(self) -> np.ndarray:
+        """Joint state X = [x; psi; q_h; q_h'; w] (view)."""
+        return self._X
+
+    @property
+    def accelerations(self) -> np.ndarray:
+        return self._acc
+
+    @property
+    def yaw(self) -> float:
+        return float(self._X[self.i_psi])
+
+    @property
+    def step_index(self) -> int:
+        return self._k
+
+    @property
+    def azimuth(self) -> float:
+        return self.airloads.azimuth0_rad + self.omega * self._k * self.dt
+
+    def rotor_mbc(self, out_mbc: np.ndarray | None = None, out_rate: np.ndarray | None = None):
+        N, nh = self.n_blades, self._nh
+        mbc = np.empty(N) if out_mbc is None else out_mbc
+        rate = np.empty(N) if out_rate is None else out_rate
+        X = self._X
+        mbc[:3] = X[self._rot_idx]
+        rate[:3] = X[self._rot_rate_idx]
+        mbc[3:] = X[self.i_qh:self.i_qh + nh]
+        rate[3:] = X[self.i_qh + nh:self.i_w]
+        return mbc, rate
+
+    def forcing(self) -> np.ndarray:
+        """Airload forcing d(t) on the model rows at the current time, shape (n,)."""
+        return self.A[:self._n, self.i_w:] @ self._X[self.i_w:]

@@ -1,0 +1,178 @@
+"""Stability augmentation system (SAS) core: pure numpy, discrete at the step rate.
+
+Control law (signed gains, increments about trim) [rad]:
+
+    B1s      = k_q q + k_theta theta          (pitch)
+    A1s      = k_p p_f + k_phi phi            (roll; p_f = 2-Hz low-passed roll rate)
+    theta_TR = k_r r                          (yaw)
+    theta_C  = k_w w                          (0 by default: the paper had no collective SAS)
+
+with ``tau p_f' = p - p_f``, ``tau = 1 / (2 pi f_c)``, ``f_c = 2 Hz``: the low-pass the RSRA
+needed on the roll-rate feedback so that the regressing flap mode does not drive the roll SAS
+unstable (paper, "Vibration controller without rotor-state feedback"). The discrete filter is the
+exact ZOH update ``p_f += (1 - exp(-dt/tau)) (p - p_f)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rsra_common.model import RotorcraftModel
+
+__all__ = ["SasGains", "Sas", "sas_closed_loop_matrix", "sas_closed_loop_eigenvalues",
+           "sas_vibration_closed_loop", "vibration_gain"]
+
+
+@dataclass(frozen=True)
+class SasGains:
+    """SAS gains and filter. Units: rad of swashplate per rad/s (rate) or per rad (attitude),
+    per ft/s for k_w."""
+
+    k_p: float = 0.0
+    k_phi: float = 0.0
+    k_q: float = 0.0
+    k_theta: float = 0.0
+    k_r: float = 0.0
+    k_w: float = 0.0
+    roll_rate_lowpass_hz: float = 2.0
+    enabled: bool = True
+
+
+_CH = {"B1s": 0, "theta_C": 1, "A1s": 2, "theta_TR": 3}
+
+
+def _gain_matrices(model: RotorcraftModel, g: SasGains):
+    """u = Kx x + kf p_f: Kx (m, n), kf (m,)."""
+    m, n = model.n_controls, model.n_states
+    Kx = np.zeros((m, n))
+    kf = np.zeros(m)
+    ci = {c: model.control_index(c) for c in _CH}
+    si = model.state_index
+    Kx[ci["B1s"], si("q")] = g.k_q
+    Kx[ci["B1s"], si("theta")] = g.k_theta
+    Kx[ci["A1s"], si("phi")] = g.k_phi
+    Kx[ci["theta_TR"], si("r")] = g.k_r
+    Kx[ci["theta_C"], si("w")] = g.k_w
+    kf[ci["A1s"]] = g.k_p
+    return Kx, kf
+
+
+def sas_closed_loop_matrix(model: RotorcraftModel, gains: SasGains,
+                           F: np.ndarray | None = None, G: np.ndarray | None = None) -> np.ndarray:
+    """Continuous plant + SAS, state ``[x (n); p_f]``, shape (n+1, n+1)."""
+    F = model.F if F is None else F
+    G = model.G if G is None else G
+    n = model.n_states
+    Kx, kf = _gain_matrices(model, gains)
+    if not gains.enabled:
+        Kx, kf = 0 * Kx, 0 * kf
+    tau = 1.0 / (2.0 * np.pi * gains.roll_rate_lowpass_hz)
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n] = F + G @ Kx
+    A[:n, n] = G @ kf
+    A[n, model.state_index("p")] = 1.0 / tau
+    A[n, n] = -1.0 / tau
+    return A
+
+
+def sas_closed_loop_eigenvalues(model: RotorcraftModel, gains: SasGains) -> np.ndarray:
+    """Eigenvalues [1/s] of plant + SAS (low-pass as a state), sorted by real part."""
+    ev = np.linalg.eigvals(sas_closed_loop_matrix(model, gains))
+    return ev[np.argsort(ev.real)]
+
+
+def vibration_gain(model: RotorcraftModel, spec=None):
+    """Vibration-controller design ``(K, A_aug, B_aug, groups)`` with ``u = -K x_aug``.
+
+    Uses :func:`vibration_controller.design.design_lqr` when available; otherwise the paper's
+    Eq. 6-12 LQR on the unity-gain filter augmentation (z1'' + (5 W)^2 z1 = a).
+    """
+    try:
+        from vibration_controller.design import design_lqr
+        from rsra_common.model import DesignSpec
+        r = design_lqr(model, spec or DesignSpec(channels={"w_dot": 0.14, "q_dot": 400.0,
+                                                           "p_dot": 6.25}))
+        return r.K, r.aug.A, r.aug.B, r.aug.groups
+    except ImportError:  # pragma: no cover - design module missing
+        import scipy.linalg
+        n, m = model.n_states, model.n_controls
+        chans = [("w_dot", 0.14), ("q_dot", 400.0), ("p_dot", 6.25)]
+        w = model.n_blades * model.omega
+        A = np.zeros((n + 6, n + 6)); B = np.zeros((n + 6, m)); Q = np.zeros((n + 6, n + 6))
+        A[:n, :n] = model.F; B[:n] = model.G
+        for k, (ch, q) in enumerate(chans):
+            i1, i2 = n + 2 * k, n + 2 * k + 1
+            row = model.accel_row(ch)
+            A[i1, i2] = 1.0; A[i2, i1] = -w * w
+            A[i2, :n] = model.F[row]; B[i2] = model.G[row]; Q[i2, i2] = q
+        P = scipy.linalg.solve_continuous_are(A, B, Q, np.eye(m))
+        groups = {"fuselage": model.fuselage_state_indices, "rotor": model.rotor_state_indices,
+                  "filter": np.arange(n, n + 6)}
+        return B.T @ P, A, B, groups
+
+
+def sas_vibration_closed_loop(model: RotorcraftModel, gains: SasGains, K: np.ndarray,
+                              A_aug: np.ndarray, B_aug: np.ndarray, groups: dict,
+                              mode: str = "rotor_and_filter") -> np.ndarray:
+    """Continuous plant + SAS + vibration controller, state ``[x_aug; p_f]``.
+
+    ``mode``: 'rotor_and_filter' zeroes K's fuselage columns, 'filter_only' rotor and fuselage
+    columns, 'full_state' keeps all.
+    """
+    keep = {"full_state": ("fuselage", "rotor", "filter"),
+            "rotor_and_filter": ("rotor", "filter"), "filter_only": ("filter",)}[mode]
+    na = A_aug.shape[0]
+    mask = np.zeros(na, dtype=bool)
+    for g in keep:
+        mask[groups[g]] = True
+    Km = K * mask[None, :]
+    n = model.n_states
+    Kx, kf = _gain_matrices(model, gains)
+    Ksas = np.zeros((model.n_controls, na))
+    Ksas[:, :n] = Kx
+    tau = 1.0 / (2.0 * np.pi * gains.roll_rate_lowpass_hz)
+    A = np.zeros((na + 1, na + 1))
+    A[:na, :na] = A_aug + B_aug @ (Ksas - Km)
+    A[:na, na] = B_aug @ kf
+    A[na, model.state_index("p")] = 1.0 / tau
+    A[na, na] = -1.0 / tau
+    return A
+
+
+class Sas:
+    """Discrete SAS at step ``dt`` [s].
+
+    ``command(p, q, r, phi, theta, w)`` returns the increments ``[B1s, theta_C, A1s, theta_TR]``
+    [rad] (a preallocated array, overwritten on the next call).
+    """
+
+    def __init__(self, gains: SasGains, dt: float, control_names=("B1s", "theta_C", "A1s",
+                                                                  "theta_TR")):
+        self.gains = gains
+        self.dt = float(dt)
+        tau = 1.0 / (2.0 * np.pi * gains.roll_rate_lowpass_hz)
+        self._alpha = 1.0 - np.exp(-self.dt / tau)
+        self._i = [list(control_names).index(c) for c in ("B1s", "theta_C", "A1s", "theta_TR")]
+        self._u = np.zeros(len(control_names))
+        self.p_f = 0.0
+
+    def reset(self) -> None:
+        self.p_f = 0.0
+        self._u[:] = 0.0
+
+    def command(self, p: float, q: float, r: float, phi: float, theta: float,
+                w: float = 0.0) -> np.ndarray:
+        g = self.gains
+        u = self._u
+        if not g.enabled:
+            u[:] = 0.0
+            return u
+        # output uses the filter state at t_k (as the continuous model), then the filter steps
+        ib, ic, ia, it = self._i
+        u[ib] = g.k_q * q + g.k_theta * theta
+        u[ia] = g.k_p * self.p_f + g.k_phi * phi
+        u[it] = g.k_r * r
+        u[ic] = g.k_w * w
+        self.p_f += self._alpha * (p - self.p_f)
+        return u

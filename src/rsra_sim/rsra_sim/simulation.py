@@ -1,0 +1,239 @@
+"""Simulator core shared by the ROS simulator node and in-process runners (no ROS here).
+
+Lockstep semantics
+------------------
+Step k covers ``[t_k, t_k+1)`` with ``t_k = k dt``.
+
+1. :meth:`SimulatorCore.sensors` (k) returns everything published for step k: the state at
+   t_k and the accelerations ``a_k = F x_k + G u_{k-1} + d(t_k)``, i.e. evaluated with the
+   command applied during the *previous* step. The step-k commands are computed from these
+   measurements, so using u_k would be an algebraic loop.
+2. :meth:`SimulatorCore.apply` (k, commands) mixes the commands answering step k (trim + SAS +
+   vibration controller, limits, staleness), holds the result u_k over ``[t_k, t_k+1)``,
+   advances the plant exactly and checks the divergence guard.
+
+Everything is deterministic: one ``Generator(PCG64(seed))`` draws all noise, in a fixed order,
+so the same seed gives bit-identical sensor streams.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Callable, Mapping
+
+import numpy as np
+
+from rsra_common.mbc import mbc_names
+from rsra_common.model import RotorcraftModel
+
+from .actuation import Actuation
+from .plant import LinearPlant, Plant, RotorPerturbation
+from .sas import Sas
+from .sensors import ACCEL_NAMES, FUSELAGE_NAMES, SensorModel
+from .settings import SimulatorSettings
+
+__all__ = ["SensorFrame", "Diverged", "SimulatorCore", "make_plant", "run_in_process"]
+
+_TWO_PI = 2.0 * math.pi
+
+
+class Diverged(RuntimeError):
+    """A state left its divergence-guard bound.
+
+    Attributes: ``state`` (name), ``value``, ``bound``, ``t`` [s], ``k`` (step).
+    """
+
+    def __init__(self, state: str, value: float, bound: float, t: float, k: int):
+        self.state, self.value, self.bound, self.t, self.k = state, value, bound, t, k
+        key = "beta" if state.startswith("beta") else state
+        super().__init__(f"diverged at t = {t:.3f} s (step {k}): |{state}| = {abs(value):.4g} "
+                         f"exceeds the bound {bound:g} (divergence_guard.{key})")
+
+
+@dataclass
+class SensorFrame:
+    """Everything the simulator publishes at step k (arrays are this frame's own copies).
+
+    Attributes
+    ----------
+    k : int ; t : float  (t = k dt [s])
+    accel : ndarray (6,)        u_dot, v_dot, w_dot [ft/s^2], p_dot, q_dot, r_dot [rad/s^2]
+    fuselage : ndarray (9,)     u, v, w [ft/s], p, q, r [rad/s], phi, theta, psi [rad]
+    azimuth : float             blade-1 azimuth wrapped to [0, 2 pi) [rad]
+    omega : float               rotor speed [rad/s]
+    n_blades : int
+    blade_flap, blade_flap_rate : ndarray (N,)   measured blade angles [rad], rates [rad/s]
+    mbc, mbc_rate : ndarray (N,)                 MBC recomputed from the measured blades
+    """
+
+    k: int
+    t: float
+    accel: np.ndarray
+    fuselage: np.ndarray
+    azimuth: float
+    omega: float
+    n_blades: int
+    blade_flap: np.ndarray
+    blade_flap_rate: np.ndarray
+    mbc: np.ndarray
+    mbc_rate: np.ndarray
+
+    def get(self, name: str) -> float:
+        """A channel by name: an ACCEL_NAMES or FUSELAGE_NAMES entry."""
+        if name in ACCEL_NAMES:
+            return float(self.accel[ACCEL_NAMES.index(name)])
+        return float(self.fuselage[FUSELAGE_NAMES.index(name)])
+
+
+def make_plant(model: RotorcraftModel, settings: SimulatorSettings) -> LinearPlant:
+    """The :class:`LinearPlant` described by ``settings``."""
+    pert = RotorPerturbation(F_scale=settings.rotor_F_scale, G_scale=settings.rotor_G_scale,
+                             omega_rad_s=model.omega * settings.omega_scale,
+                             kinematic_terms=settings.kinematic_terms)
+    return LinearPlant(model, settings.airloads, dt=settings.dt, perturbation=pert,
+                       initial_state=settings.initial_state, initial_offset=settings.initial_offset)
+
+
+class SimulatorCore:
+    """Plant + sensors + actuation + divergence guard, advanced in lockstep.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+    settings : SimulatorSettings
+    seed : int
+        Seed of the single ``Generator(PCG64(seed))``.
+    plant : Plant, optional
+        Defaults to :func:`make_plant`.
+    """
+
+    def __init__(self, model: RotorcraftModel, settings: SimulatorSettings, seed: int = 0,
+                 plant: Plant | None = None):
+        self.model = model
+        self.settings = settings
+        self.plant = plant if plant is not None else make_plant(model, settings)
+        self.dt = self.plant.dt
+        self.n_blades = self.plant.n_blades
+        self.omega = self.plant.omega
+        self.sensor_model = SensorModel(model, settings.sensors, self.n_blades)
+        self.actuation = Actuation(settings.actuation, self.dt)
+        self.mbc_names = mbc_names(self.n_blades)
+        b = settings.guard_bounds
+        names = list(model.state_names)
+        guard = [(names.index(s), s, b[s]) for s in ("u", "v", "w", "p", "q", "r", "phi", "theta")]
+        guard += [(names.index(s), s, b["beta"]) for s in ("beta_0", "beta_1c", "beta_1s")]
+        self._g_idx = np.array([g[0] for g in guard])
+        self._g_names = [g[1] for g in guard] + self.mbc_names[3:]
+        self._g_bound = np.array([g[2] for g in guard] + [b["beta"]] * (self.n_blades - 3))
+        self._g_vals = np.zeros(self._g_bound.size)
+        # fast path (LinearPlant): one scaled-abs-max over the joint state, 1/bound per entry
+        # (0 = unguarded; 0 * inf = NaN still trips the guard)
+        self._g_fast = isinstance(self.plant, LinearPlant)
+        if self._g_fast:
+            pl = self.plant
+            inv = np.zeros(pl.i_w)
+            inv[self._g_idx] = 1.0 / self._g_bound[:self._g_idx.size]
+            inv[pl.i_qh:pl.i_qh + self.n_blades - 3] = 1.0 / b["beta"]
+            self._g_inv = inv
+            self._g_tmp = np.zeros(pl.i_w)
+        self._xdot = np.zeros(model.n_states)
+        self._mbc = np.zeros(self.n_blades)
+        self._mbc_rate = np.zeros(self.n_blades)
+        self.reset(seed)
+
+    def reset(self, seed: int = 0) -> None:
+        self.seed = seed
+        self.rng = np.random.Generator(np.random.PCG64(seed))
+        self.plant.reset(seed)
+        self.actuation.reset()
+        self.u_prev = self.actuation.u.copy()   # u_{-1} = trim
+        self.k = 0
+
+    @property
+    def counters(self) -> dict:
+        return self.actuation.counters()
+
+    def sensors(self, k: int, copy: bool = True) -> SensorFrame:
+        """Measurements for step k (must be the current step). See the module docstring.
+
+        With ``copy=False`` the arrays are the sensor model's buffers, valid until the next call.
+        """
+        if k != self.k:
+            raise ValueError(f"sensors({k}) requested but the simulator is at step {self.k}")
+        p = self.plant
+        p.state_derivative(self.u_prev, out=self._xdot)
+        if hasattr(p, "rotor_mbc"):
+            p.rotor_mbc(self._mbc, self._mbc_rate)
+        psi1 = p.azimuth
+        sm = self.sensor_model
+        sm.measure(self._xdot, p.state, p.yaw, self._mbc, self._mbc_rate, psi1, self.omega,
+                   self.rng)
+        c = (lambda a: a.copy()) if copy else (lambda a: a)
+        return SensorFrame(k=k, t=k * self.dt, accel=c(sm.accel), fuselage=c(sm.fuselage),
+                           azimuth=psi1 % _TWO_PI, omega=self.omega, n_blades=self.n_blades,
+                           blade_flap=c(sm.blade_flap), blade_flap_rate=c(sm.blade_flap_rate),
+                           mbc=c(sm.mbc), mbc_rate=c(sm.mbc_rate))
+
+    def apply(self, k: int, commands_by_source: Mapping[str, object]) -> np.ndarray:
+        """Mix the commands answering step k, hold them over [t_k, t_k+1), advance one step.
+
+        Parameters
+        ----------
+        commands_by_source : mapping source -> array (m,) of increments [rad], or None
+            A missing source or None means no command arrived for this step.
+
+        Returns
+        -------
+        u : ndarray (m,)   the applied swashplate input [rad] (a copy)
+
+        Raises
+        ------
+        Diverged
+            If a guarded state leaves its bound after the step.
+        """
+        if k != self.k:
+            raise ValueError(f"apply({k}) but the simulator is at step {self.k}")
+        u = self.actuation.mix(k, commands_by_source)
+        self.plant.step(u, evaluate_accelerations=False)
+        self.u_prev[:] = u
+        self.k += 1
+        self._check_guard()
+        return u.copy()
+
+    def _check_guard(self) -> None:
+        if self._g_fast:
+            t = self._g_tmp
+            np.multiply(self.plant.full_state[:t.size], self._g_inv, out=t)
+            np.abs(t, out=t)
+            if t.max() < 1.0:       # NaN compares False
+                return
+        x = self.plant.state
+        v = self._g_vals
+        ni = self._g_idx.size
+        np.take(x, self._g_idx, out=v[:ni])
+        if ni < v.size:
+            self.plant.rotor_mbc(self._mbc, self._mbc_rate)
+            v[ni:] = self._mbc[3:]
+        bad = ~(np.abs(v) < self._g_bound)   # NaN counts as diverged
+        if bad.any():
+            j = int(np.argmax(bad))
+            raise Diverged(self._g_names[j], float(v[j]), float(self._g_bound[j]),
+                           self.k * self.dt, self.k)
+
+
+def run_in_process(core: SimulatorCore, n_steps: int, sas: Sas | None = None,
+                   controller: Callable[[SensorFrame], np.ndarray] | None = None,
+                   record: Callable[[SensorFrame, np.ndarray], None] | None = None) -> None:
+    """Lockstep loop without ROS: sensors(k) -> SAS/controller commands -> apply(k)."""
+    for _ in range(n_steps):
+        k = core.k
+        fr = core.sensors(k, copy=record is not None)
+        cmds = {}
+        if sas is not None:
+            f = fr.fuselage
+            cmds["sas"] = sas.command(f[3], f[4], f[5], f[6], f[7], f[2])
+        if controller is not None:
+            cmds["vibration_controller"] = controller(fr)
+        u = core.apply(k, cmds)
+        if record is not None:
+            record(fr, u)
