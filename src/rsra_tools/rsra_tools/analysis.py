@@ -170,8 +170,8 @@ def fit_decay(tc, coef, t_on: float, *, tau_bounds=(0.005, 20.0)) -> DecayFit | 
     The complex coefficient (not its magnitude) is fitted so that a phase
     change between the initial and the residual vibration does not bend the
     envelope. For fixed tau the model is linear in ``c_inf`` and ``c0``; tau
-    is found by a log-spaced grid search refined with a bounded scalar
-    minimisation.
+    is found by a log-spaced grid search refined by golden-section search
+    (no scipy.optimize: importing it costs more than the whole analysis).
 
     Parameters
     ----------
@@ -186,7 +186,6 @@ def fit_decay(tc, coef, t_on: float, *, tau_bounds=(0.005, 20.0)) -> DecayFit | 
     DecayFit or None
         None if fewer than 6 points.
     """
-    from scipy.optimize import minimize_scalar
     tc = np.asarray(tc, float)
     c = np.asarray(coef, complex)
     if len(tc) < 6:
@@ -205,10 +204,21 @@ def fit_decay(tc, coef, t_on: float, *, tau_bounds=(0.005, 20.0)) -> DecayFit | 
     costs = [solve(g)[0] for g in grid]
     i = int(np.argmin(costs))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    res = minimize_scalar(lambda g: solve(g)[0], bounds=(a, b), method='bounded',
-                          options={'xatol': 1e-6})
-    cost, (c_inf, d) = solve(res.x)
-    tau = math.exp(res.x)
+    g = (math.sqrt(5) - 1) / 2
+    x1, x2 = b - g * (b - a), a + g * (b - a)
+    f1, f2 = solve(x1)[0], solve(x2)[0]
+    while b - a > 1e-7:
+        if f1 < f2:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - g * (b - a)
+            f1 = solve(x1)[0]
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + g * (b - a)
+            f2 = solve(x2)[0]
+    x = 0.5 * (a + b)
+    cost, (c_inf, d) = solve(x)
+    tau = math.exp(x)
     c0 = c_inf + d * math.exp(s[0] / tau)  # back to t = t_on
     scale = max(abs(c0), abs(c_inf), 1e-300)
     return DecayFit(tau, complex(c0), complex(c_inf), math.sqrt(cost / len(c)),
