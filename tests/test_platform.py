@@ -119,6 +119,21 @@ def test_executable_starts_and_stops_on_sigint(pkg, exe, node_name, tmp_path):
         assert time.monotonic() - t0 < 10
 
 
+@pytest.mark.ros
+@pytest.mark.parametrize('pkg,exe,node_name', EXECUTABLES)
+def test_executable_stops_cleanly_on_sigterm(pkg, exe, node_name, tmp_path):
+    """What a run orchestrator (or systemd, docker stop) sends."""
+    import signal
+    with rosproc.running([rosproc.executable(pkg, exe)], tmp_path / f'{exe}.log') as proc:
+        assert proc.wait_for_output('ready', timeout=30), proc.output()
+        proc.popen.send_signal(signal.SIGTERM)
+        try:
+            rc = proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            rc = None
+        assert rc == 0, f'exit code {rc} after SIGTERM\n{proc.output()}'
+
+
 # ---------------------------------------------------------------- CLI
 
 def run_rsra(*args):
