@@ -117,14 +117,14 @@ class SensorModel:
             Blade-1 azimuth [rad].  omega : rotor speed [rad/s].
         rng : numpy.random.Generator
         """
-        np.take(xdot, self._ia, out=self.accel)
+        xdot.take(self._ia, out=self.accel)
         self.accel += self._ab
         if self._accel_noisy:
             rng.standard_normal(out=self._noise6)
             self._noise6 *= self._an
             self.accel += self._noise6
         f = self.fuselage
-        np.take(x, self._if, out=f[:8])
+        x.take(self._if, out=f[:8])
         f[8] = yaw
         if self._fus_noisy:
             rng.standard_normal(out=self._noise9)

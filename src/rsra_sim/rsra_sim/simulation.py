@@ -210,7 +210,7 @@ class SimulatorCore:
         x = self.plant.state
         v = self._g_vals
         ni = self._g_idx.size
-        np.take(x, self._g_idx, out=v[:ni])
+        x.take(self._g_idx, out=v[:ni])
         if ni < v.size:
             self.plant.rotor_mbc(self._mbc, self._mbc_rate)
             v[ni:] = self._mbc[3:]
