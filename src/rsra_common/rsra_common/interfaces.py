@@ -1,0 +1,194 @@
+"""Topic names, types, QoS and message conversion: the one place that owns them.
+
+Names and type strings are plain data (usable by the rosbags-based tools with
+no rclpy); QoS profiles and conversions import rclpy / rsra_msgs lazily, so
+importing this module never needs a ROS installation.
+
+Time: every stamp is simulation time derived from the integer step index,
+``stamp_ns = step * period_ns``, so stamps are exact integers and identical in
+the ROS graph and in the in-process runner.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "CLOCK", "ACCEL", "FUSELAGE_STATE", "ROTOR_STATE", "CMD_SAS", "CMD_VIBRATION", "CMD_APPLIED",
+    "CONTROLLER_STATUS", "SIM_STATUS", "TOPICS", "SENSOR_TOPICS", "SOURCES",
+    "ACCEL_FIELDS", "FUSELAGE_MODEL_FIELDS", "COMMAND_FIELDS",
+    "period_ns", "step_time_s", "qos", "fill_header", "stamp_ns_of", "stamp_s",
+    "fill_accel", "accel_array", "fill_fuselage_state", "fuselage_array", "fill_rotor_state",
+    "rotor_mbc_array", "fill_command", "command_array",
+]
+
+CLOCK = "/clock"
+ACCEL = "/rsra/fuselage/accel"
+FUSELAGE_STATE = "/rsra/fuselage/state"
+ROTOR_STATE = "/rsra/rotor/state"
+CMD_SAS = "/rsra/swashplate/sas"
+CMD_VIBRATION = "/rsra/swashplate/vibration"
+CMD_APPLIED = "/rsra/swashplate/applied"
+CONTROLLER_STATUS = "/rsra/controller/status"
+SIM_STATUS = "/rsra/sim/status"
+
+#: Every run topic and its type (the recorder records exactly these).
+TOPICS = {
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    ACCEL: "rsra_msgs/msg/FuselageAccel",
+    FUSELAGE_STATE: "rsra_msgs/msg/FuselageState",
+    ROTOR_STATE: "rsra_msgs/msg/RotorState",
+    CMD_SAS: "rsra_msgs/msg/SwashplateCommand",
+    CMD_VIBRATION: "rsra_msgs/msg/SwashplateCommand",
+    CMD_APPLIED: "rsra_msgs/msg/SwashplateCommand",
+    CONTROLLER_STATUS: "rsra_msgs/msg/ControllerStatus",
+    SIM_STATUS: "rsra_msgs/msg/SimulatorStatus",
+}
+
+#: What the simulator publishes each step (and a replay republishes).
+SENSOR_TOPICS = (ACCEL, FUSELAGE_STATE, ROTOR_STATE)
+
+#: Command sources the simulator accepts, by topic.
+SOURCES = {CMD_SAS: "sas", CMD_VIBRATION: "vibration_controller"}
+
+#: Field order of the acceleration vector everywhere in the cores.
+ACCEL_FIELDS = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")
+#: Field order of the fuselage state vector (the model's fuselage-state order).
+FUSELAGE_MODEL_FIELDS = ("u", "w", "theta", "q", "v", "phi", "p", "r")
+#: SwashplateCommand fields in the model's control order.
+COMMAND_FIELDS = ("b1s", "theta_c", "a1s", "theta_tr")
+
+
+def period_ns(rate_hz: float) -> int:
+    """Integer step period [ns]; refuses rates whose period is not a whole nanosecond."""
+    if not rate_hz > 0:
+        raise ValueError(f"step rate must be > 0 Hz, got {rate_hz!r}")
+    ns = round(1e9 / rate_hz)
+    if abs(1e9 / rate_hz - ns) > 1e-6:
+        raise ValueError(f"step rate {rate_hz:g} Hz has no whole-nanosecond period")
+    return ns
+
+
+def step_time_s(step: int, period: int) -> float:
+    """Simulation time of step ``step`` [s] for a period of ``period`` ns."""
+    return step * period * 1e-9
+
+
+# -- QoS ---------------------------------------------------------------------------------
+def qos(kind: str):
+    """QoS profile for a topic class.
+
+    ``"data"``: sensors, commands, status: reliable, keep-last 100, volatile.
+    Reliable because lockstep waits on every message; depth covers bursts.
+    ``"clock"``: reliable keep-last 10 (rclpy's own best-effort /clock
+    subscription matches it). ``"record"``: the recorder's subscriptions,
+    reliable keep-last 2000 so nothing is dropped while the writer flushes.
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    depth = {"data": 100, "clock": 10, "record": 2000}[kind]
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+# -- conversion ---------------------------------------------------------------------------
+def fill_header(msg, stamp_ns: int, frame_id: str = "") -> None:
+    msg.header.stamp.sec = int(stamp_ns // 1_000_000_000)
+    msg.header.stamp.nanosec = int(stamp_ns % 1_000_000_000)
+    msg.header.frame_id = frame_id
+
+
+def stamp_ns_of(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def stamp_s(msg) -> float:
+    """Header stamp [s] (simulation time)."""
+    return stamp_ns_of(msg) * 1e-9
+
+
+def fill_accel(msg, step: int, stamp_ns: int, accel: np.ndarray) -> None:
+    """FuselageAccel from ``accel`` (6,) in :data:`ACCEL_FIELDS` order [ft/s^2, rad/s^2]."""
+    fill_header(msg, stamp_ns, "pilot_station")
+    msg.step = int(step)
+    msg.u_dot, msg.v_dot, msg.w_dot, msg.p_dot, msg.q_dot, msg.r_dot = (float(v) for v in accel)
+
+
+def accel_array(msg, out: np.ndarray) -> np.ndarray:
+    out[0] = msg.u_dot
+    out[1] = msg.v_dot
+    out[2] = msg.w_dot
+    out[3] = msg.p_dot
+    out[4] = msg.q_dot
+    out[5] = msg.r_dot
+    return out
+
+
+def fill_fuselage_state(msg, step: int, stamp_ns: int, fuselage: np.ndarray) -> None:
+    """FuselageState from ``fuselage`` (9,) in message order (u, v, w, p, q, r, phi, theta, psi)."""
+    fill_header(msg, stamp_ns, "body")
+    msg.step = int(step)
+    (msg.u, msg.v, msg.w, msg.p, msg.q, msg.r, msg.phi, msg.theta,
+     msg.psi) = (float(v) for v in fuselage)
+
+
+def fuselage_array(msg, out: np.ndarray) -> np.ndarray:
+    """Fuselage state in model order (u, w, theta, q, v, phi, p, r)."""
+    out[0] = msg.u
+    out[1] = msg.w
+    out[2] = msg.theta
+    out[3] = msg.q
+    out[4] = msg.v
+    out[5] = msg.phi
+    out[6] = msg.p
+    out[7] = msg.r
+    return out
+
+
+def fill_rotor_state(msg, step: int, stamp_ns: int, azimuth: float, omega: float, n_blades: int,
+                     blade_flap, blade_flap_rate, mbc, mbc_rate) -> None:
+    fill_header(msg, stamp_ns, "rotor")
+    msg.step = int(step)
+    msg.azimuth = float(azimuth)
+    msg.omega = float(omega)
+    msg.n_blades = int(n_blades)
+    # array('d') assignment from numpy is the fast path for float64[] fields.
+    msg.blade_flap = np.asarray(blade_flap, dtype=float).tolist()
+    msg.blade_flap_rate = np.asarray(blade_flap_rate, dtype=float).tolist()
+    msg.mbc = np.asarray(mbc, dtype=float).tolist()
+    msg.mbc_rate = np.asarray(mbc_rate, dtype=float).tolist()
+
+
+def rotor_mbc_array(msg, out: np.ndarray) -> np.ndarray:
+    """The model's rotor states (beta_0, beta_1c, beta_1s and rates) from a RotorState."""
+    mbc = msg.mbc
+    rate = msg.mbc_rate
+    if len(mbc) < 3 or len(rate) < 3:
+        raise ValueError(f"RotorState carries {len(mbc)} MBC coordinates; need at least 3")
+    out[0] = mbc[0]
+    out[1] = mbc[1]
+    out[2] = mbc[2]
+    out[3] = rate[0]
+    out[4] = rate[1]
+    out[5] = rate[2]
+    return out
+
+
+def fill_command(msg, step: int, stamp_ns: int, source: str, u: np.ndarray,
+                 saturated: bool = False, rate_limited: bool = False,
+                 stale_hold: bool = False) -> None:
+    """SwashplateCommand from ``u`` (4,) in the model's control order [rad]."""
+    fill_header(msg, stamp_ns, "swashplate")
+    msg.step = int(step)
+    msg.source = source
+    msg.b1s, msg.theta_c, msg.a1s, msg.theta_tr = (float(v) for v in u)
+    msg.saturated = bool(saturated)
+    msg.rate_limited = bool(rate_limited)
+    msg.stale_hold = bool(stale_hold)
+
+
+def command_array(msg, out: np.ndarray) -> np.ndarray:
+    out[0] = msg.b1s
+    out[1] = msg.theta_c
+    out[2] = msg.a1s
+    out[3] = msg.theta_tr
+    return out
