@@ -41,20 +41,12 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-# Run topics and their types (the data contract).
-TOPICS: dict[str, str] = {
-    '/clock': 'rosgraph_msgs/msg/Clock',
-    '/rsra/fuselage/accel': 'rsra_msgs/msg/FuselageAccel',
-    '/rsra/fuselage/state': 'rsra_msgs/msg/FuselageState',
-    '/rsra/rotor/state': 'rsra_msgs/msg/RotorState',
-    '/rsra/swashplate/sas': 'rsra_msgs/msg/SwashplateCommand',
-    '/rsra/swashplate/vibration': 'rsra_msgs/msg/SwashplateCommand',
-    '/rsra/swashplate/applied': 'rsra_msgs/msg/SwashplateCommand',
-    '/rsra/controller/status': 'rsra_msgs/msg/ControllerStatus',
-    '/rsra/sim/status': 'rsra_msgs/msg/SimulatorStatus',
-}
+from rsra_common import interfaces as _interfaces
+
+# Run topics and their types (the data contract, owned by rsra_common.interfaces).
+TOPICS: dict[str, str] = dict(_interfaces.TOPICS)
 #: Topics without which a run cannot be analysed.
-REQUIRED_TOPICS = ('/rsra/fuselage/accel', '/rsra/rotor/state')
+REQUIRED_TOPICS = (_interfaces.ACCEL, _interfaces.ROTOR_STATE)
 
 RECEIVED_COUNTS_KEY = 'rsra.received_counts'
 
