@@ -33,13 +33,14 @@ from typing import Mapping
 import numpy as np
 
 from rsra_common.config import (ConfigError, check_keys, get_bool, get_choice, get_int,
-                                get_name_list, get_number, get_number_list, get_str)
+                                get_name_list, get_number, get_number_list)
 from rsra_common.model import RotorcraftModel
 
 from .control_law import ACCEL_ORDER, MODES, ControlLaw
 from .gains import Gains
 
-__all__ = ["ControllerSettings", "StepResult", "VibrationController", "parse_controller_settings"]
+__all__ = ["ControllerSettings", "StepResult", "VibrationController", "parse_controller_settings",
+           "load_controller_settings", "settings_to_dict"]
 
 FILTER_POLICIES = ("reset", "warm")
 
@@ -101,13 +102,35 @@ def parse_controller_settings(d: Mapping, control_names, prefix: str = "controll
     )
 
 
+def load_controller_settings(path, control_names, overrides: Mapping | None = None
+                             ) -> ControllerSettings:
+    """Read the ``controller`` section of a YAML file, with ``overrides`` merged on top."""
+    from rsra_common.config import deep_merge, load_yaml
+    d = load_yaml(path)
+    check_keys(d, {"controller"})
+    section = d.get("controller") or {}
+    if overrides:
+        section = deep_merge(section, overrides)
+    return parse_controller_settings(section, control_names)
+
+
+def settings_to_dict(s: ControllerSettings) -> dict:
+    """Plain-data form (the ``controller`` section of a run record)."""
+    return {"mode": s.mode, "enabled": s.enabled, "switch_on_time_s": s.switch_on_time_s,
+            "fade_time_s": s.fade_time_s, "filter_policy": s.filter_policy,
+            "outputs": list(s.outputs), "authority_rad": list(s.authority_rad),
+            "rate_limit_rad_s": list(s.rate_limit_rad_s),
+            "stale_after_periods": s.stale_after_periods, "gains_file": s.gains_file}
+
+
 @dataclass
 class StepResult:
     """One controller step. Arrays are reused between steps: copy to keep them."""
 
     u: np.ndarray              # commanded increments [rad], shape (m,)
     fade: float                # output fade factor 0..1
-    active: bool               # output target is on (enabled, switched on, inputs fresh)
+    switched_on: bool          # enabled and past the switch-on time
+    active: bool               # output target is on (switched on and inputs fresh)
     saturated: bool
     rate_limited: bool
     stale: bool
@@ -153,7 +176,7 @@ class VibrationController:
         self.nonfinite_events = 0
         self._stale = True  # no input yet; the first fresh one is not a "recovery"
         self.filter_names = tuple(gains.state_names[gains.n_model_states:])
-        self._result = StepResult(self._u, 0.0, False, False, False, False, False, 0.0,
+        self._result = StepResult(self._u, 0.0, False, False, False, False, False, False, 0.0,
                                   self.law.filters.z)
 
     # -- run-time changes (the node maps parameters onto these) -------------------------
@@ -250,6 +273,7 @@ class VibrationController:
 
         r = self._result
         r.fade = self.fade
+        r.switched_on = switched_on
         r.active = active
         r.saturated = saturated
         r.rate_limited = rate_limited

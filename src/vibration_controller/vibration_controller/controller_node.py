@@ -1,16 +1,227 @@
-"""Active vibration controller node (placeholder: starts, logs ready, spins)."""
-import signal
+"""Vibration-controller node: N/rev filters + LQR gains on the simulator's sensor topics.
 
+    ros2 run vibration_controller controller_node [--ros-args -p mode:=full_state ...]
+
+Subscribes ``/rsra/fuselage/accel``, ``/rsra/rotor/state`` (and ``/rsra/fuselage/state``
+for ``full_state``), publishes ``/rsra/swashplate/vibration`` and
+``/rsra/controller/status`` once per simulator step. All numerics live in
+:class:`~vibration_controller.controller.VibrationController`; this node only
+translates messages, parameters and time.
+
+Step trigger: the simulator publishes RotorState last for each step, so a
+RotorState for step k triggers control step k. In lockstep the node waits (a
+short wall-clock grace) for the step-k accelerations if they have not arrived
+yet; if they never do, the step runs on the last valid data and the stamp-based
+watchdog decides. In real time the node steps at once with the latest data.
+Control time is the RotorState stamp (sim time), never the arrival time.
+"""
+from __future__ import annotations
+
+import array
+import math
+import signal
+import sys
+
+import numpy as np
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from rsra_common import interfaces as io
+from rsra_common.config import ConfigError
+from rsra_common.model import load_model
+from rsra_common.paths import config_path
+from rsra_msgs.msg import (ControllerStatus, FuselageAccel, FuselageState, RotorState,
+                           SwashplateCommand)
+
+from .controller import (VibrationController, load_controller_settings, parse_controller_settings,
+                         settings_to_dict)
+from .gains import Gains, GainsError
+
+EXIT_BAD_PARAMETER = 2
+
+#: Settings that may change while running (validated, previous value kept on error).
+RUNTIME_KEYS = ("mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_policy", "outputs",
+                "authority_rad", "rate_limit_rad_s", "stale_after_periods")
+#: Start-up only parameters.
+STARTUP_KEYS = ("model_file", "controller_file", "gains_file", "step_rate_hz", "clock_mode",
+                "lockstep_grace_s")
+
+
+class StartupError(Exception):
+    """A parameter is malformed; the message names it."""
+
+
+def build_controller(model_file: str, settings, period_s: float):
+    """The supervised controller for ``settings`` (gains from a file or designed now)."""
+    from .design import design_from_file
+    model, _ = load_model(model_file)
+    if settings.gains_file:
+        gains = Gains.load(settings.gains_file)
+    else:
+        gains = Gains.from_design(design_from_file(model_file))
+    return VibrationController(gains, model, settings, period_s), model
 
 
 class ControllerNode(Node):
 
     def __init__(self):
-        super().__init__('vibration_controller')
-        self.get_logger().info('ready')
+        super().__init__("vibration_controller", parameter_overrides=[
+            Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+        p = self._declare_and_load()
+        self.ctrl, self.model = p
+        s = self.ctrl.settings
+        self._accel = np.zeros(6)
+        self._rotor = np.zeros(6)
+        self._fus = np.zeros(8)
+        self._accel_stamp = -1
+        self._accel_step = -1
+        self._rotor_stamp = -1
+        self._fus_stamp = -1
+        self._fus_step = -1
+        self._pending = None      # (step, stamp_ns) waiting for its accelerations
+        self._last_step = -1
+        self._cmd = SwashplateCommand()
+        self._status = ControllerStatus()
+        self._status.filter_names = list(self.ctrl.filter_names)
+        self.pub_cmd = self.create_publisher(SwashplateCommand, io.CMD_VIBRATION, io.qos("data"))
+        self.pub_status = self.create_publisher(ControllerStatus, io.CONTROLLER_STATUS,
+                                                io.qos("data"))
+        self.create_subscription(FuselageAccel, io.ACCEL, self._on_accel, io.qos("data"))
+        self.create_subscription(RotorState, io.ROTOR_STATE, self._on_rotor, io.qos("data"))
+        self.create_subscription(FuselageState, io.FUSELAGE_STATE, self._on_fuselage,
+                                 io.qos("data"))
+        self._grace = self.create_timer(self._grace_s, self._on_grace,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME),
+                                        autostart=False)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.get_logger().info(
+            f"ready: mode {s.mode}, {'enabled' if s.enabled else 'disabled'}, switch-on at "
+            f"{s.switch_on_time_s:g} s, {1.0 / self.ctrl.period_s:g} Hz {self._clock_mode}, "
+            f"outputs {', '.join(s.outputs)}")
+
+    # -- parameters ----------------------------------------------------------------------
+    def _declare_and_load(self):
+        def declare(name, default):
+            # Dynamic typing: the values are validated (and named) by our own checks,
+            # so "-p switch_on_time_s:=2" (an integer) is as good as 2.0.
+            value = self.declare_parameter(
+                name, default, ParameterDescriptor(dynamic_typing=True)).value
+            return list(value) if isinstance(value, (tuple, array.array)) else value
+        model_file = declare("model_file", "") or str(config_path("rsra_hover_model.yaml"))
+        controller_file = declare("controller_file", "") or str(config_path("controller.yaml"))
+        model, _ = load_model(model_file)
+        base = load_controller_settings(controller_file, model.control_names)
+        file_values = settings_to_dict(base)
+        values = {}
+        for key in RUNTIME_KEYS + ("gains_file",):
+            default = file_values[key]
+            if isinstance(default, list):
+                default = [float(v) for v in default] if key != "outputs" else list(default)
+            values[key] = declare(key, default)
+        rate = declare("step_rate_hz", 500.0)
+        self._clock_mode = declare("clock_mode", "lockstep")
+        self._grace_s = declare("lockstep_grace_s", 0.05)
+        if self._clock_mode not in ("lockstep", "realtime"):
+            raise StartupError(f"clock_mode: must be lockstep or realtime, got {self._clock_mode!r}")
+        if not (isinstance(self._grace_s, (int, float)) and 0.0 < self._grace_s <= 10.0):
+            raise StartupError(f"lockstep_grace_s: must be in (0, 10] s, got {self._grace_s!r}")
+        try:
+            self._period_ns = io.period_ns(float(rate))
+        except (ValueError, TypeError) as exc:
+            raise StartupError(f"step_rate_hz: {exc}") from None
+        settings = parse_controller_settings(values, model.control_names, prefix="parameter")
+        return build_controller(model_file, settings, self._period_ns * 1e-9)
+
+    def _on_set_parameters(self, params):
+        changes = {}
+        for prm in params:
+            if prm.name in STARTUP_KEYS:
+                return SetParametersResult(successful=False,
+                                           reason=f"{prm.name} is fixed at start-up")
+            if prm.name in RUNTIME_KEYS:
+                v = prm.value
+                changes[prm.name] = list(v) if isinstance(v, (tuple, array.array)) else v
+        if not changes:
+            return SetParametersResult(successful=True)
+        current = settings_to_dict(self.ctrl.settings)
+        current.update(changes)
+        try:
+            new = parse_controller_settings(current, self.model.control_names, prefix="parameter")
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.ctrl.update_settings(new)
+        self.get_logger().info("parameters changed: " + ", ".join(f"{k}={v}" for k, v in changes.items()))
+        return SetParametersResult(successful=True)
+
+    # -- inputs --------------------------------------------------------------------------
+    def _on_accel(self, msg: FuselageAccel) -> None:
+        io.accel_array(msg, self._accel)
+        self._accel_stamp = io.stamp_ns_of(msg)
+        self._accel_step = msg.step
+        if self._pending is not None and self._accel_step >= self._pending[0]:
+            self._grace.cancel()
+            self._run_pending()
+
+    def _on_fuselage(self, msg: FuselageState) -> None:
+        io.fuselage_array(msg, self._fus)
+        self._fus_stamp = io.stamp_ns_of(msg)
+        self._fus_step = msg.step
+
+    def _on_rotor(self, msg: RotorState) -> None:
+        k = msg.step
+        if k <= self._last_step:
+            return  # duplicate or old step
+        try:
+            io.rotor_mbc_array(msg, self._rotor)
+        except ValueError:
+            self._rotor[:] = math.nan  # malformed: let the non-finite path reject it
+        self._rotor_stamp = io.stamp_ns_of(msg)
+        if self._pending is not None:  # a newer step overtook the one still waiting
+            self._grace.cancel()
+            self._run_pending()
+        self._pending = (k, self._rotor_stamp)
+        needs_fus = self.ctrl.needs_fuselage
+        if self._clock_mode == "realtime" or (
+                self._accel_step >= k and (not needs_fus or self._fus_step >= k)):
+            self._run_pending()
+        else:
+            self._grace.reset()
+
+    def _on_grace(self) -> None:
+        self._grace.cancel()
+        if self._pending is not None:
+            self._run_pending()
+
+    # -- the step ------------------------------------------------------------------------
+    def _run_pending(self) -> None:
+        k, stamp = self._pending
+        self._pending = None
+        self._last_step = k
+        r = self.ctrl.step(stamp * 1e-9, self._accel, self._accel_stamp * 1e-9, self._rotor,
+                           self._rotor_stamp * 1e-9, self._fus, self._fus_stamp * 1e-9)
+        cmd = self._cmd
+        io.fill_command(cmd, k, stamp, "vibration_controller", r.u, r.saturated, r.rate_limited,
+                        r.stale)
+        self.pub_cmd.publish(cmd)
+        st = self._status
+        io.fill_header(st, stamp)
+        st.step = k
+        st.mode = self.ctrl.settings.mode
+        st.enabled = r.switched_on
+        st.fade = float(r.fade)
+        st.filter_states = r.filter_states.tolist()
+        st.saturated = r.saturated
+        st.rate_limited = r.rate_limited
+        st.stale = r.stale
+        st.nonfinite_input = r.nonfinite_input
+        st.stale_events = self.ctrl.stale_events
+        st.nonfinite_events = self.ctrl.nonfinite_events
+        st.compute_time_us = float(r.compute_time_us)
+        self.pub_status.publish(st)
 
 
 def _sigterm(signum, frame):
@@ -21,17 +232,23 @@ def main(args=None):
     signal.signal(signal.SIGTERM, _sigterm)
     rclpy.init(args=args)
     node = None
+    code = 0
     try:
         node = ControllerNode()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (StartupError, ConfigError, GainsError) as exc:
+        print(f"[vibration_controller] refused to start: {exc}", file=sys.stderr)
+        code = EXIT_BAD_PARAMETER
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return code
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     raise SystemExit(main())

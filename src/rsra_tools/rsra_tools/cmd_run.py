@@ -1,0 +1,238 @@
+"""``rsra run``: fly a scenario on the node graph, record it, analyse it.
+
+    rsra run [--scenario hover] [--duration S] [--clock lockstep|realtime] [--out DIR]
+             [--seed N] [--inproc] [--json]
+
+The run directory holds ``bag/`` (rosbag2 MCAP), ``gains.json`` (the gains the
+controller loaded), ``params.yaml`` (the ROS 2 parameters every node got),
+``run.json`` (the resolved scenario), ``logs/``, ``report.md``, ``plots/`` and
+``analysis.json``.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import yaml
+
+from rsra_common import interfaces as io
+from rsra_common.config import ConfigError
+
+EXIT_BAD_INPUT = 2
+EXIT_NODE_FAILED = 1
+EXIT_DIVERGED = 3
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--scenario", default="hover",
+                        help="scenario name under config/scenarios/ or a YAML path (default hover)")
+    parser.add_argument("--duration", type=float, metavar="S", help="simulated time [s]")
+    parser.add_argument("--clock", choices=("lockstep", "realtime"), help="clock mode")
+    parser.add_argument("--seed", type=int, help="noise seed")
+    parser.add_argument("--rate", type=float, metavar="HZ", help="step rate [Hz] (default 500)")
+    parser.add_argument("--out", metavar="DIR", help="run directory (default runs/<scenario>-<time>)")
+    parser.add_argument("--inproc", action="store_true",
+                        help="couple the cores in this process, without DDS (fast sweeps)")
+    parser.add_argument("--domain-id", type=int, metavar="ID", help="ROS_DOMAIN_ID (default: picked)")
+    parser.add_argument("--no-analyze", action="store_true", help="record only")
+    parser.add_argument("--json", action="store_true", help="print the analysis as one JSON object")
+    parser.add_argument("--startup-timeout", type=float, default=60.0, metavar="S",
+                        help="bound on node start-up [s]")
+
+
+def _say(args, text: str) -> None:
+    # With --json, stdout carries exactly one JSON object: progress goes to stderr.
+    print(text, file=sys.stderr if args.json else sys.stdout, flush=True)
+
+
+def _prepare_out(path: str | None, scenario_name: str) -> Path:
+    if path is None:
+        path = os.path.join("runs", f"{scenario_name}-{datetime.now():%Y%m%d-%H%M%S}")
+    out = Path(path)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ConfigError("--out", f"{out} exists and is not an empty directory "
+                                   "(a recorded run is never overwritten)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError("--out", f"{out} is not writable: {exc.strerror or exc}") from None
+    return out
+
+
+def node_parameters(sc, out: Path, gains_file: Path) -> dict:
+    """The ROS 2 parameters file (``params.yaml``) for every node of the run."""
+    from vibration_controller.controller import settings_to_dict
+    sources = (["sas"] if sc.sas else []) + (["vibration_controller"] if sc.vibration_controller else [])
+    n_ctrl = 1 if sc.vibration_controller else 0
+    n_sas = 1 if sc.sas else 0
+    # Wait until the recorder (and each consumer) is matched on every topic it needs.
+    wait = [f"{io.ACCEL}:{1 + n_ctrl}", f"{io.ROTOR_STATE}:{1 + n_ctrl}",
+            f"{io.FUSELAGE_STATE}:{1 + n_ctrl + n_sas}", f"{io.CMD_APPLIED}:1", f"{io.SIM_STATUS}:1",
+            f"{io.CLOCK}:{1 + n_ctrl + n_sas}"]
+    sim_over = {k: v for k, v in sc.simulator_overrides.items() if k != "step_rate_hz"}
+    params = {
+        "rsra_simulator": {"ros__parameters": {
+            "model_file": sc.model_file, "simulator_file": sc.simulator_file, "seed": sc.seed,
+            "step_rate_hz": float(sc.step_rate_hz), "clock_mode": sc.clock_mode,
+            "duration_s": float(sc.duration_s), "lockstep_sources": sources or [""],
+            "wait_for_subscribers": wait,
+            "overrides_yaml": yaml.safe_dump(sim_over) if sim_over else "",
+        }},
+        "rsra_sas": {"ros__parameters": {
+            "simulator_file": sc.simulator_file, "step_rate_hz": float(sc.step_rate_hz),
+            "overrides_yaml": yaml.safe_dump(sim_over) if sim_over else "",
+        }},
+        "rsra_recorder": {"ros__parameters": {"bag_dir": str(out / "bag")}},
+    }
+    if sc.vibration_controller:
+        ctl = settings_to_dict(sc.controller_settings)
+        ctl["gains_file"] = str(gains_file)
+        ctl["outputs"] = list(ctl["outputs"])
+        params["vibration_controller"] = {"ros__parameters": dict(
+            model_file=sc.model_file, controller_file=sc.controller_file,
+            step_rate_hz=float(sc.step_rate_hz), clock_mode=sc.clock_mode, **ctl)}
+    return params
+
+
+def _run_graph(args, sc, out: Path) -> int:
+    """Start recorder, controller, SAS and simulator; wait for the simulator to finish."""
+    from .orchestrate import NodeDied, NodeProcess, isolated_env, pick_domain_id
+    domain = args.domain_id if args.domain_id is not None else pick_domain_id()
+    env = isolated_env(domain)
+    ros_args = ["--ros-args", "--params-file", str(out / "params.yaml")]
+    logs = out / "logs"
+    peers = [NodeProcess("recorder", "rsra_tools", "recorder", ros_args, logs)]
+    if sc.vibration_controller:
+        peers.append(NodeProcess("controller", "vibration_controller", "controller_node",
+                                 ros_args, logs))
+    if sc.sas:
+        peers.append(NodeProcess("sas", "rsra_sim", "sas_node", ros_args, logs))
+    sim = NodeProcess("simulator", "rsra_sim", "sim_node", ros_args, logs)
+    nodes = peers + [sim]
+    _say(args, f"domain {domain}: starting {', '.join(n.name for n in nodes)} "
+               f"({sc.clock_mode}, {sc.step_rate_hz:g} Hz, {sc.duration_s:g} s)")
+    code = 0
+    t_start = time.monotonic()
+    try:
+        for n in peers:
+            n.start(env)
+        for n in peers:
+            n.wait_for_log(r"\bready\b", args.startup_timeout)
+        sim.start(env)
+        sim.wait_for_log(r"\brunning\b", args.startup_timeout)
+        _say(args, "all nodes ready; running")
+        t_run = time.monotonic()
+        last = 0.0
+        while sim.alive():
+            for n in peers:
+                if not n.alive():
+                    raise NodeDied(n.name, n.returncode, n.tail())
+            time.sleep(0.05)
+            el = time.monotonic() - t_run
+            if el - last >= 2.0:
+                last = el
+                _say(args, f"  ... {el:.0f} s wall")
+        code = sim.returncode
+        finished = [ln for ln in sim.log_text().splitlines() if "finished" in ln]
+        if finished:
+            _say(args, "simulator " + finished[-1].split("]: ", 1)[-1])
+        _say(args, f"graph ran {time.monotonic() - t_run:.2f} s wall "
+                   f"({sc.duration_s / max(time.monotonic() - t_run, 1e-9):.2f}x real time)")
+        if code == EXIT_DIVERGED:
+            _say(args, "simulator: divergence guard fired (see report)")
+        elif code != 0:
+            raise NodeDied("simulator", code, sim.tail())
+    except NodeDied as exc:
+        print(f"rsra run: node '{exc.name}' died (exit code {exc.code}); its log "
+              f"({logs / (exc.name + '.log')}) ends:\n{exc.tail}", file=sys.stderr)
+        code = EXIT_NODE_FAILED
+    except TimeoutError as exc:
+        print(f"rsra run: {exc}", file=sys.stderr)
+        code = EXIT_NODE_FAILED
+    except KeyboardInterrupt:
+        print("rsra run: interrupted; stopping the graph (the partial bag is kept)", file=sys.stderr)
+        code = 130
+    finally:
+        # Stop the producers first so the recorder sees everything, the recorder last.
+        for n in [sim] + [p for p in peers if p.name != "recorder"] + peers[:1]:
+            n.stop()
+    _say(args, f"graph stopped ({time.monotonic() - t_start:.1f} s total)")
+    return code
+
+
+def run(args) -> int:
+    from .scenario import load_scenario
+    from vibration_controller.design import DesignError, design_from_file
+    from vibration_controller.gains import Gains
+    try:
+        if args.duration is not None and not args.duration > 0:
+            raise ConfigError("--duration", f"must be > 0 s, got {args.duration:g}")
+        sc = load_scenario(args.scenario, duration_s=args.duration, clock_mode=args.clock,
+                           seed=args.seed, step_rate_hz=args.rate)
+        out = _prepare_out(args.out, sc.name)
+        result = design_from_file(sc.model_file)
+    except (ConfigError, DesignError) as exc:
+        print(f"rsra run: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    gains_file = out / "gains.json"
+    Gains.from_design(result).save(gains_file)
+    params = node_parameters(sc, out, gains_file)
+    (out / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    from vibration_controller.controller import settings_to_dict
+    record = {"scenario": sc.name, "description": sc.description, "duration_s": sc.duration_s,
+              "seed": sc.seed, "clock_mode": sc.clock_mode, "step_rate_hz": sc.step_rate_hz,
+              "inproc": bool(args.inproc), "vibration_controller": sc.vibration_controller,
+              "sas": sc.sas, "model_file": sc.model_file, "simulator_file": sc.simulator_file,
+              "simulator_overrides": sc.simulator_overrides, "gains_file": str(gains_file),
+              "controller": settings_to_dict(sc.controller_settings) | {"gains_file": str(gains_file)}}
+    (out / "run.json").write_text(json.dumps(record, indent=1) + "\n")
+    _say(args, f"run {sc.name}: {sc.description}\n  -> {out}")
+    t0 = time.monotonic()
+    if args.inproc:
+        from .inproc import run_inproc, write_bag
+        r = run_inproc(sc)
+        write_bag(out / "bag", r, clock_mode=sc.clock_mode)
+        _say(args, f"in-process: {r.steps} steps in {r.wall_s:.2f} s "
+                   f"({r.steps / max(r.wall_s, 1e-9):.0f} steps/s, "
+                   f"{r.steps / sc.step_rate_hz / max(r.wall_s, 1e-9):.1f}x real time)")
+        code = EXIT_DIVERGED if r.diverged else 0
+        if r.diverged:
+            _say(args, "diverged: " + r.diverged)
+    else:
+        code = _run_graph(args, sc, out)
+    wall = time.monotonic() - t0
+    if args.no_analyze or not (out / "bag").exists():
+        return code
+    return _analyze(args, out, code, wall)
+
+
+def _analyze(args, out: Path, code: int, wall: float) -> int:
+    from .analysis import analyze
+    from .bagio import BagError, read_run
+    from .cmd_analyze import _table
+    from .report import markdown_report, write_plots
+    try:
+        data = read_run(out / "bag")
+    except BagError as exc:
+        print(f"rsra run: the bag cannot be analysed: {exc}", file=sys.stderr)
+        return code or EXIT_NODE_FAILED
+    result = analyze(data)
+    result["run_wall_s"] = wall
+    plots = write_plots(data, result, out / "plots")
+    (out / "report.md").write_text(markdown_report(
+        result, bag=str(out / "bag"), plots={k: os.path.relpath(v, out) for k, v in plots.items()}))
+    (out / "analysis.json").write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
+    if args.json:
+        json.dump(result, sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print(_table(result))
+        print(f"report: {out / 'report.md'}  plots: {out / 'plots'}")
+    return code

@@ -1,0 +1,133 @@
+"""Start, watch and stop the node graph as separate processes (no ros2 launch needed).
+
+Each node runs from the same executable ``ros2 run`` uses
+(``<prefix>/lib/<pkg>/<exe>`` on ``AMENT_PREFIX_PATH``), in its own process
+group, with its output in ``<out>/logs/<node>.log``, on an isolated DDS domain
+with localhost discovery. Readiness is a node's own "ready" log line, never a
+sleep. Shutdown is SIGINT, a bounded wait, then SIGTERM and SIGKILL.
+"""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["find_executable", "isolated_env", "NodeProcess", "NodeDied", "pick_domain_id"]
+
+
+class NodeDied(RuntimeError):
+    """A node exited while the graph needed it; carries the node name, exit code and log tail."""
+
+    def __init__(self, name: str, code: int | None, tail: str):
+        self.name, self.code, self.tail = name, code, tail
+        super().__init__(f"node {name} exited with code {code}")
+
+
+def find_executable(package: str, executable: str) -> Path:
+    """Resolve ``package``/``executable`` as ``ros2 run`` does (AMENT_PREFIX_PATH)."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if not prefix:
+            continue
+        p = Path(prefix) / "lib" / package / executable
+        if p.is_file() and os.access(p, os.X_OK):
+            return p
+    raise FileNotFoundError(f"executable {package}/{executable} not found on AMENT_PREFIX_PATH "
+                            f"(source scripts/env.sh, or install/setup.bash of a built workspace)")
+
+
+def pick_domain_id() -> int:
+    """A DDS domain id in 1..101 unlikely to collide with another run on this machine."""
+    return 1 + (os.getpid() * 7919 + int(time.time() * 1000)) % 101
+
+
+def isolated_env(domain_id: int) -> dict:
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_LOCALHOST_ONLY", None)   # deprecated in Kilted; the range above replaces it
+    env.pop("ROS_STATIC_PEERS", None)
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env["PYTHONUNBUFFERED"] = "1"
+    env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
+    env["RCUTILS_COLORIZED_OUTPUT"] = "0"
+    return env
+
+
+@dataclass
+class NodeProcess:
+    """One node process with its log file."""
+
+    name: str
+    package: str
+    executable: str
+    args: list = field(default_factory=list)
+    log_dir: Path = Path(".")
+    popen: subprocess.Popen | None = None
+
+    @property
+    def log_path(self) -> Path:
+        return Path(self.log_dir) / f"{self.name}.log"
+
+    def start(self, env: dict) -> "NodeProcess":
+        exe = find_executable(self.package, self.executable)
+        Path(self.log_dir).mkdir(parents=True, exist_ok=True)
+        log = open(self.log_path, "wb")
+        self.popen = subprocess.Popen([str(exe), *self.args], stdout=log, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL, env=env, start_new_session=True)
+        log.close()
+        return self
+
+    def log_text(self) -> str:
+        try:
+            return self.log_path.read_text(errors="replace")
+        except OSError:
+            return ""
+
+    def tail(self, lines: int = 20) -> str:
+        return "\n".join(self.log_text().splitlines()[-lines:])
+
+    @property
+    def returncode(self) -> int | None:
+        return None if self.popen is None else self.popen.poll()
+
+    def alive(self) -> bool:
+        return self.popen is not None and self.popen.poll() is None
+
+    def wait_for_log(self, pattern: str, timeout_s: float) -> None:
+        """Wait until ``pattern`` (regex) appears in the log; NodeDied if the node exits first."""
+        rx = re.compile(pattern)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            if rx.search(self.log_text()):
+                return
+            if not self.alive():
+                raise NodeDied(self.name, self.returncode, self.tail())
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"node {self.name} not ready after {timeout_s:g} s:\n{self.tail()}")
+            time.sleep(0.05)
+
+    def _signal(self, sig) -> None:
+        try:
+            os.killpg(self.popen.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            pass
+
+    def stop(self, timeout_s: float = 10.0) -> int | None:
+        """SIGINT, wait, SIGTERM, wait, SIGKILL; returns the exit code."""
+        if self.popen is None:
+            return None
+        for sig, wait in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            if self.popen.poll() is not None:
+                break
+            self._signal(sig)
+            try:
+                self.popen.wait(wait)
+            except subprocess.TimeoutExpired:
+                continue
+        # The process group may hold children of the node; make sure none is left.
+        self._signal(signal.SIGKILL)
+        return self.popen.poll()

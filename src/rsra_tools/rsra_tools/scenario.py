@@ -1,0 +1,137 @@
+"""Run scenarios: one small YAML file under ``config/scenarios/`` layered on the defaults.
+
+A scenario names what differs from the paper's hover case::
+
+    description: rotor speed 2 % above the design value
+    duration_s: 4.0                  # simulated time [s]
+    seed: 0
+    clock_mode: lockstep             # or realtime
+    vibration_controller: true       # false: open loop (SAS only)
+    simulator: {rotor: {omega_scale: 1.02}}   # merged into config/simulator.yaml
+    controller: {mode: filter_only}           # merged into config/controller.yaml
+
+Everything is validated on load, before any process starts; an unknown key or
+a bad value raises :class:`~rsra_common.config.ConfigError` naming it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rsra_common.config import (ConfigError, check_keys, get_bool, get_choice, get_int,
+                                get_number, get_str, load_yaml)
+from rsra_common.model import RotorcraftModel, load_model
+from rsra_common.paths import config_dir
+
+__all__ = ["Scenario", "load_scenario", "scenario_names", "scenario_path"]
+
+_KEYS = {"description", "duration_s", "seed", "clock_mode", "step_rate_hz", "vibration_controller",
+         "sas", "simulator", "controller", "model_file"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A fully resolved and validated run description."""
+
+    name: str
+    description: str
+    duration_s: float
+    seed: int
+    clock_mode: str
+    step_rate_hz: float
+    vibration_controller: bool
+    sas: bool
+    model_file: str
+    simulator_file: str
+    controller_file: str
+    simulator_overrides: dict = field(default_factory=dict)
+    controller_overrides: dict = field(default_factory=dict)
+    # Resolved (validated) objects, for the in-process runner and the record.
+    model: RotorcraftModel | None = None
+    simulator_settings: object = None
+    controller_settings: object = None
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.duration_s * self.step_rate_hz))
+
+
+def scenario_dir() -> Path:
+    return config_dir() / "scenarios"
+
+
+def scenario_names() -> list[str]:
+    return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+
+
+def scenario_path(name_or_path: str) -> Path:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") and p.exists():
+        return p
+    p = scenario_dir() / f"{name_or_path}.yaml"
+    if not p.exists():
+        raise ConfigError("--scenario", f"unknown scenario {name_or_path!r} "
+                                        f"(known: {', '.join(scenario_names())})")
+    return p
+
+
+def load_scenario(name_or_path: str = "hover", *, duration_s: float | None = None,
+                  clock_mode: str | None = None, seed: int | None = None,
+                  step_rate_hz: float | None = None) -> Scenario:
+    """Load, layer and validate a scenario; command-line values override the file's."""
+    from rsra_sim.settings import load_simulator_settings
+    from vibration_controller.controller import load_controller_settings
+
+    path = scenario_path(name_or_path)
+    d = load_yaml(path)
+    src = str(path)
+    try:
+        check_keys(d, _KEYS)
+        if duration_s is not None:
+            d["duration_s"] = duration_s
+        if clock_mode is not None:
+            d["clock_mode"] = clock_mode
+        if seed is not None:
+            d["seed"] = seed
+        if step_rate_hz is not None:
+            d["step_rate_hz"] = step_rate_hz
+        sim_over = d.get("simulator") or {}
+        ctl_over = d.get("controller") or {}
+        if not isinstance(sim_over, dict):
+            raise ConfigError("simulator", "expected a mapping of simulator.yaml overrides")
+        if not isinstance(ctl_over, dict):
+            raise ConfigError("controller", "expected a mapping of controller.yaml overrides")
+        duration = get_number(d, "duration_s", "", 4.0, minimum=0.0, exclusive_minimum=True)
+        rate = get_number(d, "step_rate_hz", "", 500.0, minimum=1.0, maximum=20000.0)
+        model_file = str(config_dir() / get_str(d, "model_file", "", "rsra_hover_model.yaml"))
+        sc = dict(
+            name=path.stem, description=str(d.get("description", "")),
+            duration_s=duration, seed=get_int(d, "seed", "", 0, minimum=0, maximum=2**63 - 1),
+            clock_mode=get_choice(d, "clock_mode", ("lockstep", "realtime"), "", "lockstep"),
+            step_rate_hz=rate,
+            vibration_controller=get_bool(d, "vibration_controller", "", True),
+            sas=get_bool(d, "sas", "", True),
+            model_file=model_file,
+            simulator_file=str(config_dir() / "simulator.yaml"),
+            controller_file=str(config_dir() / "controller.yaml"),
+        )
+    except ConfigError as exc:
+        raise ConfigError(exc.field, exc.reason, src) from None
+    from rsra_common.interfaces import period_ns
+    try:
+        period_ns(rate)
+    except ValueError as exc:
+        raise ConfigError("step_rate_hz", str(exc), src) from None
+    model, _ = load_model(model_file)
+    sim_over = dict(sim_over, step_rate_hz=rate)
+    try:
+        sim_settings = load_simulator_settings(sc["simulator_file"], sim_over)
+    except ConfigError as exc:
+        raise ConfigError(f"simulator.{exc.field}", exc.reason, src) from None
+    try:
+        ctl_settings = load_controller_settings(sc["controller_file"], model.control_names, ctl_over)
+    except ConfigError as exc:
+        raise ConfigError(exc.field, exc.reason, src) from None
+    return Scenario(**sc, simulator_overrides=sim_over, controller_overrides=ctl_over,
+                    model=model, simulator_settings=sim_settings,
+                    controller_settings=ctl_settings)
