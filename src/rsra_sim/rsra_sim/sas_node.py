@@ -1,37 +1,118 @@
-"""Stability augmentation system node (placeholder: starts, logs ready, spins)."""
-import signal
+"""Stability augmentation system node ``rsra_sas`` (``ros2 run rsra_sim sas_node``).
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+Purely reactive: for each FuselageState (one per simulator step) it runs
+:class:`rsra_sim.sas.Sas` (gains and roll-rate low-pass from the ``sas`` section of the
+simulator file, discretised at the simulator's step rate) and publishes a SwashplateCommand
+on ``/rsra/swashplate/sas`` with source "sas" and the same step and stamp. Works in both
+clock modes. A repeated step (the simulator republishes step 0 during startup) gets the same
+command again without advancing the filter; older steps are ignored.
+
+Parameters: ``simulator_file`` (default: installed config/simulator.yaml), ``step_rate_hz``
+(0 = the file's), ``overrides_yaml`` (YAML mapping merged into the file, as the simulator's),
+``use_sim_time`` (default true). Exit 2 on a bad parameter, 0 on SIGINT/SIGTERM.
+"""
+from __future__ import annotations
+
+import sys
+
+from .node_common import EXIT_PARAM, ParamError, config_path, declare, install_stop_handlers
 
 
-class SasNode(Node):
+class SasNode:
 
-    def __init__(self):
-        super().__init__('rsra_sas')
-        self.get_logger().info('ready')
+    def __init__(self, stop):
+        import yaml
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+        from rsra_common.config import ConfigError
+        from rsra_common import interfaces as I
+        from rsra_msgs.msg import FuselageState, SwashplateCommand
+        from .sas import Sas
+        from .settings import load_simulator_settings
+        self._stop = stop
+        n = self.node = Node("rsra_sas")
+        if "use_sim_time" not in getattr(n, "_parameter_overrides", {}):
+            n.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+        sim_file = declare(n, "simulator_file", "") or config_path("simulator.yaml")
+        rate = declare(n, "step_rate_hz", 0.0, minimum=0.0, maximum=20000.0)
+        ov_text = declare(n, "overrides_yaml", "")
+        overrides = {}
+        if ov_text.strip():
+            try:
+                overrides = yaml.safe_load(ov_text)
+            except yaml.YAMLError as exc:
+                raise ParamError("overrides_yaml", f"not valid YAML: {exc}") from None
+            if not isinstance(overrides, dict):
+                raise ParamError("overrides_yaml", "expected a YAML mapping")
+        if rate > 0:
+            overrides = dict(overrides, step_rate_hz=rate)
+        try:
+            settings = load_simulator_settings(sim_file, overrides)
+        except ConfigError as exc:
+            raise ParamError("overrides_yaml" if overrides else "simulator_file",
+                             str(exc)) from None
+        self.sas = Sas(settings.sas, settings.dt)
+        self.pub = n.create_publisher(SwashplateCommand, I.CMD_SAS, I.qos("data"))
+        self.sub = n.create_subscription(FuselageState, I.FUSELAGE_STATE, self._on_state,
+                                         I.qos("data"))
+        self.out = SwashplateCommand()
+        I.fill_header(self.out, 0, "swashplate")
+        self.out.source = "sas"
+        self.last_step = -1
+        self.log = n.get_logger()
+        self.log.info(f"ready (SAS {'on' if settings.sas.enabled else 'off'}, "
+                      f"{settings.step_rate_hz:g} Hz)")
 
+    def _on_state(self, m):
+        step = m.step
+        out = self.out
+        if step <= self.last_step:
+            if step == self.last_step:
+                self.pub.publish(out)      # a repeat: same answer, filter not advanced
+            return
+        self.last_step = step
+        u = self.sas.command(m.p, m.q, m.r, m.phi, m.theta, m.w)
+        out.header.stamp = m.header.stamp
+        out.step = step
+        out.b1s, out.theta_c, out.a1s, out.theta_tr = u.tolist()
+        self.pub.publish(out)
 
-def _sigterm(signum, frame):
-    raise KeyboardInterrupt
+    def spin(self):
+        from rclpy.executors import SingleThreadedExecutor
+        from rsra_common.fastspin import SubscriptionSpinner
+        ex = SingleThreadedExecutor(context=self.node.context)
+        ex.add_node(self.node)
+        fast = SubscriptionSpinner(self.node, [self.sub], ex)
+        n = 0
+        while not self._stop.set:
+            got = fast.spin_once(0.1)
+            n += got
+            if not got or n >= 200:     # idle or every 200 steps: parameter services etc.
+                n = 0
+                ex.spin_once(timeout_sec=0)
 
 
 def main(args=None):
-    signal.signal(signal.SIGTERM, _sigterm)
-    rclpy.init(args=args)
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+    stop = install_stop_handlers()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        node = SasNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        try:
+            node = SasNode(stop)
+        except ParamError as exc:
+            rclpy.logging.get_logger("rsra_sas").error(f"refusing to start: {exc}")
+            return EXIT_PARAM
+        node.spin()
+    except KeyboardInterrupt:
         pass
     finally:
         if node is not None:
-            node.destroy_node()
+            node.node.destroy_node()
         rclpy.try_shutdown()
     return 0
 
 
-if __name__ == '__main__':
-    raise SystemExit(main())
+if __name__ == "__main__":
+    sys.exit(main())

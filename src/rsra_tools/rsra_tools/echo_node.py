@@ -1,37 +1,67 @@
-"""Echo node (placeholder: starts, logs ready, spins)."""
+"""Command echo ``rsra_echo`` (``ros2 run rsra_tools echo_node``): the benchmark's stand-in
+for the vibration controller.
+
+Answers every RotorState step k with a zero SwashplateCommand (same step and stamp) on
+``/rsra/swashplate/vibration`` with source "vibration_controller" (parameter ``source``; a
+test can set another one to exercise the simulator's rejection). A repeated step gets the
+same answer again; older steps are ignored. Exit 0 on SIGINT/SIGTERM.
+"""
+from __future__ import annotations
+
 import signal
-
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-
-
-class EchoNode(Node):
-
-    def __init__(self):
-        super().__init__('rsra_echo')
-        self.get_logger().info('ready')
-
-
-def _sigterm(signum, frame):
-    raise KeyboardInterrupt
+import sys
 
 
 def main(args=None):
-    signal.signal(signal.SIGTERM, _sigterm)
-    rclpy.init(args=args)
-    node = None
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
+    from rsra_common import interfaces as I
+    from rsra_msgs.msg import RotorState, SwashplateCommand
+
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = Node("rsra_echo")
     try:
-        node = EchoNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        if "use_sim_time" not in getattr(node, "_parameter_overrides", {}):
+            node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+        source = node.declare_parameter("source", "vibration_controller").value
+        pub = node.create_publisher(SwashplateCommand, I.CMD_VIBRATION, I.qos("data"))
+        out = SwashplateCommand()
+        I.fill_command(out, 0, 0, source, [0.0, 0.0, 0.0, 0.0])
+        last = [-1]
+
+        def on_rotor(m):
+            step = m.step
+            if step < last[0]:
+                return
+            last[0] = step
+            out.header.stamp = m.header.stamp
+            out.step = step
+            pub.publish(out)
+
+        sub = node.create_subscription(RotorState, I.ROTOR_STATE, on_rotor, I.qos("data"))
+        node.get_logger().info("ready")
+        from rsra_common.fastspin import SubscriptionSpinner
+        ex = SingleThreadedExecutor(context=node.context)
+        ex.add_node(node)
+        fast = SubscriptionSpinner(node, [sub], ex)
+        n = 0
+        while not stop:
+            got = fast.spin_once(0.1)
+            n += got
+            if not got or n >= 200:     # idle or every 200 steps: parameter services etc.
+                n = 0
+                ex.spin_once(timeout_sec=0)
     finally:
-        if node is not None:
-            node.destroy_node()
+        node.destroy_node()
         rclpy.try_shutdown()
     return 0
 
 
-if __name__ == '__main__':
-    raise SystemExit(main())
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,103 @@
+"""Shared plumbing of the rsra_sim node shells (no physics here).
+
+* :func:`config_path` -- the installed config file (``share/rsra_common/config/<name>``),
+  falling back to the repository's ``config/`` when ament_index is not importable.
+* :class:`ParamError` and :func:`declare` -- typed, range-checked ROS 2 parameters; a bad
+  value raises ParamError naming the parameter (the nodes log it and exit 2).
+* :func:`install_stop_handlers` -- SIGINT/SIGTERM set a flag (no exception mid-publish), so
+  the loops finish the step, publish a final status and exit 0.
+"""
+from __future__ import annotations
+
+import math
+import signal
+from pathlib import Path
+
+__all__ = ["config_path", "ParamError", "declare", "install_stop_handlers", "EXIT_PARAM",
+           "EXIT_STARTUP", "EXIT_DIVERGED"]
+
+EXIT_PARAM = 2       # malformed / out-of-range parameter or config value
+EXIT_DIVERGED = 3    # divergence guard fired
+EXIT_STARTUP = 4     # peers not discovered within startup_timeout_s
+
+
+def config_path(name: str) -> str:
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        p = Path(get_package_share_directory("rsra_common")) / "config" / name
+        if p.is_file():
+            return str(p)
+    except Exception:   # ament_index missing or package not found: use the repository tree
+        pass
+    return str(Path(__file__).resolve().parents[3] / "config" / name)
+
+
+class ParamError(ValueError):
+    def __init__(self, name: str, reason: str):
+        self.name = name
+        super().__init__(f"parameter '{name}': {reason}")
+
+
+def declare(node, name: str, default, *, minimum=None, maximum=None, choices=None,
+            exclusive_minimum=False):
+    """Declare ``name`` with ``default`` and check type and range (ints accepted for floats).
+
+    Declared with dynamic typing so that a wrongly typed override reaches this check and is
+    reported by name instead of as an rclpy exception.
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.parameter import Parameter
+    desc = ParameterDescriptor(dynamic_typing=True)
+    try:
+        if isinstance(default, list):    # string arrays: an empty default has no type
+            value = (node.declare_parameter(name, default, desc) if default else
+                     node.declare_parameter(name, Parameter.Type.STRING_ARRAY)).value
+        else:
+            value = node.declare_parameter(name, default, desc).value
+    except Exception as exc:
+        raise ParamError(name, f"cannot be read: {exc}") from None
+    if isinstance(default, list):
+        value = [] if value is None else value
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise ParamError(name, f"expected a list of strings, got {value!r}")
+        value = list(value)
+    elif isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ParamError(name, f"expected true/false, got {value!r}")
+    elif isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParamError(name, f"expected a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ParamError(name, f"must be finite, got {value!r}")
+    elif isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParamError(name, f"expected an integer, got {value!r}")
+    elif isinstance(default, str):
+        if not isinstance(value, str):
+            raise ParamError(name, f"expected a string, got {value!r}")
+    if minimum is not None and (value < minimum or (exclusive_minimum and value == minimum)):
+        raise ParamError(name, f"must be {'>' if exclusive_minimum else '>='} {minimum}, "
+                               f"got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ParamError(name, f"must be <= {maximum}, got {value!r}")
+    if choices is not None and value not in choices:
+        raise ParamError(name, f"must be one of {', '.join(map(str, choices))}; got {value!r}")
+    return value
+
+
+class StopFlag:
+    def __init__(self):
+        self.set = False
+        self.signum = None
+
+    def __call__(self, signum, frame):
+        self.set = True
+        self.signum = signum
+
+
+def install_stop_handlers() -> StopFlag:
+    flag = StopFlag()
+    signal.signal(signal.SIGINT, flag)
+    signal.signal(signal.SIGTERM, flag)
+    return flag
