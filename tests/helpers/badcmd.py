@@ -1,0 +1,51 @@
+"""Publish invalid commands to the simulator, answering RotorState steps first..last.
+
+usage: badcmd.py <first> <last>
+
+For each step k in [first, last] it sends one command with the wrong source on
+/rsra/swashplate/sas (source "vibration_controller") and one from the future on
+/rsra/swashplate/vibration (step k + 1000, stamp 1000 periods ahead): 2 rejections per step.
+"""
+import signal
+import sys
+
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+
+
+def main():
+    first, last = int(sys.argv[1]), int(sys.argv[2])
+    from rsra_common import interfaces as I
+    from rsra_msgs.msg import RotorState, SwashplateCommand
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node('rsra_test_badcmd')
+    pub_sas = node.create_publisher(SwashplateCommand, I.CMD_SAS, I.qos('data'))
+    pub_vib = node.create_publisher(SwashplateCommand, I.CMD_VIBRATION, I.qos('data'))
+    wrong, future = SwashplateCommand(), SwashplateCommand()
+    done = set()
+
+    def on_rotor(m):
+        k = m.step
+        if first <= k <= last and k not in done:
+            done.add(k)
+            period = I.stamp_ns_of(m) // k if k else 2_000_000
+            I.fill_command(wrong, k, I.stamp_ns_of(m), 'vibration_controller', [0.0] * 4)
+            I.fill_command(future, k + 1000, I.stamp_ns_of(m) + 1000 * period,
+                           'vibration_controller', [0.0] * 4)
+            pub_sas.publish(wrong)
+            pub_vib.publish(future)
+
+    node.create_subscription(RotorState, I.ROTOR_STATE, on_rotor, I.qos('data'))
+    node.get_logger().info('badcmd ready')
+    while not stop:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

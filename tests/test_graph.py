@@ -1,0 +1,159 @@
+"""The node trio (simulator, SAS, controller) plus recorder as real processes over real DDS.
+
+One lockstep hover run per module (``rsra run``, the main job) is shared by the
+acceptance checks; the fault tests start their own graphs.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import REPO
+
+RSRA = [sys.executable, "-m", "rsra_tools.cli"]
+
+
+def _rsra(*args, timeout=300, env=None):
+    return subprocess.run([*RSRA, *args], capture_output=True, text=True, timeout=timeout,
+                          cwd=REPO, env=env)
+
+
+@pytest.fixture(scope="module")
+def hover_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("hover") / "run"
+    p = _rsra("run", "--scenario", "hover", "--duration", "4", "--out", str(out), "--json")
+    assert p.returncode == 0, p.stderr[-3000:]
+    return out, json.loads(p.stdout), p
+
+
+def test_main_job_attenuates_n_rev_by_40_db(hover_run):
+    out, result, p = hover_run
+    assert result["switch_on_s"] == pytest.approx(1.0, abs=0.01)
+    for ax in ("p_dot", "q_dot", "w_dot"):
+        a = result["axes"][ax]
+        print(f"{ax}: {a['n_rev_before']:.4g} -> {a['n_rev_after']:.3g} {a['unit']} "
+              f"({a['attenuation_db']:.1f} dB), 2N/rev {a['two_n_rev_change_db']:+.2f} dB, "
+              f"tau {result['time_constant_s'][ax]:.3f} s")
+        assert a["attenuation_db"] >= 40.0
+        assert abs(a["two_n_rev_change_db"]) <= 3.0
+        assert result["time_constant_s"][ax] <= 0.3
+    assert result["truncated"] is False
+
+
+def test_recorder_received_everything(hover_run):
+    out, result, _ = hover_run
+    n = 2000
+    for topic in ("/rsra/fuselage/accel", "/rsra/rotor/state", "/rsra/fuselage/state",
+                  "/rsra/swashplate/sas", "/rsra/swashplate/vibration",
+                  "/rsra/swashplate/applied", "/rsra/controller/status", "/clock"):
+        assert result["messages"][topic] >= n, topic
+    if result.get("received"):
+        for topic, count in result["received"].items():
+            assert count == result["messages"][topic], topic
+
+
+def test_no_output_beyond_authority(hover_run):
+    from rsra_tools.bagio import read_run
+    out, _, _ = hover_run
+    run = read_run(out / "bag")
+    ctl = json.loads((out / "run.json").read_text())["controller"]
+    vib = run.topics["/rsra/swashplate/vibration"]
+    for i, ch in enumerate(("b1s", "theta_c", "a1s", "theta_tr")):
+        assert np.max(np.abs(vib.fields[ch])) <= ctl["authority_rad"][i]
+    assert np.all(vib.fields["theta_tr"] == 0.0)  # tail rotor channel not implemented (paper)
+
+
+def test_lockstep_graph_equals_in_process_run(hover_run, tmp_path):
+    """The node shells add nothing and lose nothing: same streams to 1e-12 (in fact exactly)."""
+    from rsra_tools.bagio import read_run
+    out, _, _ = hover_run
+    p = _rsra("run", "--scenario", "hover", "--duration", "4", "--inproc", "--no-analyze",
+              "--out", str(tmp_path / "inproc"))
+    assert p.returncode == 0, p.stderr
+    ros = read_run(out / "bag")
+    inp = read_run(tmp_path / "inproc" / "bag")
+    checks = {
+        "/rsra/fuselage/accel": ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot"),
+        "/rsra/rotor/state": ("mbc", "mbc_rate", "blade_flap", "azimuth"),
+        "/rsra/swashplate/sas": ("b1s", "theta_c", "a1s", "theta_tr"),
+        "/rsra/swashplate/vibration": ("b1s", "theta_c", "a1s", "theta_tr"),
+        "/rsra/swashplate/applied": ("b1s", "theta_c", "a1s", "theta_tr"),
+    }
+    worst = 0.0
+    for topic, fields in checks.items():
+        a, b = ros.topics[topic], inp.topics[topic]
+        # A lockstep graph may repeat step 0 while peers finish discovery: compare by step.
+        sa, ia = np.unique(a.fields["step"], return_index=True)
+        sb, ib = np.unique(b.fields["step"], return_index=True)
+        assert np.array_equal(sa, sb), topic
+        for f in fields:
+            d = np.max(np.abs(np.asarray(a.fields[f])[ia] - np.asarray(b.fields[f])[ib]))
+            worst = max(worst, float(d))
+            assert d <= 1e-12, (topic, f, d)
+    print(f"largest ROS vs in-process difference: {worst:.3g}")
+
+
+def test_bad_input_refused_before_any_process(tmp_path):
+    for args, needle in ((["--scenario", "no_such"], "--scenario"),
+                         (["--duration", "0"], "--duration"),
+                         (["--clock", "lockstep", "--duration", "-3"], "--duration")):
+        p = _rsra("run", *args, "--out", str(tmp_path / "x"))
+        assert p.returncode == 2 and needle in p.stderr, p.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"duration_s": 1.0, "colour": "red"}))
+    p = _rsra("run", "--scenario", str(bad), "--out", str(tmp_path / "y"))
+    assert p.returncode == 2 and "colour" in p.stderr
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    (ro / "keep").write_text("recorded")
+    p = _rsra("run", "--out", str(ro))
+    assert p.returncode == 2 and "--out" in p.stderr and (ro / "keep").read_text() == "recorded"
+    assert not (tmp_path / "x").exists() or not any((tmp_path / "x").iterdir())
+
+
+def test_node_death_stops_run_names_node_keeps_bag(tmp_path):
+    """rsra run: the controller is killed mid-run -> non-zero exit, node named, partial bag."""
+    from rsra_tools.bagio import read_run
+    out = tmp_path / "run"
+    proc = subprocess.Popen([*RSRA, "run", "--duration", "30", "--out", str(out), "--no-analyze"],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        log = out / "logs" / "simulator.log"
+        while time.monotonic() < deadline:
+            if log.exists() and "running" in log.read_text(errors="replace"):
+                break
+            time.sleep(0.1)
+        else:
+            pytest.fail("graph did not start")
+        time.sleep(1.0)
+        pid = _pid_of("controller_node", out)
+        os.kill(pid, signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode not in (0, None)
+    assert "controller" in stderr and "died" in stderr
+    run = read_run(out / "bag")
+    assert len(run.topics["/rsra/fuselage/accel"].t) > 100
+
+
+def _pid_of(exe: str, out) -> int:
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            cmd = open(f"/proc/{d}/cmdline", "rb").read().split(b"\0")
+        except OSError:
+            continue
+        if any(c.endswith(exe.encode()) for c in cmd) and str(out).encode() in b" ".join(cmd):
+            return int(d)
+    raise LookupError(exe)
