@@ -107,11 +107,16 @@ def test_executable_installed_in_ament_layout(pkg, exe, node_name):
             'packages' / pkg).is_file()
 
 
+# What each executable logs once it is up on its own. The simulator logs "ready" only when its
+# peers (SAS, controller) are discovered; alone it logs "waiting for peers".
+STARTED = {'sim_node': 'waiting for peers'}
+
+
 @pytest.mark.ros
 @pytest.mark.parametrize('pkg,exe,node_name', EXECUTABLES)
 def test_executable_starts_and_stops_on_sigint(pkg, exe, node_name, tmp_path):
     with rosproc.running([rosproc.executable(pkg, exe)], tmp_path / f'{exe}.log') as proc:
-        assert proc.wait_for_output('ready', timeout=30), proc.output()
+        assert proc.wait_for_output(STARTED.get(exe, 'ready'), timeout=30), proc.output()
         assert f'[{node_name}]' in proc.output(), proc.output()
         t0 = time.monotonic()
         rc = proc.interrupt(timeout=10)
@@ -125,7 +130,7 @@ def test_executable_stops_cleanly_on_sigterm(pkg, exe, node_name, tmp_path):
     """What a run orchestrator (or systemd, docker stop) sends."""
     import signal
     with rosproc.running([rosproc.executable(pkg, exe)], tmp_path / f'{exe}.log') as proc:
-        assert proc.wait_for_output('ready', timeout=30), proc.output()
+        assert proc.wait_for_output(STARTED.get(exe, 'ready'), timeout=30), proc.output()
         proc.popen.send_signal(signal.SIGTERM)
         try:
             rc = proc.wait(timeout=10)

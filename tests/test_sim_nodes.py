@@ -22,6 +22,8 @@ def sim_cmd(**params):
             v = '[' + ','.join(f'"{x}"' for x in v) + ']'
         elif isinstance(v, bool):
             v = 'true' if v else 'false'
+        elif isinstance(v, str) and any(c in v for c in '{}:[],'):
+            v = "'" + v.replace("'", "''") + "'"     # a YAML string, not a mapping
         cmd += ['-p', f'{k}:={v}']
     return cmd
 

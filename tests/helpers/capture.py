@@ -43,18 +43,16 @@ def main():
         if m.diverged or m.message.startswith(('finished', 'interrupted')):
             stop.append(1)
 
-    node.create_subscription(FuselageAccel, I.ACCEL, on_accel, I.qos('record'))
-    node.create_subscription(RotorState, I.ROTOR_STATE, on_rotor, I.qos('record'))
-    node.create_subscription(SimulatorStatus, I.SIM_STATUS, on_status, I.qos('record'))
+    from rsra_common.fastspin import SubscriptionSpinner
+    subs = [node.create_subscription(FuselageAccel, I.ACCEL, on_accel, I.qos('record')),
+            node.create_subscription(RotorState, I.ROTOR_STATE, on_rotor, I.qos('record')),
+            node.create_subscription(SimulatorStatus, I.SIM_STATUS, on_status, I.qos('record'))]
+    spin = SubscriptionSpinner(node, subs)
     node.get_logger().info('capture ready')
     while not stop:
-        rclpy.spin_once(node, timeout_sec=0.1)
-    # drain what is already queued
-    for _ in range(1000):
-        before = len(accel) + len(rotor)
-        rclpy.spin_once(node, timeout_sec=0.05)
-        if len(accel) + len(rotor) == before:
-            break
+        spin.spin_once(0.1)
+    while spin.spin_once(0.05):     # drain what is already queued
+        pass
     data = {'accel': [accel[k] for k in sorted(accel)], 'rotor': [rotor[k] for k in sorted(rotor)],
             'status': status[-1] if status else None}
     with open(out + '.tmp', 'w') as f:

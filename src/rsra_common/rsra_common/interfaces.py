@@ -82,9 +82,14 @@ def qos(kind: str):
     ``"clock"``: reliable keep-last 10 (rclpy's own best-effort /clock
     subscription matches it). ``"record"``: the recorder's subscriptions,
     reliable keep-last 2000 so nothing is dropped while the writer flushes.
+    ``"stream"``: the simulator's per-step publications (sensors, applied command):
+    reliable keep-last 1000 on the writer, so a reader outside the lockstep loop (the
+    recorder, a test capture) that falls up to 1000 steps behind loses nothing (a reliable
+    keep-last writer overwrites samples a slow reader has not acknowledged). Matches
+    ``"data"`` and ``"record"`` readers (depth is not part of QoS matching).
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    depth = {"data": 100, "clock": 10, "record": 2000}[kind]
+    depth = {"data": 100, "clock": 10, "record": 2000, "stream": 1000}[kind]
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)

@@ -165,12 +165,13 @@ class SimNode:
         from rsra_common import interfaces as I
         n = self.node
         q = I.qos("data")
+        qs = I.qos("stream")
         self.pub_clock = n.create_publisher(Clock, I.CLOCK, I.qos("clock"))
-        self.pub_accel = n.create_publisher(FuselageAccel, I.ACCEL, q)
-        self.pub_fus = n.create_publisher(FuselageState, I.FUSELAGE_STATE, q)
-        self.pub_rotor = n.create_publisher(RotorState, I.ROTOR_STATE, q)
-        self.pub_applied = n.create_publisher(SwashplateCommand, I.CMD_APPLIED, q)
-        self.pub_status = n.create_publisher(SimulatorStatus, I.SIM_STATUS, q)
+        self.pub_accel = n.create_publisher(FuselageAccel, I.ACCEL, qs)
+        self.pub_fus = n.create_publisher(FuselageState, I.FUSELAGE_STATE, qs)
+        self.pub_rotor = n.create_publisher(RotorState, I.ROTOR_STATE, qs)
+        self.pub_applied = n.create_publisher(SwashplateCommand, I.CMD_APPLIED, qs)
+        self.pub_status = n.create_publisher(SimulatorStatus, I.SIM_STATUS, qs)
         self.msg_clock = Clock()
         self.msg_accel = FuselageAccel()
         self.msg_fus = FuselageState()
@@ -434,12 +435,18 @@ class SimNode:
         return s
 
     def _flush(self):
-        # let the final messages go out before the node is destroyed
-        try:
-            self.pub_status.wait_for_all_acked(timeout_sec=1.0) if hasattr(
-                self.pub_status, "wait_for_all_acked") else None
-        except Exception:
-            pass
+        """Let the last messages reach every matched reader before the node goes (bounded)."""
+        from rclpy.duration import Duration
+        t_end = time.monotonic() + 2.0
+        for pub in (self.pub_status, self.pub_rotor, self.pub_fus, self.pub_accel,
+                    self.pub_applied):
+            left = t_end - time.monotonic()
+            if left <= 0:
+                break
+            try:
+                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            except Exception:
+                pass
 
     def _step_apply(self, k, cmds):
         from .simulation import Diverged
