@@ -78,7 +78,9 @@ class SimNode:
         self.step_rate_param = declare(n, "step_rate_hz", 0.0, minimum=0.0, maximum=20000.0)
         self.clock_mode = declare(n, "clock_mode", "lockstep", choices=CLOCK_MODES)
         self.duration_s = declare(n, "duration_s", 0.0, minimum=0.0)
-        self.lockstep_sources = declare(n, "lockstep_sources", ["sas", "vibration_controller"])
+        # empty strings are dropped: a params file cannot type an empty list, so [""] = none
+        self.lockstep_sources = [s for s in declare(n, "lockstep_sources",
+                                                    ["sas", "vibration_controller"]) if s]
         valid = tuple(SOURCES.values())
         for s in self.lockstep_sources:
             if s not in valid:

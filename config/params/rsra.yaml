@@ -1,0 +1,35 @@
+# ROS 2 parameters of the rsra-hil node graph (the paper's hover case), for
+#   ros2 run <pkg> <exe> --ros-args --params-file config/params/rsra.yaml
+#   ros2 launch rsra_common rsra_hover.launch.py
+# Every node also runs without this file: these are the built-in defaults, listed here to be
+# edited. Empty file names mean the installed share/rsra_common/config/ files.
+
+rsra_simulator:
+  ros__parameters:
+    use_sim_time: true             # the simulator is the clock: it publishes /clock
+    model_file: ""                 # "" = installed config/rsra_hover_model.yaml
+    simulator_file: ""             # "" = installed config/simulator.yaml
+    seed: 0                        # one PCG64 stream for all noise; same seed = same run
+    step_rate_hz: 0.0              # 0 = the simulator file's (500 Hz); 1000 works too
+    clock_mode: lockstep           # lockstep | realtime
+    duration_s: 0.0                # 0 = run until SIGINT/SIGTERM
+    lockstep_sources: [sas, vibration_controller]   # whose step-k command each step waits for
+    lockstep_timeout_s: 2.0        # wall-clock wait per step; a timeout is counted and logged
+    startup_timeout_s: 60.0        # peer discovery bound; then exit 4 naming what is missing
+    status_period_steps: 50        # SimulatorStatus every N steps (and once at the end)
+    # extra matched-subscriber counts to wait for before step 0, "<topic>:<count>"
+    # (each lockstep source already implies its sensor topic: sas -> /rsra/fuselage/state,
+    # vibration_controller -> /rsra/rotor/state). The recorder adds itself here.
+    wait_for_subscribers: ["/rsra/rotor/state:1"]
+    overrides_yaml: ""             # YAML mapping merged into the simulator file, e.g.
+                                   # "{rotor: {omega_scale: 1.02}, initial_state: {offset: {theta: 0.02}}}"
+    fault_drop_accel_after_s: -1.0 # >= 0: stop publishing FuselageAccel from this sim time on
+    fault_nan_accel_at_s: -1.0     # >= 0: publish NaN accelerations for the step at this time
+    realtime_spin_margin_s: 0.0005 # real time: stop blocking this long before each tick
+
+rsra_sas:
+  ros__parameters:
+    use_sim_time: true
+    simulator_file: ""             # the sas: section (gains, 2-Hz roll-rate low-pass)
+    step_rate_hz: 0.0              # 0 = the simulator file's; must match the simulator
+    overrides_yaml: ""             # same merge as the simulator's (e.g. sas: {enabled: false})
