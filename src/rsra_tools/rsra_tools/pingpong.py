@@ -18,8 +18,9 @@ import numpy as np
 
 
 def _executor():
-    from rclpy.experimental import EventsExecutor
-    return EventsExecutor()
+    # The executor the nodes use (rclpy's EventsExecutor did not deliver here).
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor()
 
 
 def pong() -> int:

@@ -21,17 +21,19 @@ import array
 import math
 import signal
 import sys
+import time
 
 import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from rsra_common import interfaces as io
 from rsra_common.config import ConfigError
+from rsra_common.fastspin import SubscriptionSpinner
 from rsra_common.model import load_model
 from rsra_common.paths import config_path
 from rsra_msgs.msg import (ControllerStatus, FuselageAccel, FuselageState, RotorState,
@@ -90,13 +92,13 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(SwashplateCommand, io.CMD_VIBRATION, io.qos("data"))
         self.pub_status = self.create_publisher(ControllerStatus, io.CONTROLLER_STATUS,
                                                 io.qos("data"))
-        self.create_subscription(FuselageAccel, io.ACCEL, self._on_accel, io.qos("data"))
-        self.create_subscription(RotorState, io.ROTOR_STATE, self._on_rotor, io.qos("data"))
-        self.create_subscription(FuselageState, io.FUSELAGE_STATE, self._on_fuselage,
-                                 io.qos("data"))
-        self._grace = self.create_timer(self._grace_s, self._on_grace,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME),
-                                        autostart=False)
+        self._subs = [
+            self.create_subscription(FuselageAccel, io.ACCEL, self._on_accel, io.qos("data")),
+            self.create_subscription(RotorState, io.ROTOR_STATE, self._on_rotor, io.qos("data")),
+            self.create_subscription(FuselageState, io.FUSELAGE_STATE, self._on_fuselage,
+                                     io.qos("data")),
+        ]
+        self._grace_deadline = None   # wall time [s] until which a pending step waits
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f"ready: mode {s.mode}, {'enabled' if s.enabled else 'disabled'}, switch-on at "
@@ -162,14 +164,18 @@ class ControllerNode(Node):
         io.accel_array(msg, self._accel)
         self._accel_stamp = io.stamp_ns_of(msg)
         self._accel_step = msg.step
-        if self._pending is not None and self._accel_step >= self._pending[0]:
-            self._grace.cancel()
+        if self._pending is not None and self._inputs_complete(self._pending[0]):
             self._run_pending()
 
     def _on_fuselage(self, msg: FuselageState) -> None:
         io.fuselage_array(msg, self._fus)
         self._fus_stamp = io.stamp_ns_of(msg)
         self._fus_step = msg.step
+        if self._pending is not None and self._inputs_complete(self._pending[0]):
+            self._run_pending()
+
+    def _inputs_complete(self, k: int) -> bool:
+        return self._accel_step >= k and (not self.ctrl.needs_fuselage or self._fus_step >= k)
 
     def _on_rotor(self, msg: RotorState) -> None:
         k = msg.step
@@ -181,25 +187,27 @@ class ControllerNode(Node):
             self._rotor[:] = math.nan  # malformed: let the non-finite path reject it
         self._rotor_stamp = io.stamp_ns_of(msg)
         if self._pending is not None:  # a newer step overtook the one still waiting
-            self._grace.cancel()
             self._run_pending()
         self._pending = (k, self._rotor_stamp)
-        needs_fus = self.ctrl.needs_fuselage
-        if self._clock_mode == "realtime" or (
-                self._accel_step >= k and (not needs_fus or self._fus_step >= k)):
+        if self._clock_mode == "realtime" or self._inputs_complete(k):
             self._run_pending()
         else:
-            self._grace.reset()
+            self._grace_deadline = time.monotonic() + self._grace_s
 
-    def _on_grace(self) -> None:
-        self._grace.cancel()
-        if self._pending is not None:
+    def spin_once(self, spinner, timeout_s: float) -> None:
+        """Take in messages for up to ``timeout_s``; run a pending step whose grace expired."""
+        if self._pending is not None and self._grace_deadline is not None:
+            timeout_s = max(0.0, min(timeout_s, self._grace_deadline - time.monotonic()))
+        spinner.spin_once(timeout_s)
+        if self._pending is not None and self._grace_deadline is not None \
+                and time.monotonic() >= self._grace_deadline:
             self._run_pending()
 
     # -- the step ------------------------------------------------------------------------
     def _run_pending(self) -> None:
         k, stamp = self._pending
         self._pending = None
+        self._grace_deadline = None
         self._last_step = k
         r = self.ctrl.step(stamp * 1e-9, self._accel, self._accel_stamp * 1e-9, self._rotor,
                            self._rotor_stamp * 1e-9, self._fus, self._fus_stamp * 1e-9)
@@ -224,20 +232,35 @@ class ControllerNode(Node):
         self.pub_status.publish(st)
 
 
-def _sigterm(signum, frame):
-    raise KeyboardInterrupt
+class _StopFlag:
+    set = False
+
+    def __call__(self, signum, frame):
+        self.set = True
 
 
 def main(args=None):
-    signal.signal(signal.SIGTERM, _sigterm)
-    rclpy.init(args=args)
+    stop = _StopFlag()
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0
     try:
         node = ControllerNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        # Hot path: a wait set on just the three sensor subscriptions (rclpy's executor
+        # rebuilds a wait set of every entity per spin_once); the executor still serves
+        # parameter services and the sim-time clock between bursts.
+        spinner = SubscriptionSpinner(node, node._subs, executor)
+        next_service = 0.0
+        while not stop.set:
+            node.spin_once(spinner, 0.02)
+            now = time.monotonic()
+            if now >= next_service:  # parameters, sim-time clock: every 20 ms is plenty
+                executor.spin_once(timeout_sec=0)
+                next_service = now + 0.02
     except (StartupError, ConfigError, GainsError) as exc:
         print(f"[vibration_controller] refused to start: {exc}", file=sys.stderr)
         code = EXIT_BAD_PARAMETER
