@@ -1,16 +1,138 @@
-"""MCAP recorder node (placeholder: starts, logs ready, spins)."""
+"""MCAP recorder node ``rsra_recorder``: every run topic, raw CDR, into a rosbag2 bag.
+
+``ros2 run rsra_tools recorder --ros-args -p bag_dir:=runs/r1``
+
+Parameters
+----------
+bag_dir : str
+    Bag directory to create (default ``runs/<YYYYmmdd-HHMMSS>``). An existing
+    non-empty directory is refused (error, exit 2): a recorded bag is never
+    overwritten.
+topics : string[]
+    Topics to record (default every topic of ``rsra_common.interfaces.TOPICS``).
+chunk_period_s, chunk_kib : float, int
+    MCAP chunk policy: a chunk is closed and flushed every ``chunk_period_s``
+    (0.1 s) or ``chunk_kib`` (256 KiB), whichever first; a SIGKILLed recording
+    loses at most that much.
+
+Behaviour
+---------
+* Subscriptions are ``raw=True`` (the CDR bytes as received, never decoded)
+  with ``interfaces.qos("record")`` (reliable, keep-last 2000). The DDS
+  callbacks only count and enqueue; a writer thread writes the bag
+  (:class:`rsra_tools.bagwriter.RunBagWriter`), so disk I/O never stalls the
+  executor.
+* ``ready`` is logged once every subscription exists (a lockstep simulator
+  waits for the recorder's subscription counts before step 0).
+* Log time of each message = its header stamp (simulation time; see
+  :mod:`rsra_tools.bagwriter`).
+* SIGINT/SIGTERM: stop, drain the queue, write the received counts into the
+  bag's ``custom_data`` (``rsra.received_counts``), finalize (MCAP summary and
+  index, ``metadata.yaml``), exit 0.
+"""
+import importlib
+import queue
 import signal
+import sys
+import threading
+import time
+from pathlib import Path
 
 import rclpy
+import rclpy.executors
+import rclpy.signals
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+
+from rsra_common import interfaces
+
+from .bagwriter import BagDirError, RunBagWriter
+
+_STOP = object()
+
+
+def msg_type_class(type_name: str):
+    """``'rsra_msgs/msg/FuselageAccel'`` -> the rclpy message class."""
+    pkg, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), name)
 
 
 class RecorderNode(Node):
 
     def __init__(self):
         super().__init__('rsra_recorder')
-        self.get_logger().info('ready')
+        self.declare_parameter('bag_dir', '')
+        self.declare_parameter('topics', list(interfaces.TOPICS))
+        self.declare_parameter('chunk_period_s', 0.1)
+        self.declare_parameter('chunk_kib', 256)
+        bag_dir = self.get_parameter('bag_dir').value or str(
+            Path('runs') / time.strftime('%Y%m%d-%H%M%S'))
+        topics = list(self.get_parameter('topics').value or interfaces.TOPICS)
+        unknown = [t for t in topics if t not in interfaces.TOPICS]
+        if unknown:
+            raise BagDirError('parameter topics: not run topics: ' + ', '.join(unknown)
+                              + ' (known: ' + ', '.join(interfaces.TOPICS) + ')')
+        try:
+            self.writer = RunBagWriter(
+                bag_dir, topics, chunk_bytes=int(self.get_parameter('chunk_kib').value) * 1024,
+                chunk_period_s=float(self.get_parameter('chunk_period_s').value))
+        except BagDirError as err:
+            raise BagDirError(f'parameter {err}') from None
+        if not self.writer.small_chunks:
+            self.get_logger().warning('this rosbags version has no close_chunk(): 1 MiB '
+                                      'chunks (a killed recording loses more)')
+        self.bag_dir = bag_dir
+        self.received = {t: 0 for t in topics}
+        self._queue = queue.SimpleQueue()
+        self._error = None
+        self._thread = threading.Thread(target=self._write_loop, name='bag-writer', daemon=True)
+        self._thread.start()
+        qos = interfaces.qos('record')
+        self._subs = [self.create_subscription(msg_type_class(interfaces.TOPICS[t]), t,
+                                               self._callback(t), qos, raw=True)
+                      for t in topics]
+        self.get_logger().info(f'ready: recording {len(topics)} topics to {bag_dir}')
+
+    def _callback(self, topic):
+        put = self._queue.put
+        received = self.received
+
+        def cb(raw):
+            received[topic] += 1
+            put((topic, raw))
+        return cb
+
+    def _write_loop(self):
+        get = self._queue.get
+        writer = self.writer
+        try:
+            while True:
+                try:
+                    item = get(timeout=0.02)
+                except queue.Empty:
+                    writer.tick()
+                    continue
+                if item is _STOP:
+                    return
+                writer.write(item[0], item[1])
+                writer.tick()
+        except Exception as err:  # noqa: BLE001 - reported at finalize
+            self._error = err
+
+    def finalize(self):
+        """Stop the writer thread after the queue is drained; write summary and metadata."""
+        for sub in self._subs:
+            self.destroy_subscription(sub)
+        self._subs = []
+        self._queue.put(_STOP)
+        self._thread.join(timeout=30)
+        if self._error is not None:
+            self.get_logger().error(f'bag writer failed: {self._error}')
+        self.writer.close(self.received)
+        total = sum(self.received.values())
+        self.get_logger().info(f'bag finalized: {self.bag_dir} ({total} messages: '
+                               + ', '.join(f'{t} {n}' for t, n in self.received.items()) + ')')
+        return self._error is None
 
 
 def _sigterm(signum, frame):
@@ -19,18 +141,33 @@ def _sigterm(signum, frame):
 
 def main(args=None):
     signal.signal(signal.SIGTERM, _sigterm)
-    rclpy.init(args=args)
+    signal.signal(signal.SIGINT, _sigterm)  # even if started with SIGINT ignored (shell &)
+    # Own SIGINT handling (KeyboardInterrupt) keeps the context valid while
+    # the bag is finalized, so the final log line still reaches /rosout.
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
+    rc = 0
     try:
-        node = RecorderNode()
-        rclpy.spin(node)
+        try:
+            node = RecorderNode()
+        except BagDirError as err:
+            rclpy.logging.get_logger('rsra_recorder').error(str(err))
+            print(f'rsra_recorder: {err}', file=sys.stderr)
+            return 2
+        # SingleThreadedExecutor: rclpy 9.1's experimental EventsExecutor was
+        # seen to spin at 100 % CPU without delivering raw subscriptions.
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        while True:  # bounded waits: the Python signal handlers run between them
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
+            rc = 0 if node.finalize() else 1
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return rc
 
 
 if __name__ == '__main__':
