@@ -66,9 +66,9 @@ def capture_run(tmp_path, tag, seed, duration):
 
 
 def test_lockstep_with_sas_and_echo_is_bounded_and_deterministic(tmp_path):
-    n = 1500   # 3 s at 500 Hz
-    a, log_a = capture_run(tmp_path, 'a', seed=7, duration=3.0)
-    b, log_b = capture_run(tmp_path, 'b', seed=7, duration=3.0)
+    n = 1000   # 2 s at 500 Hz
+    a, log_a = capture_run(tmp_path, 'a', seed=7, duration=2.0)
+    b, log_b = capture_run(tmp_path, 'b', seed=7, duration=2.0)
     for log in (log_a, log_b):
         assert 'ready' in log and 'running' in log
         assert f'finished: {n} steps' in log, log

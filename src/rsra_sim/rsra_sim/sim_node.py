@@ -298,6 +298,15 @@ class SimNode:
         m.mbc = array("d", fr.mbc.tobytes())
         m.mbc_rate = array("d", fr.mbc_rate.tobytes())
         self.pub_rotor.publish(m)
+        self._flush_applied()
+
+    def _flush_applied(self):
+        # The applied command of step k-1 goes out right after step k's sensors: off the
+        # critical path (the peers compute while we publish it); order on its topic unchanged.
+        p = self._pending_applied
+        if p is not None:
+            self._pending_applied = None
+            self._publish_applied(*p)
 
     def _publish_applied(self, k, u):
         m = self.msg_applied
@@ -378,6 +387,7 @@ class SimNode:
         self.lateness = array("d")
         self._last_reject_log = -1e9
         self._last_timeout_log = -1e9
+        self._pending_applied = None
         self._cmd_buf = {s: np.zeros(4) for s in ("sas", "vibration_controller")}
         self._cmds = {}
         self._got = {}
@@ -404,11 +414,13 @@ class SimNode:
             exc = d.exc
             msg = str(exc)
             self.log.error(f"DIVERGED: {msg}")
+            self._flush_applied()
             self._publish_status(diverged=True, message=msg, final=True)
             self._flush()
             self.log.info("finished (diverged): " + self._summary(time.monotonic() - wall0))
             return EXIT_DIVERGED
         wall = time.monotonic() - wall0
+        self._flush_applied()
         summary = self._summary(wall)
         self._publish_status(message=("interrupted: " if self._stop.set else "finished: ")
                              + summary, final=True)
@@ -456,7 +468,7 @@ class SimNode:
             u = self.core.apply(k, cmds)
         except Diverged as exc:
             raise _Diverged(exc) from None
-        self._publish_applied(k, u)
+        self._pending_applied = (k, u)
         if (k + 1) % self.status_period_steps == 0:
             self._publish_status()
             if self._time_source is not None:   # the node's own sim time (log/clock users)
