@@ -449,18 +449,16 @@ class SimNode:
         return s
 
     def _flush(self):
-        """Let the last messages reach every matched reader before the node goes (bounded)."""
+        """Give the final status a bounded chance to be acknowledged before the node goes.
+
+        Bounded at 0.5 s: acknowledgements come with the writer's heartbeat cycle, so this
+        usually waits the whole bound; the data itself left with the publish.
+        """
         from rclpy.duration import Duration
-        t_end = time.monotonic() + 2.0
-        for pub in (self.pub_status, self.pub_rotor, self.pub_fus, self.pub_accel,
-                    self.pub_applied):
-            left = t_end - time.monotonic()
-            if left <= 0:
-                break
-            try:
-                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
-            except Exception:
-                pass
+        try:
+            self.pub_status.wait_for_all_acked(Duration(nanoseconds=500_000_000))
+        except Exception:
+            pass
 
     def _step_apply(self, k, cmds):
         from .simulation import Diverged
