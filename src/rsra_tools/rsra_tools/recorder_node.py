@@ -42,6 +42,7 @@ import rclpy
 import rclpy.executors
 import rclpy.signals
 from rclpy.executors import ExternalShutdownException
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from rsra_common import interfaces
@@ -57,13 +58,17 @@ def msg_type_class(type_name: str):
     return getattr(importlib.import_module(f'{pkg}.msg'), name)
 
 
+# `rate:=0` (an integer) must be accepted for a float parameter.
+_ANY_NUMBER = ParameterDescriptor(dynamic_typing=True)
+
+
 class RecorderNode(Node):
 
     def __init__(self):
         super().__init__('rsra_recorder')
         self.declare_parameter('bag_dir', '')
         self.declare_parameter('topics', list(interfaces.TOPICS))
-        self.declare_parameter('chunk_period_s', 0.1)
+        self.declare_parameter('chunk_period_s', 0.1, _ANY_NUMBER)
         self.declare_parameter('chunk_kib', 256)
         bag_dir = self.get_parameter('bag_dir').value or str(
             Path('runs') / time.strftime('%Y%m%d-%H%M%S'))

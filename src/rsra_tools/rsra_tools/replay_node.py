@@ -10,13 +10,18 @@ bag : str
     goes.
 rate : float
     Time scale (1.0 = recorded timing, 2.0 = twice as fast); 0 = as fast as
-    possible, still in recorded order (waits for acknowledgements every few
-    messages so reliable keep-last subscribers lose nothing).
+    possible, still in recorded order (the publishers' reliable history is
+    as deep as the recording, so the writer never drops unacknowledged
+    samples; a subscriber's own keep-last depth is its business).
 topics : string[]
     Topics to republish (default ``interfaces.SENSOR_TOPICS`` plus ``/clock``).
 wait_for_subscribers_s : float
     Wait up to this long for a subscriber on every sensor topic before
     starting (default 10 s); then start anyway with a warning.
+settle_s : float
+    Pause after the subscribers are seen (default 0.5 s): discovery matches
+    the two ends at different times, and samples published before the
+    subscriber has matched the publisher are lost to it.
 
 Messages are republished as the recorded CDR bytes (``Publisher.publish(bytes)``),
 never decoded, in header-stamp order (``/clock`` of a step before that step's
@@ -31,6 +36,7 @@ import rclpy
 import rclpy.executors
 import rclpy.signals
 from rclpy.duration import Duration
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
@@ -40,6 +46,10 @@ from .bagwriter import stamp_ns_from_cdr
 from .recorder_node import msg_type_class
 
 DEFAULT_TOPICS = (interfaces.CLOCK,) + tuple(interfaces.SENSOR_TOPICS)
+
+
+# `rate:=0` (an integer) must be accepted for a float parameter.
+_ANY_NUMBER = ParameterDescriptor(dynamic_typing=True)
 
 
 class ReplayError(Exception):
@@ -84,9 +94,10 @@ class ReplayNode(Node):
     def __init__(self, bag_arg=None):
         super().__init__('rsra_replay')
         self.declare_parameter('bag', '')
-        self.declare_parameter('rate', 1.0)
+        self.declare_parameter('rate', 1.0, _ANY_NUMBER)
         self.declare_parameter('topics', list(DEFAULT_TOPICS))
-        self.declare_parameter('wait_for_subscribers_s', 10.0)
+        self.declare_parameter('wait_for_subscribers_s', 10.0, _ANY_NUMBER)
+        self.declare_parameter('settle_s', 0.5, _ANY_NUMBER)
         self.bag = self.get_parameter('bag').value or bag_arg or ''
         if not self.bag:
             raise ReplayError('no bag given: ros2 run rsra_tools replay BAG '
@@ -104,8 +115,15 @@ class ReplayNode(Node):
         if missing:
             self.get_logger().warning('bag has no messages on ' + ', '.join(missing))
         self.pubs = {}
+        per_topic = {t: 0 for t in self.topics}
+        for m in self.msgs:
+            per_topic[m[2]] += 1
         for t in self.topics:
+            # The contract's QoS (reliability, durability) with a history as
+            # deep as the topic's recording: a slow reliable subscriber is
+            # never overtaken by the writer dropping unacknowledged samples.
             qos = interfaces.qos('clock' if t == interfaces.CLOCK else 'data')
+            qos.depth = max(qos.depth, per_topic[t])
             self.pubs[t] = self.create_publisher(msg_type_class(interfaces.TOPICS[t]), t, qos)
         self.get_logger().info(f'ready: {len(self.msgs)} messages from {self.bag} '
                                f'(rate {self.rate:g})')
@@ -119,6 +137,11 @@ class ReplayNode(Node):
                 self.get_logger().warning(f'no subscriber on every sensor topic after {timeout:g} '
                                           's; replaying anyway')
                 return False
+            executor.spin_once(timeout_sec=0.05)
+        # The publisher sees the subscription before the subscriber has matched
+        # the publisher; samples sent in between are lost to it. Let it settle.
+        settle = time.monotonic() + float(self.get_parameter('settle_s').value)
+        while time.monotonic() < settle:
             executor.spin_once(timeout_sec=0.05)
         return True
 
@@ -136,9 +159,6 @@ class ReplayNode(Node):
                         time.sleep(lag)
                 pubs[topic].publish(bytes(raw))
                 n += 1
-                if rate == 0 and n % 64 == 0:
-                    for p in pubs.values():
-                        p.wait_for_all_acked(Duration(seconds=5.0))
         acked = all(p.wait_for_all_acked(Duration(seconds=5.0)) for p in pubs.values())
         counts = {}
         for _s, _o, topic, _r in self.msgs:
