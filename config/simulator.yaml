@@ -24,20 +24,25 @@ airloads:
   flap_stiffness_1_s2: 597.0
   # Flap forcing per blade, f_i = sum cos*cos(h psi_i) + sin*sin(h psi_i) [rad/s^2].
   # Calibrated (rsra_sim.calibration.calibrate_airloads, SAS on, design Omega) to the
-  # steady-state fuselage levels: 5/rev p_dot 0.026 rad/s^2 (1.49 deg/s^2, paper Fig. 4a),
-  # q_dot 0.010 rad/s^2 (0.57 deg/s^2), w_dot 1.0 ft/s^2; 10/rev p_dot 0.0104 (0.4 x),
-  # q_dot 0.004, w_dot 0.4 ft/s^2.
+  # steady-state fuselage levels: 5/rev p_dot 0.026 rad/s^2 (1.49 deg/s^2, the paper's
+  # Fig. 4a), q_dot 0.0020 rad/s^2 (0.115 deg/s^2), w_dot 0.30 ft/s^2 (0.009 g); 10/rev
+  # 0.4 x each. The paper gives no pitch or vertical level; these were chosen so that,
+  # with this model's 5/rev control effectiveness, cancelling them takes cyclic of the
+  # paper's order (A1s 0.18 deg, B1s 0.14 deg, theta_C 0.30 deg; the paper: A1s about
+  # 0.1 deg). Pitch is the expensive channel here: 0.57 deg/s^2 of 5/rev q_dot would
+  # need 0.8 deg of A1s. Phases as found by the first calibration (p_dot 0 deg,
+  # q_dot 57 deg, w_dot -29 deg at 5/rev, reference blade azimuth 0).
   flap:
-    - {harmonic: 4,  cos: -4.2165, sin: -2.6074}
+    - {harmonic: 4,  cos: -1.5214, sin: -0.5233}
     - {harmonic: 5,  cos:  0.5,    sin:  0.2}
-    - {harmonic: 6,  cos: -4.5114, sin: -2.7716}
-    - {harmonic: 9,  cos: -4.4810, sin:  1.8980}
+    - {harmonic: 6,  cos:  0.2648, sin: -0.5938}
+    - {harmonic: 9,  cos: -1.3991, sin:  0.8248}
     - {harmonic: 10, cos:  0.2,    sin:  0.1}
-    - {harmonic: 11, cos: -3.3840, sin:  1.9651}
+    - {harmonic: 11, cos: -0.0198, sin: -0.1631}
   # Vertical hub shear per blade into w_dot (+ down) [ft/s^2]; summed over the N blades.
   hub_shear:
-    - {harmonic: 5,  cos: 0.1745, sin:  0.0935}
-    - {harmonic: 10, cos: 0.0278, sin: -0.0761}
+    - {harmonic: 5,  cos: 0.0500, sin:  0.0297}
+    - {harmonic: 10, cos: 0.0082, sin: -0.0225}
 
 sensors:                     # noise off for the paper case; one seeded PCG64 stream
   accel_noise_std: {u_dot: 0.0, v_dot: 0.0, w_dot: 0.0, p_dot: 0.0, q_dot: 0.0, r_dot: 0.0}
