@@ -112,10 +112,23 @@ def test_executable_installed_in_ament_layout(pkg, exe, node_name):
 STARTED = {'sim_node': 'waiting for peers'}
 
 
+def exe_cmd(pkg, exe, tmp_path):
+    """Command line for the start/stop tests: the recorder records into tmp_path,
+    the replay gets a (synthetic) bag and waits for subscribers long enough."""
+    cmd = [rosproc.executable(pkg, exe)]
+    if exe == 'recorder':
+        cmd += ['--ros-args', '-p', f'bag_dir:={tmp_path / "bag"}']
+    elif exe == 'replay':
+        from rsra_tools.synthetic_run import write_synthetic_run
+        bag, _ = write_synthetic_run(tmp_path / 'replay_bag', duration=0.5)
+        cmd += [bag, '--ros-args', '-p', 'wait_for_subscribers_s:=60']
+    return cmd
+
+
 @pytest.mark.ros
 @pytest.mark.parametrize('pkg,exe,node_name', EXECUTABLES)
 def test_executable_starts_and_stops_on_sigint(pkg, exe, node_name, tmp_path):
-    with rosproc.running([rosproc.executable(pkg, exe)], tmp_path / f'{exe}.log') as proc:
+    with rosproc.running(exe_cmd(pkg, exe, tmp_path), tmp_path / f'{exe}.log') as proc:
         assert proc.wait_for_output(STARTED.get(exe, 'ready'), timeout=30), proc.output()
         assert f'[{node_name}]' in proc.output(), proc.output()
         t0 = time.monotonic()
@@ -129,7 +142,7 @@ def test_executable_starts_and_stops_on_sigint(pkg, exe, node_name, tmp_path):
 def test_executable_stops_cleanly_on_sigterm(pkg, exe, node_name, tmp_path):
     """What a run orchestrator (or systemd, docker stop) sends."""
     import signal
-    with rosproc.running([rosproc.executable(pkg, exe)], tmp_path / f'{exe}.log') as proc:
+    with rosproc.running(exe_cmd(pkg, exe, tmp_path), tmp_path / f'{exe}.log') as proc:
         assert proc.wait_for_output(STARTED.get(exe, 'ready'), timeout=30), proc.output()
         proc.popen.send_signal(signal.SIGTERM)
         try:
