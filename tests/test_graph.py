@@ -157,3 +157,69 @@ def _pid_of(exe: str, out) -> int:
         if any(c.endswith(exe.encode()) for c in cmd) and str(out).encode() in b" ".join(cmd):
             return int(d)
     raise LookupError(exe)
+
+
+@pytest.fixture
+def trio(tmp_path):
+    """Simulator + SAS + controller + recorder as separate processes, torn down always."""
+    from rsra_tools.cmd_run import node_parameters
+    from rsra_tools.orchestrate import NodeProcess, isolated_env
+    from rsra_tools.scenario import load_scenario
+    from vibration_controller.design import design_from_file
+    from vibration_controller.gains import Gains
+    import rosproc
+    sc = load_scenario("hover", duration_s=6.0)
+    gains = tmp_path / "gains.json"
+    Gains.from_design(design_from_file(sc.model_file)).save(gains)
+    params = node_parameters(sc, tmp_path, gains)
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    env = isolated_env(rosproc.next_domain_id())
+    args = ["--ros-args", "--params-file", str(tmp_path / "params.yaml")]
+    logs = tmp_path / "logs"
+    nodes = {name: NodeProcess(name, pkg, exe, args, logs) for name, pkg, exe in (
+        ("recorder", "rsra_tools", "recorder"),
+        ("controller", "vibration_controller", "controller_node"),
+        ("sas", "rsra_sim", "sas_node"),
+        ("simulator", "rsra_sim", "sim_node"))}
+    try:
+        for name in ("recorder", "controller", "sas"):
+            nodes[name].start(env)
+        for name in ("recorder", "controller", "sas"):
+            nodes[name].wait_for_log(r"\bready\b", 60)
+        nodes["simulator"].start(env)
+        nodes["simulator"].wait_for_log(r"\brunning\b", 60)
+        yield nodes, tmp_path
+    finally:
+        for name in ("simulator", "controller", "sas", "recorder"):
+            nodes[name].stop()
+
+
+def test_controller_killed_sim_continues_on_sas(trio):
+    from rsra_tools.bagio import read_run
+    nodes, out = trio
+    sim = nodes["simulator"]
+    time.sleep(1.5)
+    os.killpg(nodes["controller"].popen.pid, signal.SIGKILL)
+    sim.popen.wait(timeout=120)
+    assert sim.returncode == 0, sim.tail()
+    assert "no publisher any more" in sim.log_text()
+    nodes["sas"].stop()
+    assert nodes["recorder"].stop() == 0
+    run = read_run(out / "bag")
+    assert not run.truncated
+    n_steps = 6 * 500
+    assert len(np.unique(run.topics["/rsra/fuselage/accel"].fields["step"])) == n_steps
+    assert len(np.unique(run.topics["/rsra/swashplate/sas"].fields["step"])) == n_steps
+    vib = np.unique(run.topics["/rsra/swashplate/vibration"].fields["step"])
+    assert 0 < len(vib) < n_steps
+    status = run.topics["/rsra/sim/status"]
+    assert status.fields["stale_commands"][-1] >= 1          # the stale-command path was taken
+    applied = run.topics["/rsra/swashplate/applied"]
+    a_steps = applied.fields["step"]
+    assert np.all(applied.fields["stale_hold"][a_steps > vib.max() + 10])
+    # The vibration controller's last command decayed away: only the SAS acts at the end.
+    sas = run.topics["/rsra/swashplate/sas"]
+    sas_a1s = dict(zip(sas.fields["step"].tolist(), sas.fields["a1s"].tolist()))
+    tail = a_steps >= n_steps - 100
+    diff = [abs(a - sas_a1s[int(k)]) for k, a in zip(a_steps[tail], applied.fields["a1s"][tail])]
+    assert max(diff) < 1e-6

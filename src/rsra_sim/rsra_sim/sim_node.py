@@ -392,6 +392,7 @@ class SimNode:
         self._cmds = {}
         self._got = {}
         self._waiting = set(self.lockstep_sources) if self.lockstep else set()
+        self._gone = set()   # lockstep sources whose publisher vanished
         self._need = 0
         t_end = time.monotonic() + self.startup_timeout_s
         self.log.info(f"waiting for peers ({self.clock_mode}, {self.rate:g} Hz, lockstep "
@@ -487,7 +488,9 @@ class SimNode:
             self.k = k
             self._got = {}
             self._cmds = {}
-            self._need = n_wait
+            if self._gone and k % self.status_period_steps == 0:
+                self._readd_sources(k)
+            self._need = n_wait = len(waiting)
             fr = core.sensors(k, copy=False)
             self._publish_sensors(k, fr)
             if first:
@@ -513,6 +516,8 @@ class SimNode:
                     ex.spin_once(0.1)
                     if self._need <= 0:
                         break
+                    if self._drop_vanished_sources(k):
+                        break
                     now = time.monotonic()
                     if t_dead is None:
                         t_dead = now + timeout
@@ -532,6 +537,31 @@ class SimNode:
             self._step_apply(k, self._cmds)
             k += 1
         self.k = k
+
+    def _drop_vanished_sources(self, k) -> bool:
+        """Stop waiting for a lockstep source whose publisher has gone (the node died).
+
+        Its last command then goes stale and decays (the actuation's stale path); the
+        source is waited for again as soon as a publisher reappears (see _readd_sources).
+        Returns True when nothing is left to wait for in this step.
+        """
+        dropped = False
+        for source in list(self._waiting):
+            if not self._got.get(source) and self.subs[source].get_publisher_count() < 1:
+                self._waiting.discard(source)
+                self._gone.add(source)
+                self._need -= 1
+                dropped = True
+                self.log.warning(f"lockstep source {source!r} has no publisher any more at step "
+                                 f"{k}: continuing without it (its command goes stale)")
+        return dropped and self._need <= 0
+
+    def _readd_sources(self, k):
+        for source in list(self._gone):
+            if self.subs[source].get_publisher_count() > 0:
+                self._gone.discard(source)
+                self._waiting.add(source)
+                self.log.info(f"lockstep source {source!r} is back at step {k}")
 
     def _run_realtime(self):
         ex = self.spinner
