@@ -159,8 +159,11 @@ def _pid_of(exe: str, out) -> int:
     raise LookupError(exe)
 
 
-@pytest.fixture
-def trio(tmp_path):
+import contextlib
+
+
+@contextlib.contextmanager
+def graph(tmp_path, duration_s, sim_extra=None):
     """Simulator + SAS + controller + recorder as separate processes, torn down always."""
     from rsra_tools.cmd_run import node_parameters
     from rsra_tools.orchestrate import NodeProcess, isolated_env
@@ -168,10 +171,11 @@ def trio(tmp_path):
     from vibration_controller.design import design_from_file
     from vibration_controller.gains import Gains
     import rosproc
-    sc = load_scenario("hover", duration_s=6.0)
+    sc = load_scenario("hover", duration_s=duration_s)
     gains = tmp_path / "gains.json"
     Gains.from_design(design_from_file(sc.model_file)).save(gains)
     params = node_parameters(sc, tmp_path, gains)
+    params["rsra_simulator"]["ros__parameters"].update(sim_extra or {})
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
     env = isolated_env(rosproc.next_domain_id())
     args = ["--ros-args", "--params-file", str(tmp_path / "params.yaml")]
@@ -188,10 +192,46 @@ def trio(tmp_path):
             nodes[name].wait_for_log(r"\bready\b", 60)
         nodes["simulator"].start(env)
         nodes["simulator"].wait_for_log(r"\brunning\b", 60)
-        yield nodes, tmp_path
+        yield nodes
     finally:
         for name in ("simulator", "controller", "sas", "recorder"):
             nodes[name].stop()
+
+
+@pytest.fixture
+def trio(tmp_path):
+    with graph(tmp_path, 6.0) as nodes:
+        yield nodes, tmp_path
+
+
+def test_watchdog_and_nonfinite_input_in_closed_loop(tmp_path):
+    """Sensor faults injected by the simulator: a NaN sample, then the accelerometer stops."""
+    from rsra_tools.bagio import read_run
+    with graph(tmp_path, 2.4, {"fault_nan_accel_at_s": 1.5,
+                               "fault_drop_accel_after_s": 2.0}) as nodes:
+        sim = nodes["simulator"]
+        sim.popen.wait(timeout=120)
+        assert sim.returncode == 0, sim.tail()
+        nodes["controller"].stop()
+        nodes["sas"].stop()
+        nodes["recorder"].stop()
+    run = read_run(tmp_path / "bag")
+    st = run.topics["/rsra/controller/status"]
+    t = st.t
+    nonfinite = st.fields["nonfinite_input"].astype(bool)
+    assert np.any(nonfinite) and np.all(np.abs(t[nonfinite] - 1.5) < 0.003)
+    stale = st.fields["stale"].astype(bool)
+    assert not np.any(stale[t < 2.0])
+    first_stale = t[stale].min()
+    assert 2.0 < first_stale <= 2.0 + 6 * 0.002 + 1e-9     # stale_after_periods = 5
+    assert st.fields["stale_events"][-1] == 1
+    vib = run.topics["/rsra/swashplate/vibration"]
+    assert np.all(np.isfinite([vib.fields[c] for c in ("b1s", "theta_c", "a1s", "theta_tr")]))
+    # Faded to zero within fade_time_s (0.02 s) of the trip, flagged stale_hold.
+    after = vib.t > first_stale + 0.02 + 1e-9
+    assert np.all(vib.fields["a1s"][after] == 0.0) and np.all(vib.fields["stale_hold"][after])
+    # The controller kept answering: no lockstep timeouts.
+    assert run.topics["/rsra/sim/status"].fields["lockstep_timeouts"][-1] == 0
 
 
 def test_controller_killed_sim_continues_on_sas(trio):
