@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import signal
-from pathlib import Path
+from rsra_common.paths import config_path as _config_path
 
 __all__ = ["config_path", "ParamError", "declare", "install_stop_handlers", "EXIT_PARAM",
            "EXIT_STARTUP", "EXIT_DIVERGED"]
@@ -22,14 +22,8 @@ EXIT_STARTUP = 4     # peers not discovered within startup_timeout_s
 
 
 def config_path(name: str) -> str:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        p = Path(get_package_share_directory("rsra_common")) / "config" / name
-        if p.is_file():
-            return str(p)
-    except Exception:   # ament_index missing or package not found: use the repository tree
-        pass
-    return str(Path(__file__).resolve().parents[3] / "config" / name)
+    """The installed config file (see :func:`rsra_common.paths.config_path`)."""
+    return str(_config_path(name))
 
 
 class ParamError(ValueError):
