@@ -33,3 +33,31 @@ rsra_sas:
     simulator_file: ""             # the sas: section (gains, 2-Hz roll-rate low-pass)
     step_rate_hz: 0.0              # 0 = the simulator file's; must match the simulator
     overrides_yaml: ""             # same merge as the simulator's (e.g. sas: {enabled: false})
+
+vibration_controller:
+  ros__parameters:
+    use_sim_time: true             # always on: control time is the RotorState stamp
+    model_file: ""                 # "" = installed config/rsra_hover_model.yaml
+    controller_file: ""            # "" = installed config/controller.yaml (the defaults below)
+    gains_file: ""                 # "" = design at start-up; or a file from `rsra design --out`
+    step_rate_hz: 500.0            # control period = simulator step; a gains file designed at
+                                   # another rate is refused
+    clock_mode: lockstep           # lockstep: wait lockstep_grace_s for a late FuselageAccel;
+                                   # realtime: step at once on each RotorState
+    lockstep_grace_s: 0.05
+    # Run-time settings (ros2 param set works; bad values are refused, the old one kept).
+    # Their defaults come from controller_file; uncomment to override here.
+    # mode: rotor_and_filter       # rotor_and_filter | full_state | filter_only
+    # enabled: true
+    # switch_on_time_s: 1.0        # sim time [s]
+    # fade_time_s: 0.02
+    # filter_policy: reset         # reset | warm
+    # outputs: [B1s, theta_C, A1s]
+    # authority_rad: [0.035, 0.035, 0.035, 0.035]
+    # rate_limit_rad_s: [2.0, 2.0, 2.0, 2.0]
+    # stale_after_periods: 5
+
+rsra_recorder:
+  ros__parameters:
+    use_sim_time: false
+    bag_dir: ""                    # "" = a new runs/<time> directory; an existing non-empty dir is refused
