@@ -166,3 +166,49 @@ def test_replay_bad_bag_exits_2(tmp_path):
                          capture_output=True, text=True, timeout=30)
     assert res.returncode == 2
     assert 'bag not found' in res.stdout + res.stderr
+
+
+# ------------------------------------------------------------ real lockstep run
+
+@pytest.fixture(scope='module')
+def lockstep_run(tmp_path_factory):
+    """`rsra run` (simulator + SAS + controller + recorder) for 2 s simulated, lockstep."""
+    out = tmp_path_factory.mktemp('run') / 'r'
+    res = subprocess.run(['rsra', 'run', '--duration', '2', '--out', str(out), '--no-analyze'],
+                         capture_output=True, text=True, timeout=120, env=rosproc.ros_env())
+    assert res.returncode == 0, res.stdout + res.stderr
+    return out
+
+
+def test_real_run_counts_and_replay_check_identity(lockstep_run):
+    from rsra_tools import bagio
+    run = bagio.read_run(lockstep_run / 'bag')
+    assert not run.truncated and not run.warnings, run.warnings
+    assert run.received == run.messages
+    assert run.messages[I.ACCEL] == run.messages[I.CMD_VIBRATION] == 1000
+    res = subprocess.run(['rsra', 'replay-check', str(lockstep_run), '--json'],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stdout + res.stderr
+    out = json.loads(res.stdout)
+    assert out['ok'] and out['max_abs_diff_all'] <= 1e-12
+    assert out['compared'] == 1000
+    assert max(out['max_abs_u_recorded']) > 1e-3   # the controller was switched on
+
+
+def test_replay_check_detects_a_different_controller(lockstep_run, tmp_path):
+    cfg = tmp_path / 'controller.yaml'
+    cfg.write_text('controller:\n  switch_on_time_s: 1.5\n')
+    res = subprocess.run(['rsra', 'replay-check', str(lockstep_run), '--controller-config',
+                          str(cfg)], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert 'MISMATCH' in res.stdout
+
+
+def test_replay_check_bad_input(tmp_path, recorded):
+    res = subprocess.run(['rsra', 'replay-check', str(tmp_path / 'nope')], capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 2 and 'bag not found' in res.stderr
+    (tmp_path / 'empty').mkdir()
+    res = subprocess.run(['rsra', 'replay-check', str(tmp_path / 'empty')], capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 2 and 'no .mcap' in res.stderr
