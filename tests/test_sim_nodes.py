@@ -84,7 +84,7 @@ def test_lockstep_with_sas_and_echo_is_bounded_and_deterministic(tmp_path):
     assert np.array_equal(np.array(a['accel']), np.array(b['accel']))
     assert np.array_equal(np.array(a['rotor']), np.array(b['rotor']))
     # the vibration is there (5/rev roll acceleration of order 0.026 rad/s^2)
-    p_dot = np.array(a['accel'])[:, 5]
+    p_dot = np.array(a['accel'])[:, 4]   # columns: step, u_dot, v_dot, w_dot, p_dot, ...
     assert 0.005 < np.abs(p_dot).max() < 0.5
 
 
