@@ -449,17 +449,26 @@ class SimNode:
                   f"p99={p99:.1f} us max={mx:.1f} us")
         return s
 
-    def _flush(self):
-        """Give the final status a bounded chance to be acknowledged before the node goes.
+    def _flush(self, bound_s: float = 4.0):
+        """Wait (bounded) until every reliable reader acknowledged everything published.
 
-        Bounded at 0.5 s: acknowledgements come with the writer's heartbeat cycle, so this
-        usually waits the whole bound; the data itself left with the publish.
+        A reader that fell behind (a recorder on a loaded machine) may still need
+        repairs from the writers' histories; leaving before they are acknowledged would
+        lose the end of the run. Acknowledgements come with the writers' heartbeat
+        cycle, so this typically takes a fraction of a second; it never exceeds
+        ``bound_s`` in total.
         """
         from rclpy.duration import Duration
-        try:
-            self.pub_status.wait_for_all_acked(Duration(nanoseconds=500_000_000))
-        except Exception:
-            pass
+        deadline = time.monotonic() + bound_s
+        for pub in (self.pub_accel, self.pub_fus, self.pub_rotor, self.pub_applied,
+                    self.pub_clock, self.pub_status):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            try:
+                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            except Exception:
+                pass
 
     def _step_apply(self, k, cmds):
         from .simulation import Diverged
