@@ -185,7 +185,7 @@ def fill_command(msg, step: int, stamp_ns: int, source: str, u: np.ndarray,
     fill_header(msg, stamp_ns, "swashplate")
     msg.step = int(step)
     msg.source = source
-    msg.b1s, msg.theta_c, msg.a1s, msg.theta_tr = (float(v) for v in u)
+    msg.b1s, msg.theta_c, msg.a1s, msg.theta_tr = np.asarray(u, dtype=float).tolist()
     msg.saturated = bool(saturated)
     msg.rate_limited = bool(rate_limited)
     msg.stale_hold = bool(stale_hold)

@@ -34,7 +34,9 @@ Exit codes: 0 finished (``duration_s``) or SIGINT/SIGTERM; 2 bad parameter/confi
 """
 from __future__ import annotations
 
+import gc
 import math
+import os
 import sys
 import time
 from array import array
@@ -110,6 +112,7 @@ class SimNode:
         self.overrides_yaml = declare(n, "overrides_yaml", "")
         self.fault_drop_accel_after_s = declare(n, "fault_drop_accel_after_s", -1.0)
         self.fault_nan_accel_at_s = declare(n, "fault_nan_accel_at_s", -1.0)
+        self.rt_priority = declare(n, "realtime_priority", 10, minimum=0, maximum=99)
         self.rt_margin_s = declare(n, "realtime_spin_margin_s", 0.0005, minimum=0.0,
                                    maximum=0.1)
 
@@ -580,8 +583,29 @@ class SimNode:
         period = self.period_ns * 1e-9
         margin = self.rt_margin_s
         lateness = self.lateness
+        self._enter_realtime()
         self.log.info("running")
         t0 = time.perf_counter()
+        try:
+            self._realtime_loop(ex, core, stop, n_steps, period, margin, lateness, t0)
+        finally:
+            gc.enable()
+        self.k = core.k
+
+    def _enter_realtime(self):
+        """Best effort for a periodic loop in Python: no cyclic GC pauses, a FIFO priority."""
+        gc.collect()
+        gc.freeze()      # everything allocated so far is never scanned again
+        gc.disable()     # the loop allocates little and nothing cyclic
+        if self.rt_priority > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.rt_priority))
+                self.log.info(f"real time: SCHED_FIFO priority {self.rt_priority}")
+            except (AttributeError, OSError) as exc:
+                self.log.warning(f"real time: SCHED_FIFO priority {self.rt_priority} not "
+                                 f"available ({exc}); running at normal priority")
+
+    def _realtime_loop(self, ex, core, stop, n_steps, period, margin, lateness, t0):
         k = 0
         while not stop.set:
             deadline = t0 + k * period
@@ -609,7 +633,6 @@ class SimNode:
             fr = core.sensors(k, copy=False)
             self._publish_sensors(k, fr)
             k += 1
-        self.k = core.k
 
 
 class _Diverged(Exception):

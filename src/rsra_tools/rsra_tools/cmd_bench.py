@@ -93,25 +93,31 @@ _RT = re.compile(r"deadline_misses=(\d+) \(([\d.]+) %\), jitter p50=([\d.]+) us 
                  r"max=([\d.]+) us")
 
 
-def bench_graph(env: dict, rate_hz: float, duration_s: float, clock: str, workdir: Path) -> dict:
-    """Simulator + SAS + controller processes (no recorder); figures from the simulator's log."""
+def bench_graph(env: dict, rate_hz: float, duration_s: float, clock: str, workdir: Path,
+                echo: bool = False) -> dict:
+    """Simulator + SAS + controller processes (no recorder); figures from the simulator's log.
+
+    ``echo``: a command echo (zero command per step) replaces the controller, which
+    measures the simulator and SAS shells alone (the issue-4 benchmark).
+    """
     import yaml
     from .orchestrate import NodeProcess
-    out = workdir / f"{clock}-{rate_hz:g}"
+    out = workdir / f"{clock}-{rate_hz:g}{'-echo' if echo else ''}"
     out.mkdir(parents=True)
     params = {
         "rsra_simulator": {"ros__parameters": {
             "step_rate_hz": float(rate_hz), "clock_mode": clock, "duration_s": float(duration_s),
             "lockstep_sources": ["sas", "vibration_controller"],
-            "wait_for_subscribers": ["/rsra/rotor/state:1", "/rsra/fuselage/state:2"]}},
+            "wait_for_subscribers": ["/rsra/rotor/state:1", "/rsra/fuselage/state:1"]}},
         "rsra_sas": {"ros__parameters": {"step_rate_hz": float(rate_hz)}},
         "vibration_controller": {"ros__parameters": {"step_rate_hz": float(rate_hz),
                                                       "clock_mode": clock}},
     }
     (out / "params.yaml").write_text(yaml.safe_dump(params))
     ros_args = ["--ros-args", "--params-file", str(out / "params.yaml")]
-    peers = [NodeProcess("controller", "vibration_controller", "controller_node", ros_args, out),
-             NodeProcess("sas", "rsra_sim", "sas_node", ros_args, out)]
+    vib = (NodeProcess("echo", "rsra_tools", "echo_node", ros_args, out) if echo else
+           NodeProcess("controller", "vibration_controller", "controller_node", ros_args, out))
+    peers = [vib, NodeProcess("sas", "rsra_sim", "sas_node", ros_args, out)]
     sim = NodeProcess("simulator", "rsra_sim", "sim_node", ros_args, out)
     try:
         for n in peers:
@@ -154,6 +160,10 @@ def run(args) -> int:
         res["inproc"] = bench_inproc(2.0 if quick else 20.0)
         _say(args, "rclpy ping-pong ...")
         res["pingpong"] = bench_pingpong(env, 500 if quick else 5000)
+        for rate in (500.0, 1000.0):
+            _say(args, f"lockstep simulator + SAS + command echo at {rate:g} Hz ...")
+            res[f"lockstep_echo_{rate:g}hz"] = bench_graph(env, rate, lock_s, "lockstep", tmp,
+                                                          echo=True)
         for rate, key in ((500.0, "lockstep_500hz"), (1000.0, "lockstep_1khz")):
             _say(args, f"lockstep graph at {rate:g} Hz ...")
             res[key] = bench_graph(env, rate, lock_s, "lockstep", tmp)
@@ -170,6 +180,8 @@ def run(args) -> int:
     flat = {
         "lockstep_rtf_500hz": res["lockstep_500hz"]["rtf"],
         "lockstep_rtf_1khz": res["lockstep_1khz"]["rtf"],
+        "lockstep_echo_rtf_500hz": res["lockstep_echo_500hz"]["rtf"],
+        "lockstep_echo_rtf_1khz": res["lockstep_echo_1000hz"]["rtf"],
         "pingpong_round_trips_per_s": res["pingpong"]["round_trips_per_s"],
         "realtime_500hz": {k: res["realtime_500hz"].get(k) for k in
                            ("jitter_p50_us", "jitter_p99_us", "jitter_max_us",
@@ -198,6 +210,9 @@ def run(args) -> int:
                                       f"per ping-pong"),
             ("lockstep graph 1 kHz", f"{res['lockstep_1khz']['steps_per_s']:.0f} steps/s, "
                                      f"{flat['lockstep_rtf_1khz']:.2f}x real time"),
+            ("lockstep sim + SAS + echo 500 Hz / 1 kHz",
+             f"{res['lockstep_echo_500hz']['rtf']:.2f}x / {res['lockstep_echo_1000hz']['rtf']:.2f}x "
+             f"real time"),
             ("real-time 500 Hz jitter p50/p99/max", f"{rt['jitter_p50_us']} / {rt['jitter_p99_us']} / "
                                                     f"{rt['jitter_max_us']} us"),
             ("real-time 500 Hz missed deadlines", f"{rt['missed_deadline_pct']} % "

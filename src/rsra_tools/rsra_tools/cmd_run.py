@@ -72,9 +72,11 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
     sources = (["sas"] if sc.sas else []) + (["vibration_controller"] if sc.vibration_controller else [])
     n_ctrl = 1 if sc.vibration_controller else 0
     n_sas = 1 if sc.sas else 0
+    # The controller subscribes to the fuselage state only in full_state mode.
+    n_ctrl_fus = n_ctrl if sc.controller_settings.mode == "full_state" else 0
     # Wait until the recorder (and each consumer) is matched on every topic it needs.
     wait = [f"{io.ACCEL}:{1 + n_ctrl}", f"{io.ROTOR_STATE}:{1 + n_ctrl}",
-            f"{io.FUSELAGE_STATE}:{1 + n_ctrl + n_sas}", f"{io.CMD_APPLIED}:1", f"{io.SIM_STATUS}:1",
+            f"{io.FUSELAGE_STATE}:{1 + n_ctrl_fus + n_sas}", f"{io.CMD_APPLIED}:1", f"{io.SIM_STATUS}:1",
             f"{io.CLOCK}:{1 + n_ctrl + n_sas}"]
     sim_over = {k: v for k, v in sc.simulator_overrides.items() if k != "step_rate_hz"}
     params = {
@@ -223,8 +225,7 @@ def _analyze(args, out: Path, code: int, wall: float) -> int:
     except BagError as exc:
         print(f"rsra run: the bag cannot be analysed: {exc}", file=sys.stderr)
         return code or EXIT_NODE_FAILED
-    result = analyze(data)
-    result["run_wall_s"] = wall
+    result = {"bag": str(out / "bag"), **analyze(data), "run_wall_s": wall}
     plots = write_plots(data, result, out / "plots")
     (out / "report.md").write_text(markdown_report(
         result, bag=str(out / "bag"), plots={k: os.path.relpath(v, out) for k, v in plots.items()}))

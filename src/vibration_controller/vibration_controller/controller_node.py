@@ -50,7 +50,7 @@ RUNTIME_KEYS = ("mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_po
                 "authority_rad", "rate_limit_rad_s", "stale_after_periods")
 #: Start-up only parameters.
 STARTUP_KEYS = ("model_file", "controller_file", "gains_file", "step_rate_hz", "clock_mode",
-                "lockstep_grace_s")
+                "lockstep_grace_s", "status_every_steps")
 
 
 class StartupError(Exception):
@@ -95,9 +95,11 @@ class ControllerNode(Node):
         self._subs = [
             self.create_subscription(FuselageAccel, io.ACCEL, self._on_accel, io.qos("data")),
             self.create_subscription(RotorState, io.ROTOR_STATE, self._on_rotor, io.qos("data")),
-            self.create_subscription(FuselageState, io.FUSELAGE_STATE, self._on_fuselage,
-                                     io.qos("data")),
         ]
+        self._fus_sub = None
+        self._executor = None
+        self.spinner = None
+        self._sync_fuselage_subscription()
         self._grace_deadline = None   # wall time [s] until which a pending step waits
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
@@ -127,6 +129,11 @@ class ControllerNode(Node):
         rate = declare("step_rate_hz", 500.0)
         self._clock_mode = declare("clock_mode", "lockstep")
         self._grace_s = declare("lockstep_grace_s", 0.05)
+        self._status_every = declare("status_every_steps", 1)
+        self._last_switched_on = None
+        if not (isinstance(self._status_every, int) and self._status_every >= 1):
+            raise StartupError(f"status_every_steps: must be an integer >= 1, got "
+                               f"{self._status_every!r}")
         if self._clock_mode not in ("lockstep", "realtime"):
             raise StartupError(f"clock_mode: must be lockstep or realtime, got {self._clock_mode!r}")
         if not (isinstance(self._grace_s, (int, float)) and 0.0 < self._grace_s <= 10.0):
@@ -156,6 +163,7 @@ class ControllerNode(Node):
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.ctrl.update_settings(new)
+        self._sync_fuselage_subscription()
         self.get_logger().info("parameters changed: " + ", ".join(f"{k}={v}" for k, v in changes.items()))
         return SetParametersResult(successful=True)
 
@@ -173,6 +181,28 @@ class ControllerNode(Node):
         self._fus_step = msg.step
         if self._pending is not None and self._inputs_complete(self._pending[0]):
             self._run_pending()
+
+    def _sync_fuselage_subscription(self) -> None:
+        """Subscribe to FuselageState only while the mode feeds the fuselage back.
+
+        (One message and one deserialization less per step in the paper's mode.)
+        """
+        if self.ctrl.needs_fuselage and self._fus_sub is None:
+            self._fus_sub = self.create_subscription(FuselageState, io.FUSELAGE_STATE,
+                                                     self._on_fuselage, io.qos("data"))
+        elif not self.ctrl.needs_fuselage and self._fus_sub is not None:
+            self.destroy_subscription(self._fus_sub)
+            self._fus_sub = None
+            self._fus_step = -1
+        if self._executor is not None:
+            self.make_spinner(self._executor)
+
+    def make_spinner(self, executor) -> SubscriptionSpinner:
+        """The lean wait set over the current sensor subscriptions (rebuilt on mode change)."""
+        self._executor = executor
+        subs = self._subs + ([self._fus_sub] if self._fus_sub is not None else [])
+        self.spinner = SubscriptionSpinner(self, subs, executor)
+        return self.spinner
 
     def _inputs_complete(self, k: int) -> bool:
         return self._accel_step >= k and (not self.ctrl.needs_fuselage or self._fus_step >= k)
@@ -194,11 +224,11 @@ class ControllerNode(Node):
         else:
             self._grace_deadline = time.monotonic() + self._grace_s
 
-    def spin_once(self, spinner, timeout_s: float) -> None:
+    def spin_once(self, timeout_s: float) -> None:
         """Take in messages for up to ``timeout_s``; run a pending step whose grace expired."""
         if self._pending is not None and self._grace_deadline is not None:
             timeout_s = max(0.0, min(timeout_s, self._grace_deadline - time.monotonic()))
-        spinner.spin_once(timeout_s)
+        self.spinner.spin_once(timeout_s)
         if self._pending is not None and self._grace_deadline is not None \
                 and time.monotonic() >= self._grace_deadline:
             self._run_pending()
@@ -215,13 +245,17 @@ class ControllerNode(Node):
         io.fill_command(cmd, k, stamp, "vibration_controller", r.u, r.saturated, r.rate_limited,
                         r.stale)
         self.pub_cmd.publish(cmd)
+        if k % self._status_every and not (r.stale or r.nonfinite_input) \
+                and r.switched_on == self._last_switched_on:
+            return  # decimated status; every change of state is still published
+        self._last_switched_on = r.switched_on
         st = self._status
         io.fill_header(st, stamp)
         st.step = k
         st.mode = self.ctrl.settings.mode
         st.enabled = r.switched_on
         st.fade = float(r.fade)
-        st.filter_states = r.filter_states.tolist()
+        st.filter_states = array.array("d", r.filter_states.tobytes())  # the setter's fast path
         st.saturated = r.saturated
         st.rate_limited = r.rate_limited
         st.stale = r.stale
@@ -253,10 +287,10 @@ def main(args=None):
         # Hot path: a wait set on just the three sensor subscriptions (rclpy's executor
         # rebuilds a wait set of every entity per spin_once); the executor still serves
         # parameter services and the sim-time clock between bursts.
-        spinner = SubscriptionSpinner(node, node._subs, executor)
+        node.make_spinner(executor)
         next_service = 0.0
         while not stop.set:
-            node.spin_once(spinner, 0.02)
+            node.spin_once(0.02)
             now = time.monotonic()
             if now >= next_service:  # parameters, sim-time clock: every 20 ms is plenty
                 executor.spin_once(timeout_sec=0)
