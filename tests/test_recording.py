@@ -211,4 +211,4 @@ def test_replay_check_bad_input(tmp_path, recorded):
     (tmp_path / 'empty').mkdir()
     res = subprocess.run(['rsra', 'replay-check', str(tmp_path / 'empty')], capture_output=True,
                          text=True, timeout=60)
-    assert res.returncode == 2 and 'no .mcap' in res.stderr
+    assert res.returncode == 2 and '.mcap' in res.stderr

@@ -139,11 +139,11 @@ def test_wrong_source_and_future_commands_are_rejected_and_counted(tmp_path):
                                                tmp_path / 'badcmd.log', env))
         assert cap.wait_for_output('capture ready', 15), cap.output()
         assert bad.wait_for_output('badcmd ready', 15), bad.output()
-        start_peers(st, tmp_path, env)
+        start_peers(st, tmp_path, env, names=('sas',))   # badcmd is the vibration source
         # also the fault injection: NaN accelerations at 0.5 s, accel stream stops at 1.5 s
         rc, log = run_sim(tmp_path, env, duration_s=2.0, fault_nan_accel_at_s=0.5,
                           fault_drop_accel_after_s=1.5,
-                          wait_for_subscribers=['/rsra/fuselage/accel:1', '/rsra/rotor/state:3',
+                          wait_for_subscribers=['/rsra/fuselage/accel:1', '/rsra/rotor/state:2',
                                                 '/rsra/sim/status:1'])
         assert rc == 0, log
         assert cap.wait(15) == 0, cap.output()

@@ -1,10 +1,11 @@
-"""Publish invalid commands to the simulator, answering RotorState steps first..last.
+"""The simulator's vibration-controller source, with invalid commands on steps first..last.
 
 usage: badcmd.py <first> <last>
 
-For each step k in [first, last] it sends one command with the wrong source on
-/rsra/swashplate/sas (source "vibration_controller") and one from the future on
-/rsra/swashplate/vibration (step k + 1000, stamp 1000 periods ahead): 2 rejections per step.
+It answers every RotorState step k with a valid zero command on /rsra/swashplate/vibration.
+For each step k in [first, last] it first sends, on the same topic (so the simulator, which
+waits for the valid one, must take them first), one command with the wrong source ("sas")
+and one from the future (step k + 1000, stamp 1000 periods ahead): 2 rejections per step.
 """
 import signal
 import sys
@@ -22,9 +23,8 @@ def main():
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('rsra_test_badcmd')
-    pub_sas = node.create_publisher(SwashplateCommand, I.CMD_SAS, I.qos('data'))
     pub_vib = node.create_publisher(SwashplateCommand, I.CMD_VIBRATION, I.qos('data'))
-    wrong, future = SwashplateCommand(), SwashplateCommand()
+    wrong, future, valid = SwashplateCommand(), SwashplateCommand(), SwashplateCommand()
     done = set()
 
     def on_rotor(m):
@@ -32,11 +32,13 @@ def main():
         if first <= k <= last and k not in done:
             done.add(k)
             period = I.stamp_ns_of(m) // k if k else 2_000_000
-            I.fill_command(wrong, k, I.stamp_ns_of(m), 'vibration_controller', [0.0] * 4)
+            I.fill_command(wrong, k, I.stamp_ns_of(m), 'sas', [0.0] * 4)
             I.fill_command(future, k + 1000, I.stamp_ns_of(m) + 1000 * period,
                            'vibration_controller', [0.0] * 4)
-            pub_sas.publish(wrong)
+            pub_vib.publish(wrong)
             pub_vib.publish(future)
+        I.fill_command(valid, k, I.stamp_ns_of(m), 'vibration_controller', [0.0] * 4)
+        pub_vib.publish(valid)
 
     node.create_subscription(RotorState, I.ROTOR_STATE, on_rotor, I.qos('data'))
     node.get_logger().info('badcmd ready')

@@ -412,6 +412,64 @@ def _mcap_files(path: Path) -> list[Path]:
     return sorted(path.glob('*.mcap')) if path.is_dir() else [path]
 
 
+def read_raw(bag: str | os.PathLike):
+    """The raw CDR messages of a bag, tolerating a recording that was never finalized.
+
+    Returns ``(raws, msgtypes, store, custom, truncated, warnings)``: ``raws`` maps
+    topic -> list of CDR bytes in log order, ``msgtypes`` topic -> type name, ``store``
+    a typestore that decodes them, ``custom`` the metadata's custom data (or None).
+    Shared by :func:`read_run`, the replay node and ``rsra replay-check``.
+
+    Raises
+    ------
+    BagError
+        Missing path, not a bag, empty or corrupt file.
+    """
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag2 import ReaderError
+    path = Path(bag)
+    warnings: list[str] = []
+    if not path.exists():
+        raise BagError(f'bag not found: {path}')
+    files = _mcap_files(path)
+    if path.is_dir() and not files:
+        if (path / 'metadata.yaml').exists():
+            raise BagError(f'bag {path} has metadata.yaml but no .mcap file '
+                           '(only MCAP storage is supported)')
+        raise BagError(f'not a rosbag2 bag: no metadata.yaml or .mcap file in {path}')
+    for f in files:
+        if f.stat().st_size == 0:
+            raise BagError(f'empty bag file: {f}')
+    custom = None
+    truncated = False
+    use_stream = path.is_dir() and not (path / 'metadata.yaml').exists()
+    if use_stream:
+        warnings.append(f'{path} has no metadata.yaml (recording not finalized); '
+                        'reading the .mcap stream')
+    else:
+        try:
+            raws, msgtypes, store, custom = _read_anyreader(path)
+        except (AnyReaderError, ReaderError) as err:
+            text = str(err)
+            if 'magic' in text.lower() and 'end magic' not in text.lower():
+                raise BagError(f'corrupt bag {path}: {text}') from None
+            if 'metadata' in text.lower() or 'yaml' in text.lower():
+                raise BagError(f'corrupt bag metadata in {path}: {text}') from None
+            use_stream = True  # no/invalid summary or footer: try a truncated read
+            warnings.append(f'rosbags could not open {path} ({text}); '
+                            'reading the .mcap stream')
+        except BagError:
+            raise
+        except Exception as err:  # noqa: BLE001 - surface as a bag problem
+            raise BagError(f'cannot read bag {path}: {type(err).__name__}: {err}') from None
+    if use_stream:
+        raws, msgtypes, store, truncated = _read_stream(files)
+        if truncated:
+            warnings.append('bag is truncated (no MCAP summary/footer or partial last '
+                            'chunk): analysed as far as it goes')
+    return raws, msgtypes, store, custom, truncated, warnings
+
+
 def read_run(bag: str | os.PathLike, topics: Iterable[str] | None = None,
              required: Iterable[str] = REQUIRED_TOPICS) -> RunData:
     """Read an rsra-hil run from a rosbag2 MCAP bag directory (or a bare .mcap file).
@@ -436,49 +494,10 @@ def read_run(bag: str | os.PathLike, topics: Iterable[str] | None = None,
     BagError
         Missing path, not a bag, empty bag, corrupt file, missing required topics.
     """
-    from rosbags.highlevel import AnyReaderError
-    from rosbags.rosbag2 import ReaderError
     path = Path(bag)
-    if not path.exists():
-        raise BagError(f'bag not found: {path}')
     want = set(TOPICS if topics is None else topics)
     run = RunData(str(path))
-    files = _mcap_files(path)
-    if path.is_dir() and not files:
-        if (path / 'metadata.yaml').exists():
-            raise BagError(f'bag {path} has metadata.yaml but no .mcap file '
-                           '(only MCAP storage is supported)')
-        raise BagError(f'not a rosbag2 bag: no metadata.yaml or .mcap file in {path}')
-    for f in files:
-        if f.stat().st_size == 0:
-            raise BagError(f'empty bag file: {f}')
-    custom = None
-    use_stream = path.is_dir() and not (path / 'metadata.yaml').exists()
-    if use_stream:
-        run.warnings.append(f'{path} has no metadata.yaml (recording not finalized); '
-                            'reading the .mcap stream')
-    else:
-        try:
-            raws, msgtypes, store, custom = _read_anyreader(path)
-        except (AnyReaderError, ReaderError) as err:
-            text = str(err)
-            if 'magic' in text.lower() and 'end magic' not in text.lower():
-                raise BagError(f'corrupt bag {path}: {text}') from None
-            if 'metadata' in text.lower() or 'yaml' in text.lower():
-                raise BagError(f'corrupt bag metadata in {path}: {text}') from None
-            use_stream = True  # no/invalid summary or footer: try a truncated read
-            run.warnings.append(f'rosbags could not open {path} ({text}); '
-                                'reading the .mcap stream')
-        except BagError:
-            raise
-        except Exception as err:  # noqa: BLE001 - surface as a bag problem
-            raise BagError(f'cannot read bag {path}: {type(err).__name__}: {err}') from None
-    if use_stream:
-        raws, msgtypes, store, truncated = _read_stream(files)
-        if truncated:
-            run.truncated = True
-            run.warnings.append('bag is truncated (no MCAP summary/footer or partial last '
-                                'chunk): analysed as far as it goes')
+    raws, msgtypes, store, custom, run.truncated, run.warnings = read_raw(path)
     run.messages = {t: len(v) for t, v in sorted(raws.items())}
     run.received = parse_received_counts(custom)
     if run.received is not None and not run.truncated:

@@ -82,26 +82,10 @@ def locate(path: Path) -> tuple[Path, Path | None]:
 def read_raw(bag: Path, topics) -> tuple[dict, dict, object, bool]:
     """Raw CDR messages per topic (rosbags; stream reader for an unfinalized bag)."""
     from . import bagio
-    files = bagio._mcap_files(bag)
-    if not files:
-        raise CheckError(f'not a rosbag2 MCAP bag (no .mcap file): {bag}')
-    for f in files:
-        if f.stat().st_size == 0:
-            raise CheckError(f'empty bag file: {f}')
-    truncated = False
     try:
-        if bag.is_dir() and not (bag / 'metadata.yaml').exists():
-            raise ValueError('no metadata.yaml')
-        raws, types, store, _custom = bagio._read_anyreader(bag)
+        raws, types, store, _custom, truncated, _warnings = bagio.read_raw(bag)
     except bagio.BagError as err:
         raise CheckError(str(err)) from None
-    except Exception:  # noqa: BLE001 - unfinalized or damaged: non-seeking read
-        try:
-            raws, types, store, truncated = bagio._read_stream(files)
-        except bagio.BagError as err:
-            raise CheckError(str(err)) from None
-        except Exception as err:  # noqa: BLE001
-            raise CheckError(f'cannot read bag {bag}: {type(err).__name__}: {err}') from None
     missing = [t for t in topics if not raws.get(t)]
     if missing:
         raise CheckError(f'bag {bag} lacks topics needed for a replay check (or they are '

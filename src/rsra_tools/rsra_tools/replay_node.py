@@ -62,23 +62,10 @@ def load_messages(bag, topics):
 
     from . import bagio
     path = Path(bag)
-    if not path.exists():
-        raise ReplayError(f'bag not found: {path}')
-    files = bagio._mcap_files(path)
-    if not files or any(f.stat().st_size == 0 for f in files):
-        raise ReplayError(f'not a rosbag2 MCAP bag (no or empty .mcap): {path}')
-    truncated = False
     try:
-        if path.is_dir() and not (path / 'metadata.yaml').exists():
-            raise ValueError('no metadata.yaml')
-        raws, msgtypes, _store, _custom = bagio._read_anyreader(path)
+        raws, msgtypes, _store, _custom, truncated, _warnings = bagio.read_raw(path)
     except bagio.BagError as err:
         raise ReplayError(str(err)) from None
-    except Exception:  # noqa: BLE001 - unfinalized/truncated: stream read
-        try:
-            raws, msgtypes, _store, truncated = bagio._read_stream(files)
-        except bagio.BagError as err:
-            raise ReplayError(str(err)) from None
     order = {t: i for i, t in enumerate(topics)}
     missing = [t for t in topics if not raws.get(t)]
     if len(missing) == len(topics):
