@@ -7,7 +7,7 @@ import pytest
 import scipy.linalg
 
 from rsra_common.model import load_model
-from rsra_sim.airloads import AirloadSpec, Harmonic
+from rsra_sim.airloads import AirloadSpec
 from rsra_sim.plant import LinearPlant, RotorPerturbation, perturbed_model_matrices
 from rsra_sim.settings import load_simulator_settings
 

@@ -7,7 +7,6 @@ executable records ``tests/helpers/runpub.py`` (every run topic at 500 Hz for
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import pytest

@@ -6,7 +6,6 @@ The executables are the installed ones (scripts/test runs setup.sh first).
 import json
 
 import numpy as np
-import pytest
 
 import rosproc
 

@@ -11,7 +11,7 @@ Order per step: sum -> optional first-order lag -> rate limit -> authority (trim
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Mapping
 
 import math

@@ -76,7 +76,6 @@ def calibrate_airloads(model: RotorcraftModel, gains: SasGains, targets: dict,
     flap, shear = [], []
     for j in (1, 2):
         h = j * N
-        unknown = [(h - 1, "cos"), (h - 1, "sin"), (h + 1, "cos"), (h + 1, "sin")]
 
         def spec_of(params, sh=(0.0, 0.0), coll=True):
             fl = [Harmonic(h - 1, params[0], params[1]), Harmonic(h + 1, params[2], params[3])]

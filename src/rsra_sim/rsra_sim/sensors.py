@@ -6,7 +6,7 @@ Noise is off by default (the paper case). All randomness comes from one
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

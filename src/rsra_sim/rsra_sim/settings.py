@@ -6,7 +6,7 @@ naming the dotted field (``actuation.authority_rad.A1s``). All keys are required
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
 

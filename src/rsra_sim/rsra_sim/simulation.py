@@ -18,7 +18,7 @@ so the same seed gives bit-identical sensor streams.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable, Mapping
 
 import numpy as np

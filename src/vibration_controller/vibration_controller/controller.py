@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Mapping
 
 import numpy as np
@@ -36,7 +36,7 @@ from rsra_common.config import (ConfigError, check_keys, get_bool, get_choice, g
                                 get_name_list, get_number, get_number_list)
 from rsra_common.model import RotorcraftModel
 
-from .control_law import ACCEL_ORDER, MODES, ControlLaw
+from .control_law import MODES, ControlLaw
 from .gains import Gains
 
 __all__ = ["ControllerSettings", "StepResult", "VibrationController", "parse_controller_settings",
