@@ -73,6 +73,24 @@ def bench_inproc(duration_s: float) -> dict:
             "rtf": r.steps / sc.step_rate_hz / r.wall_s}
 
 
+def bench_analysis(workdir: Path, duration_s: float) -> dict:
+    """``rsra analyze``'s core on a recorded-format run vs a plain rosbags read of it."""
+    from .analysis import analyze
+    from .bagio import plain_read, read_run
+    from .inproc import run_inproc, write_bag
+    from .scenario import load_scenario
+    bag = workdir / "analysis-bag"
+    write_bag(bag, run_inproc(load_scenario("hover", duration_s=duration_s)))
+    t0 = time.perf_counter()
+    n = plain_read(bag)
+    t_plain = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    analyze(read_run(bag))
+    t_an = time.perf_counter() - t0
+    return {"duration_s": duration_s, "messages": n, "plain_read_s": t_plain,
+            "analyze_s": t_an, "ratio": t_an / t_plain}
+
+
 def bench_pingpong(env: dict, count: int) -> dict:
     from .orchestrate import NodeProcess
     pong = subprocess.Popen([sys.executable, "-m", "rsra_tools.pingpong", "pong"], env=env,
@@ -169,6 +187,11 @@ def run(args) -> int:
             res[key] = bench_graph(env, rate, lock_s, "lockstep", tmp)
             res[key]["steps_per_pingpong"] = (res[key]["steps_per_s"]
                                               / res["pingpong"]["round_trips_per_s"])
+        # What the controller node costs per step over a trivial echo of the same step.
+        res["controller_node_overhead_us"] = 1e6 * (
+            1.0 / res["lockstep_500hz"]["steps_per_s"] - 1.0 / res["lockstep_echo_500hz"]["steps_per_s"])
+        _say(args, f"analysis of a {6 if quick else 60} s run vs a plain rosbags read ...")
+        res["analysis"] = bench_analysis(tmp, 6.0 if quick else 60.0)
         _say(args, f"real-time graph at 500 Hz for {rt_s:g} s ...")
         res["realtime_500hz"] = bench_graph(env, 500.0, rt_s, "realtime", tmp)
         if not args.skip_main_job:
@@ -189,6 +212,9 @@ def run(args) -> int:
         "inproc_steps_per_s": res["inproc"]["steps_per_s"],
         "control_law_median_us": res["control_law"]["median_us"],
         "control_law_p99_us": res["control_law"]["p99_us"],
+        "controller_node_overhead_us": res["controller_node_overhead_us"],
+        "analysis_60s_s": res["analysis"]["analyze_s"],
+        "analysis_vs_plain_read": res["analysis"]["ratio"],
         "main_job_s": res.get("main_job_s"),
         "details": res,
     }
@@ -217,6 +243,10 @@ def run(args) -> int:
                                                     f"{rt['jitter_max_us']} us"),
             ("real-time 500 Hz missed deadlines", f"{rt['missed_deadline_pct']} % "
                                                   f"({rt['deadline_misses']} of {rt['steps']})"),
+            ("controller node per-step cost over an echo", f"{flat['controller_node_overhead_us']:.0f} us"),
+            (f"analysis of a {res['analysis']['duration_s']:g} s run / plain rosbags read",
+             f"{res['analysis']['analyze_s']:.2f} s / {res['analysis']['plain_read_s']:.2f} s "
+             f"(ratio {res['analysis']['ratio']:.2f})"),
             ("main job wall time", f"{flat['main_job_s']:.1f} s" if flat["main_job_s"] else "-"),
         ]
         w = max(len(r[0]) for r in rows)
