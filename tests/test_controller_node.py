@@ -66,7 +66,6 @@ def node_and_client(tmp_path):
 
 
 def _call(node, client, req, ctx):
-    import rclpy
     from rclpy.executors import SingleThreadedExecutor
     fut = client.call_async(req)
     ex = SingleThreadedExecutor(context=ctx)
