@@ -10,6 +10,9 @@ the ROS graph and in the in-process runner.
 """
 from __future__ import annotations
 
+import math
+import struct
+
 import numpy as np
 
 __all__ = [
@@ -197,3 +200,66 @@ def command_array(msg, out: np.ndarray) -> np.ndarray:
     out[2] = msg.a1s
     out[3] = msg.theta_tr
     return out
+
+
+# -- raw CDR fast paths (the controller's per-step inputs) -------------------------------
+# XCDR1 little-endian as Fast DDS writes it: a 4-byte encapsulation header, then fields
+# aligned to their size relative to the end of that header. Decoding the two per-step
+# sensor messages straight from the bytes avoids rclpy's message conversion (~25 us
+# each); tests/test_interfaces.py checks them against rclpy's deserializer.
+_U32 = struct.Struct("<I")
+_I32U32 = struct.Struct("<iI")
+_F64x6 = struct.Struct("<6d")
+_U64 = struct.Struct("<Q")
+_F64x2 = struct.Struct("<2d")
+
+
+def _after_header(raw) -> tuple[int, int]:
+    """(stamp_ns, offset just after the Header's frame_id) of a CDR message with a Header."""
+    if raw[1] != 1:
+        raise ValueError("only little-endian CDR is supported")
+    sec, nsec = _I32U32.unpack_from(raw, 4)
+    (n,) = _U32.unpack_from(raw, 12)
+    return sec * 1_000_000_000 + nsec, 16 + n
+
+
+def _align(off: int, n: int) -> int:
+    rel = off - 4
+    return off + (-rel % n)
+
+
+def accel_from_cdr(raw, out: np.ndarray) -> tuple[int, int]:
+    """FuselageAccel CDR bytes -> ``out`` (6,) in :data:`ACCEL_FIELDS`; returns (step, stamp_ns)."""
+    stamp, off = _after_header(raw)
+    off = _align(off, 8)
+    (step,) = _U64.unpack_from(raw, off)
+    out[:] = _F64x6.unpack_from(raw, off + 8)
+    return step, stamp
+
+
+def rotor_from_cdr(raw, out: np.ndarray, strict: bool = True) -> tuple[int, int]:
+    """RotorState CDR bytes -> ``out`` (6,) = beta_0, beta_1c, beta_1s and their rates.
+
+    Returns (step, stamp_ns). Fewer than 3 MBC coordinates raise ValueError, or with
+    ``strict=False`` fill ``out`` with NaN (so a consumer's non-finite path rejects it).
+    """
+    stamp, off = _after_header(raw)
+    off = _align(off, 8)
+    (step,) = _U64.unpack_from(raw, off)
+    off += 8 + 16 + 1          # step, azimuth and omega, n_blades (uint8)
+    seqs = []
+    for _ in range(4):         # blade_flap, blade_flap_rate, mbc, mbc_rate
+        off = _align(off, 4)
+        (n,) = _U32.unpack_from(raw, off)
+        off = _align(off + 4, 8) if n else off + 4
+        seqs.append((off, n))
+        off += 8 * n
+    (mbc_off, n_mbc), (rate_off, n_rate) = seqs[2], seqs[3]
+    if n_mbc < 3 or n_rate < 3:
+        if not strict:
+            out[:] = math.nan
+            return step, stamp
+        raise ValueError(f"RotorState carries {n_mbc} MBC coordinates; need at least 3")
+    out[:3] = struct.unpack_from("<3d", raw, mbc_off)
+    out[3:] = struct.unpack_from("<3d", raw, rate_off)
+    return step, stamp

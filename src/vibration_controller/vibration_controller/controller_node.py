@@ -18,7 +18,6 @@ Control time is the RotorState stamp (sim time), never the arrival time.
 from __future__ import annotations
 
 import array
-import math
 import signal
 import sys
 import time
@@ -78,6 +77,7 @@ class ControllerNode(Node):
         s = self.ctrl.settings
         self._accel = np.zeros(6)
         self._rotor = np.zeros(6)
+        self._rotor_in = np.zeros(6)  # decode buffer: a repeated step must not touch _rotor
         self._fus = np.zeros(8)
         self._accel_stamp = -1
         self._accel_step = -1
@@ -92,9 +92,13 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(SwashplateCommand, io.CMD_VIBRATION, io.qos("data"))
         self.pub_status = self.create_publisher(ControllerStatus, io.CONTROLLER_STATUS,
                                                 io.qos("data"))
+        # The two per-step inputs arrive as CDR bytes and are decoded straight into the
+        # control-law arrays (interfaces.accel_from_cdr / rotor_from_cdr): no message objects.
         self._subs = [
-            self.create_subscription(FuselageAccel, io.ACCEL, self._on_accel, io.qos("data")),
-            self.create_subscription(RotorState, io.ROTOR_STATE, self._on_rotor, io.qos("data")),
+            self.create_subscription(FuselageAccel, io.ACCEL, self._on_accel, io.qos("data"),
+                                     raw=True),
+            self.create_subscription(RotorState, io.ROTOR_STATE, self._on_rotor, io.qos("data"),
+                                     raw=True),
         ]
         self._fus_sub = None
         self._executor = None
@@ -168,10 +172,8 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     # -- inputs --------------------------------------------------------------------------
-    def _on_accel(self, msg: FuselageAccel) -> None:
-        io.accel_array(msg, self._accel)
-        self._accel_stamp = io.stamp_ns_of(msg)
-        self._accel_step = msg.step
+    def _on_accel(self, raw: bytes) -> None:
+        self._accel_step, self._accel_stamp = io.accel_from_cdr(raw, self._accel)
         if self._pending is not None and self._inputs_complete(self._pending[0]):
             self._run_pending()
 
@@ -207,15 +209,13 @@ class ControllerNode(Node):
     def _inputs_complete(self, k: int) -> bool:
         return self._accel_step >= k and (not self.ctrl.needs_fuselage or self._fus_step >= k)
 
-    def _on_rotor(self, msg: RotorState) -> None:
-        k = msg.step
+    def _on_rotor(self, raw: bytes) -> None:
+        # Malformed (fewer than 3 MBC coordinates): NaN, rejected by the non-finite path.
+        k, stamp = io.rotor_from_cdr(raw, self._rotor_in, strict=False)
         if k <= self._last_step:
             return  # duplicate or old step
-        try:
-            io.rotor_mbc_array(msg, self._rotor)
-        except ValueError:
-            self._rotor[:] = math.nan  # malformed: let the non-finite path reject it
-        self._rotor_stamp = io.stamp_ns_of(msg)
+        self._rotor[:] = self._rotor_in
+        self._rotor_stamp = stamp
         if self._pending is not None:  # a newer step overtook the one still waiting
             self._run_pending()
         self._pending = (k, self._rotor_stamp)
