@@ -102,7 +102,8 @@ def test_lockstep_graph_equals_in_process_run(hover_run, tmp_path):
 def test_bad_input_refused_before_any_process(tmp_path):
     for args, needle in ((["--scenario", "no_such"], "--scenario"),
                          (["--duration", "0"], "--duration"),
-                         (["--clock", "lockstep", "--duration", "-3"], "--duration")):
+                         (["--clock", "lockstep", "--duration", "-3"], "--duration"),
+                         (["--inproc", "--clock", "realtime"], "--clock")):
         p = _rsra("run", *args, "--out", str(tmp_path / "x"))
         assert p.returncode == 2 and needle in p.stderr, p.stderr
     bad = tmp_path / "bad.yaml"

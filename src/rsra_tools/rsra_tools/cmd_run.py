@@ -176,6 +176,9 @@ def run(args) -> int:
     try:
         if args.duration is not None and not args.duration > 0:
             raise ConfigError("--duration", f"must be > 0 s, got {args.duration:g}")
+        if args.inproc and args.clock == "realtime":
+            raise ConfigError("--clock", "realtime pacing needs the node graph; --inproc "
+                                         "always runs step by step as fast as it can")
         sc = load_scenario(args.scenario, duration_s=args.duration, clock_mode=args.clock,
                            seed=args.seed, step_rate_hz=args.rate)
         out = _prepare_out(args.out, sc.name)
@@ -200,7 +203,7 @@ def run(args) -> int:
     if args.inproc:
         from .inproc import run_inproc, write_bag
         r = run_inproc(sc)
-        write_bag(out / "bag", r, clock_mode=sc.clock_mode)
+        write_bag(out / "bag", r, clock_mode="lockstep")
         _say(args, f"in-process: {r.steps} steps in {r.wall_s:.2f} s "
                    f"({r.steps / max(r.wall_s, 1e-9):.0f} steps/s, "
                    f"{r.steps / sc.step_rate_hz / max(r.wall_s, 1e-9):.1f}x real time)")
