@@ -159,7 +159,7 @@ def fill_rotor_state(msg, step: int, stamp_ns: int, azimuth: float, omega: float
     msg.azimuth = float(azimuth)
     msg.omega = float(omega)
     msg.n_blades = int(n_blades)
-    # array('d') assignment from numpy is the fast path for float64[] fields.
+    # Plain lists; the sim node uses the faster array("d", bytes) form on its hot path.
     msg.blade_flap = np.asarray(blade_flap, dtype=float).tolist()
     msg.blade_flap_rate = np.asarray(blade_flap_rate, dtype=float).tolist()
     msg.mbc = np.asarray(mbc, dtype=float).tolist()

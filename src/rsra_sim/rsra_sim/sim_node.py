@@ -491,15 +491,14 @@ class SimNode:
         core = self.core
         timeout = self.lockstep_timeout_s
         waiting = self._waiting
-        n_wait = len(waiting)
         stop = self._stop
         n_steps = self.n_steps
         k = 0
         first = True
         while (n_steps is None or k < n_steps) and not stop.set:
             self.k = k
-            self._got = {}
-            self._cmds = {}
+            self._got.clear()
+            self._cmds.clear()
             if self._gone and k % self.status_period_steps == 0:
                 self._readd_sources(k)
             self._need = n_wait = len(waiting)
@@ -523,17 +522,15 @@ class SimNode:
                             self._publish_sensors(k, fr)
                 self.log.info("running")
             else:
-                t_dead = None
+                t_dead = time.monotonic() + timeout
                 while self._need > 0:
-                    ex.spin_once(0.1)
+                    ex.spin_once(min(0.1, max(0.0, t_dead - time.monotonic())))
                     if self._need <= 0:
                         break
                     if self._drop_vanished_sources(k):
                         break
                     now = time.monotonic()
-                    if t_dead is None:
-                        t_dead = now + timeout
-                    elif now > t_dead:
+                    if now >= t_dead:
                         self.timeouts += 1
                         if now - self._last_timeout_log > 2.0:
                             self._last_timeout_log = now

@@ -97,9 +97,9 @@ def controller_setup(args, record: dict | None, raws, types, store):
     """``(VibrationController, control_names, source description)``."""
     from rsra_common.model import load_model
     from rsra_common.paths import config_path
-    from vibration_controller.controller import (VibrationController, load_controller_settings,
+    from dataclasses import replace
+    from vibration_controller.controller import (build_controller, load_controller_settings,
                                                  parse_controller_settings)
-    from vibration_controller.gains import Gains
     record = record or {}
     model_file = args.model or record.get('model_file') or str(config_path('rsra_hover_model.yaml'))
     model, _ = load_model(model_file)
@@ -118,17 +118,12 @@ def controller_setup(args, record: dict | None, raws, types, store):
     if not rate:
         raise CheckError('step rate unknown: no run.json, no SimulatorStatus in the bag; '
                          'give --rate')
-    # As controller_node.build_controller: gains from the file, else designed now.
-    if gains_file:
-        gains = Gains.load(gains_file)
-    else:
-        from vibration_controller.design import design_from_file
-        gains = Gains.from_design(design_from_file(model_file))
+    # Built exactly as the controller node builds it.
     period_s = io.period_ns(float(rate)) * 1e-9
-    ctrl = VibrationController(gains, model, settings, period_s)
+    ctrl, _ = build_controller(model_file, replace(settings, gains_file=gains_file), period_s)
     src = (f'model {model_file}, gains {gains_file or "(designed)"}, mode {settings.mode}, '
            f'{float(rate):g} Hz')
-    return ctrl, list(gains.control_names), src
+    return ctrl, list(ctrl.gains.control_names), src
 
 
 def replay_check(ctrl, raws, types, store):

@@ -58,7 +58,7 @@ def build_cores(scenario):
     """Simulator core, SAS core (or None) and supervised controller (or None) for a scenario."""
     from rsra_sim.sas import Sas
     from rsra_sim.simulation import SimulatorCore
-    from vibration_controller.controller_node import build_controller
+    from vibration_controller.controller import build_controller
     dt = period_ns(scenario.step_rate_hz) * 1e-9
     core = SimulatorCore(scenario.model, scenario.simulator_settings, seed=scenario.seed)
     sas = Sas(scenario.simulator_settings.sas, dt) if scenario.sas else None

@@ -40,7 +40,7 @@ from .control_law import MODES, ControlLaw
 from .gains import Gains
 
 __all__ = ["ControllerSettings", "StepResult", "VibrationController", "parse_controller_settings",
-           "load_controller_settings", "settings_to_dict"]
+           "load_controller_settings", "settings_to_dict", "build_controller"]
 
 FILTER_POLICIES = ("reset", "warm")
 
@@ -281,3 +281,18 @@ class VibrationController:
         r.nonfinite_input = nonfinite
         r.compute_time_us = (time.perf_counter() - t0) * 1e6
         return r
+
+
+def build_controller(model_file: str, settings: ControllerSettings, period_s: float):
+    """``(VibrationController, model)`` for ``settings``: gains from its file or designed now.
+
+    The controller node, the in-process runner and replay-check all build it here.
+    """
+    from rsra_common.model import load_model
+    from .design import design_from_file
+    model, _ = load_model(model_file)
+    if settings.gains_file:
+        gains = Gains.load(settings.gains_file)
+    else:
+        gains = Gains.from_design(design_from_file(model_file))
+    return VibrationController(gains, model, settings, period_s), model

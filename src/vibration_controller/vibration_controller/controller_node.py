@@ -38,9 +38,9 @@ from rsra_common.paths import config_path
 from rsra_msgs.msg import (ControllerStatus, FuselageAccel, FuselageState, RotorState,
                            SwashplateCommand)
 
-from .controller import (VibrationController, load_controller_settings, parse_controller_settings,
+from .controller import (build_controller, load_controller_settings, parse_controller_settings,
                          settings_to_dict)
-from .gains import Gains, GainsError
+from .gains import GainsError
 
 EXIT_BAD_PARAMETER = 2
 
@@ -54,17 +54,6 @@ STARTUP_KEYS = ("model_file", "controller_file", "gains_file", "step_rate_hz", "
 
 class StartupError(Exception):
     """A parameter is malformed; the message names it."""
-
-
-def build_controller(model_file: str, settings, period_s: float):
-    """The supervised controller for ``settings`` (gains from a file or designed now)."""
-    from .design import design_from_file
-    model, _ = load_model(model_file)
-    if settings.gains_file:
-        gains = Gains.load(settings.gains_file)
-    else:
-        gains = Gains.from_design(design_from_file(model_file))
-    return VibrationController(gains, model, settings, period_s), model
 
 
 class ControllerNode(Node):
@@ -212,13 +201,20 @@ class ControllerNode(Node):
     def _on_rotor(self, raw: bytes) -> None:
         # Malformed (fewer than 3 MBC coordinates): NaN, rejected by the non-finite path.
         k, stamp = io.rotor_from_cdr(raw, self._rotor_in, strict=False)
+        if self._pending is not None and k == self._pending[0]:
+            return  # a repeat of the step still waiting for its accelerations
         if k <= self._last_step:
-            return  # duplicate or old step
+            if k == self._last_step:
+                # The simulator repeats a step (step 0 during discovery) until every source
+                # answered it: give the same answer again, computed once.
+                self.pub_cmd.publish(self._cmd)
+            return
+        if self._pending is not None:
+            # A newer step overtook the one still waiting: run that one on its own data.
+            self._run_pending()
         self._rotor[:] = self._rotor_in
         self._rotor_stamp = stamp
-        if self._pending is not None:  # a newer step overtook the one still waiting
-            self._run_pending()
-        self._pending = (k, self._rotor_stamp)
+        self._pending = (k, stamp)
         if self._clock_mode == "realtime" or self._inputs_complete(k):
             self._run_pending()
         else:
