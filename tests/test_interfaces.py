@@ -37,3 +37,21 @@ def test_raw_rotor_decoder_refuses_short_mbc():
     io.fill_rotor_state(r, 1, 2, 0.0, 22.15, 2, [0, 0], [0, 0], [0.1, 0.2], [0.0, 0.0])
     with pytest.raises(ValueError, match="MBC"):
         io.rotor_from_cdr(serialize_message(r), np.zeros(6))
+
+
+def test_numerical_cores_import_no_rclpy():
+    """Functional core, thin ROS shell: the cores run in a plain Python (a notebook)."""
+    import subprocess
+    import sys
+    code = ("import sys\n"
+            "import rsra_common.model, rsra_common.mbc, rsra_common.interfaces\n"
+            "import rsra_sim.simulation, rsra_sim.sas, rsra_sim.calibration\n"
+            "import vibration_controller.design, vibration_controller.controller\n"
+            "import rsra_tools.analysis, rsra_tools.bagio, rsra_tools.inproc\n"
+            "from rsra_tools.scenario import load_scenario\n"
+            "from rsra_tools.inproc import run_inproc\n"
+            "run_inproc(load_scenario('hover', duration_s=0.1))\n"
+            "bad = [m for m in sys.modules if m.startswith(('rclpy', 'rsra_msgs'))]\n"
+            "assert not bad, bad\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
