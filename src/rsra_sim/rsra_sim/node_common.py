@@ -13,7 +13,8 @@ import math
 import signal
 from rsra_common.paths import config_path as _config_path
 
-__all__ = ["config_path", "ParamError", "declare", "install_stop_handlers", "EXIT_PARAM",
+__all__ = ["config_path", "ParamError", "declare", "install_stop_handlers", "load_settings_param",
+           "EXIT_PARAM",
            "EXIT_STARTUP", "EXIT_DIVERGED"]
 
 EXIT_PARAM = 2       # malformed / out-of-range parameter or config value
@@ -95,3 +96,36 @@ def install_stop_handlers() -> StopFlag:
     signal.signal(signal.SIGINT, flag)
     signal.signal(signal.SIGTERM, flag)
     return flag
+
+
+def load_settings_param(simulator_file: str, overrides_yaml: str, step_rate_hz: float):
+    """Simulator settings from the node parameters; a bad value names its parameter.
+
+    ``overrides_yaml`` (a YAML mapping) is merged into ``simulator_file``; a
+    ``step_rate_hz`` > 0 overrides the file's rate. A ConfigError is reported against
+    the parameter that supplied the offending field.
+    """
+    import yaml
+    from rsra_common.config import ConfigError
+    from .settings import load_simulator_settings
+    overrides = {}
+    if overrides_yaml.strip():
+        try:
+            overrides = yaml.safe_load(overrides_yaml)
+        except yaml.YAMLError as exc:
+            raise ParamError("overrides_yaml", f"not valid YAML: {exc}") from None
+        if not isinstance(overrides, dict):
+            raise ParamError("overrides_yaml", "expected a YAML mapping")
+    if step_rate_hz > 0:
+        overrides = dict(overrides, step_rate_hz=step_rate_hz)
+    try:
+        return load_simulator_settings(simulator_file, overrides)
+    except ConfigError as exc:
+        top = exc.field.split(".")[0].split("[")[0]
+        if top == "step_rate_hz" and step_rate_hz > 0:
+            which = "step_rate_hz"
+        elif top in overrides:
+            which = "overrides_yaml"
+        else:
+            which = "simulator_file"
+        raise ParamError(which, str(exc)) from None

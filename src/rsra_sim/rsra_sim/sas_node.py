@@ -15,20 +15,18 @@ from __future__ import annotations
 
 import sys
 
-from .node_common import EXIT_PARAM, ParamError, config_path, declare, install_stop_handlers
+from .node_common import (EXIT_PARAM, ParamError, config_path, declare, install_stop_handlers,
+                          load_settings_param)
 
 
 class SasNode:
 
     def __init__(self, stop):
-        import yaml
         from rclpy.node import Node
         from rclpy.parameter import Parameter
-        from rsra_common.config import ConfigError
         from rsra_common import interfaces as I
         from rsra_msgs.msg import FuselageState, SwashplateCommand
         from .sas import Sas
-        from .settings import load_simulator_settings
         self._stop = stop
         n = self.node = Node("rsra_sas")
         if "use_sim_time" not in getattr(n, "_parameter_overrides", {}):
@@ -36,21 +34,7 @@ class SasNode:
         sim_file = declare(n, "simulator_file", "") or config_path("simulator.yaml")
         rate = declare(n, "step_rate_hz", 0.0, minimum=0.0, maximum=20000.0)
         ov_text = declare(n, "overrides_yaml", "")
-        overrides = {}
-        if ov_text.strip():
-            try:
-                overrides = yaml.safe_load(ov_text)
-            except yaml.YAMLError as exc:
-                raise ParamError("overrides_yaml", f"not valid YAML: {exc}") from None
-            if not isinstance(overrides, dict):
-                raise ParamError("overrides_yaml", "expected a YAML mapping")
-        if rate > 0:
-            overrides = dict(overrides, step_rate_hz=rate)
-        try:
-            settings = load_simulator_settings(sim_file, overrides)
-        except ConfigError as exc:
-            raise ParamError("overrides_yaml" if overrides else "simulator_file",
-                             str(exc)) from None
+        settings = load_settings_param(sim_file, ov_text, rate)
         self.sas = Sas(settings.sas, settings.dt)
         self.pub = n.create_publisher(SwashplateCommand, I.CMD_SAS, I.qos("data"))
         self.sub = n.create_subscription(FuselageState, I.FUSELAGE_STATE, self._on_state,

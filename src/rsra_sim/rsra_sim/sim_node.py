@@ -44,7 +44,7 @@ from array import array
 import numpy as np
 
 from .node_common import (EXIT_DIVERGED, EXIT_PARAM, EXIT_STARTUP, ParamError, config_path,
-                          declare, install_stop_handlers)
+                          declare, install_stop_handlers, load_settings_param)
 
 CLOCK_MODES = ("lockstep", "realtime")
 
@@ -117,37 +117,16 @@ class SimNode:
                                    maximum=0.1)
 
     def _build(self):
-        import yaml
         from rsra_common.config import ConfigError
         from rsra_common.interfaces import period_ns
         from rsra_common.model import load_model
-        from .settings import load_simulator_settings
         from .simulation import SimulatorCore
-        overrides = {}
-        if self.overrides_yaml.strip():
-            try:
-                overrides = yaml.safe_load(self.overrides_yaml)
-            except yaml.YAMLError as exc:
-                raise ParamError("overrides_yaml", f"not valid YAML: {exc}") from None
-            if not isinstance(overrides, dict):
-                raise ParamError("overrides_yaml", "expected a YAML mapping")
-        if self.step_rate_param > 0:
-            overrides = dict(overrides, step_rate_hz=self.step_rate_param)
         try:
             model, _ = load_model(self.model_file)
         except ConfigError as exc:
             raise ParamError("model_file", str(exc)) from None
-        try:
-            settings = load_simulator_settings(self.simulator_file, overrides)
-        except ConfigError as exc:
-            top = exc.field.split(".")[0].split("[")[0]
-            if top == "step_rate_hz" and self.step_rate_param > 0:
-                which = "step_rate_hz"
-            elif top in overrides:
-                which = "overrides_yaml"
-            else:
-                which = "simulator_file"
-            raise ParamError(which, str(exc)) from None
+        settings = load_settings_param(self.simulator_file, self.overrides_yaml,
+                                       self.step_rate_param)
         try:
             self.period_ns = period_ns(settings.step_rate_hz)
         except ValueError as exc:
