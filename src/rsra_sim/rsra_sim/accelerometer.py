@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .sensor_kernels import accel_errors
+
 __all__ = ["ACCEL_NAMES", "AccelerometerSpec", "Accelerometer", "lever_arm_matrix"]
 
 #: Channel order [ft/s^2 x3, rad/s^2 x3].
@@ -139,8 +141,6 @@ class Accelerometer:
         self._noisy = bool(np.any(self._std > 0))
         self._bias = np.asarray(spec.bias, float)
         self._lsb = np.asarray(spec.quantisation, float)
-        self._quant = bool(np.any(self._lsb > 0))
-        self._lsb_safe = np.where(self._lsb > 0, self._lsb, 1.0)
         self._aa = spec.sampling == "anti_alias"
         if self._aa:
             wc = 2.0 * math.pi * spec.anti_alias_cutoff_hz
@@ -160,7 +160,6 @@ class Accelerometer:
         self.raw = np.zeros(6)          # sensor-point value before errors and delay
         self.output = np.zeros(6)
         self._noise = np.zeros(6)
-        self._tmp = np.zeros(6)
 
     def to_point(self, cg: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """c.g. quantities (..., 6) -> the sensor point (linear lever arm)."""
@@ -213,17 +212,10 @@ class Accelerometer:
         self._finish(rng)
 
     def _finish(self, rng: np.random.Generator) -> None:
-        v = self._tmp
-        np.add(self.raw, self._bias, out=v)
         if self._noisy:
             rng.standard_normal(out=self._noise)
             self._noise *= self._std
-            v += self._noise
-        if self._quant:
-            q = np.round(v / self._lsb_safe) * self._lsb_safe
-            np.copyto(v, q, where=self._lsb > 0)
-        n = self._ring.shape[0]
-        self._ring[self._head] = v
         # delay d: the value measured d steps ago (the ring holds d + 1 entries)
-        self._head = (self._head + 1) % n
-        self.output[:] = self._ring[self._head] if n > 1 else v
+        self._head = accel_errors(self.raw, self._bias, self._noise, self._lsb, self._ring,
+                                  self._head)
+        self.output[:] = self._ring[self._head]

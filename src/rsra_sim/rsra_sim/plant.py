@@ -23,6 +23,7 @@ from rsra_common.mbc import mbc_names
 from rsra_common.model import RotorcraftModel
 
 from .airloads import AirloadSpec, build_exosystem, higher_mbc_dynamics, higher_mbc_names
+from .plant_kernels import linear_step
 
 __all__ = ["Plant", "LinearPlant", "RotorPerturbation", "OmegaRamp", "perturbed_model_matrices",
            "BODY_VELOCITY_NAMES"]
@@ -204,13 +205,6 @@ def perturbed_model_matrices(model: RotorcraftModel, pert: RotorPerturbation):
     return F, G
 
 
-def _as_index(idx: list):
-    """A slice when the indices are contiguous (fast view), else an index array."""
-    if idx == list(range(idx[0], idx[0] + len(idx))):
-        return slice(idx[0], idx[0] + len(idx))
-    return np.array(idx)
-
-
 class LinearPlant(Plant):
     """Exact ZOH discretisation of the linear model + airloads + higher MBC + yaw.
 
@@ -297,9 +291,12 @@ class LinearPlant(Plant):
         self._acc = np.zeros(n)
         self._k = 0
         self._X0 = self._initial(initial_state, initial_offset or {})
-        self._rot_idx = _as_index([model.state_index(s) for s in _MODEL_ROTOR])
-        self._rot_rate_idx = _as_index([model.state_index(s + "_dot") for s in _MODEL_ROTOR])
         self.mbc_names = mbc_names(self.n_blades)
+        i_rot = [model.state_index(s) for s in _MODEL_ROTOR]
+        i_rate = [model.state_index(s + "_dot") for s in _MODEL_ROTOR]
+        # one take per vector: the MBC coordinates and their rates in X
+        self._mbc_take = np.concatenate([i_rot, np.arange(self.i_qh, self.i_qh + nh)])
+        self._mbc_rate_take = np.concatenate([i_rate, np.arange(self.i_qh + nh, self.i_w)])
         self.reset()
 
     def _build(self, omega: float) -> None:
@@ -393,13 +390,8 @@ class LinearPlant(Plant):
         self._u[:] = u
         if evaluate_accelerations:
             np.dot(self._Mc, self._z, out=self._acc)
-        np.dot(self._T, self._z, out=self._truth_flat)
-        self._X.take(self._vel_idx, out=self._v0)
-        np.dot(self._Md, self._z, out=self._tmp)
-        self._X[:] = self._tmp
-        self._X.take(self._vel_idx, out=self._mean)
-        self._mean -= self._v0
-        self._mean *= 1.0 / self.dt
+        linear_step(self._Md, self._T, self._z, self._nX, self._vel_idx, 1.0 / self.dt,
+                    self._truth_flat, self._v0, self._tmp, self._mean)
         self._k += 1
 
     @property
@@ -449,14 +441,11 @@ class LinearPlant(Plant):
         return self._psi
 
     def rotor_mbc(self, out_mbc: np.ndarray | None = None, out_rate: np.ndarray | None = None):
-        N, nh = self.n_blades, self._nh
+        N = self.n_blades
         mbc = np.empty(N) if out_mbc is None else out_mbc
         rate = np.empty(N) if out_rate is None else out_rate
-        X = self._X
-        mbc[:3] = X[self._rot_idx]
-        rate[:3] = X[self._rot_rate_idx]
-        mbc[3:] = X[self.i_qh:self.i_qh + nh]
-        rate[3:] = X[self.i_qh + nh:self.i_w]
+        self._X.take(self._mbc_take, out=mbc)
+        self._X.take(self._mbc_rate_take, out=rate)
         return mbc, rate
 
     def forcing(self) -> np.ndarray:

@@ -14,6 +14,7 @@ import numpy as np
 from rsra_common.model import RotorcraftModel
 
 from .accelerometer import ACCEL_NAMES, AccelerometerSpec
+from .sensor_kernels import blade_sensing, fuselage_sensing
 
 __all__ = ["ACCEL_NAMES", "FUSELAGE_NAMES", "SensorSpec", "SensorModel"]
 #: Published fuselage state [ft/s, rad/s, rad]; psi = integral of r (a plant state).
@@ -59,42 +60,28 @@ class SensorModel:
         self.blade_flap_rate = np.zeros(n)
         self.mbc = np.zeros(n)
         self.mbc_rate = np.zeros(n)
-        # MBC matrix pieces. One cos() call per step gives L and dL/dpsi: the sin columns are
-        # cos(x - pi/2) and dL is h cos(x + pi/2) (the derivative shifts the phase by pi/2).
-        K = (n - 1) // 2
-        h2 = np.repeat(np.arange(1, K + 1, dtype=float), 2)               # (2K,) h per column
-        off = np.tile([0.0, -0.5 * np.pi], K)                             # cos, sin columns
-        blade_off = 2.0 * np.pi * np.arange(n) / n
-        self._h3 = np.broadcast_to(h2, (2, n, 2 * K)).copy()
-        self._base3 = np.empty((2, n, 2 * K))
-        self._base3[0] = np.outer(blade_off, h2) + off
-        self._base3[1] = self._base3[0] + 0.5 * np.pi
-        self._ang = np.empty((2, n, 2 * K))
-        self._K = K
-        self._L = np.zeros((n, n))
-        self._L[:, 0] = 1.0
-        if n % 2 == 0:
-            self._L[:, -1] = (-1.0) ** np.arange(1, n + 1)
-        self._dL = np.zeros((n, n))
-        w = np.full(n, 2.0 / n)
+        w = np.full(n, 2.0 / n)        # L^-1 = diag(w) L^T (the columns of L are orthogonal)
         w[0] = 1.0 / n
         if n % 2 == 0:
             w[-1] = 1.0 / n
-        self._winv = w[:, None]
-        self._Linv = np.zeros((n, n))
+        self._winv = w
+        self._L = np.zeros((n, n))
+        self._dL = np.zeros((n, n))
         self._tmp = np.zeros(n)
-        self._noise9 = np.zeros(9)
-        self._noiseN = np.zeros(n)
-
-    def _matrices(self, psi1: float) -> None:
-        K2 = 2 * self._K
-        ang = self._ang
-        np.multiply(self._h3, psi1, out=ang)
-        ang += self._base3
-        np.cos(ang, out=ang)
-        self._L[:, 1:K2 + 1] = ang[0]
-        np.multiply(ang[1], self._h3[0], out=self._dL[:, 1:K2 + 1])
-        np.multiply(self._winv, self._L.T, out=self._Linv)
+        # One noise block per step, drawn in the order fuselage (9), blade flap (N), blade
+        # flap rate (N), skipping the parts that are off.
+        sb, sr = spec.blade_flap_noise_std_rad, spec.blade_flap_rate_noise_std_rad_s
+        scale = [self._fn if self._fus_noisy else np.zeros(0),
+                 np.full(n, sb) if sb > 0 else np.zeros(0),
+                 np.full(n, sr) if sr > 0 else np.zeros(0)]
+        self._noise_scale = np.concatenate(scale)
+        self._noise = np.zeros(self._noise_scale.size)
+        # offsets of the parts in the block (-1: that part is off)
+        i9 = 9 if self._fus_noisy else 0
+        ib = i9 + (n if sb > 0 else 0)
+        self._at_f = 0 if self._fus_noisy else -1
+        self._at_b = i9 if sb > 0 else -1
+        self._at_r = ib if sr > 0 else -1
 
     def measure(self, x: np.ndarray, yaw: float, mbc_true: np.ndarray,
                 mbc_rate_true: np.ndarray, psi1: float, omega: float,
@@ -113,32 +100,10 @@ class SensorModel:
             Blade-1 azimuth [rad].  omega : rotor speed [rad/s].
         rng : numpy.random.Generator
         """
-        f = self.fuselage
-        x.take(self._if, out=f[:8])
-        f[8] = yaw
-        if self._fus_noisy:
-            rng.standard_normal(out=self._noise9)
-            self._noise9 *= self._fn
-            f += self._noise9
-        # blade sensing path: blade = L mbc; blade' = L mbc' + Omega dL mbc
-        self._matrices(psi1)
-        np.dot(self._L, mbc_true, out=self.blade_flap)
-        np.dot(self._L, mbc_rate_true, out=self.blade_flap_rate)
-        np.dot(self._dL, mbc_true, out=self._tmp)
-        self._tmp *= omega
-        self.blade_flap_rate += self._tmp
-        sb, sr = self.spec.blade_flap_noise_std_rad, self.spec.blade_flap_rate_noise_std_rad_s
-        if sb > 0:
-            rng.standard_normal(out=self._noiseN)
-            self._noiseN *= sb
-            self.blade_flap += self._noiseN
-        if sr > 0:
-            rng.standard_normal(out=self._noiseN)
-            self._noiseN *= sr
-            self.blade_flap_rate += self._noiseN
-        # what the aircraft computes from its blade sensors
-        np.dot(self._Linv, self.blade_flap, out=self.mbc)
-        np.dot(self._dL, self.mbc, out=self._tmp)
-        self._tmp *= -omega
-        self._tmp += self.blade_flap_rate
-        np.dot(self._Linv, self._tmp, out=self.mbc_rate)
+        if self._noise.size:
+            rng.standard_normal(out=self._noise)
+            self._noise *= self._noise_scale
+        fuselage_sensing(x, self._if, yaw, self._noise, self._at_f, self.fuselage)
+        blade_sensing(psi1, omega, mbc_true, mbc_rate_true, self._noise, self._at_b,
+                      self._at_r, self._winv, self._L, self._dL, self._tmp,
+                      self.blade_flap, self.blade_flap_rate, self.mbc, self.mbc_rate)

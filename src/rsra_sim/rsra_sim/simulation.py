@@ -33,6 +33,7 @@ from .accelerometer import Accelerometer
 from .actuation import Actuation
 from .excitation import check_excitation
 from .plant import BODY_VELOCITY_NAMES, LinearPlant, OmegaRamp, Plant, RotorPerturbation
+from .plant_kernels import scaled_abs_max_below_one
 from .sas import Sas
 from .sensors import ACCEL_NAMES, FUSELAGE_NAMES, SensorModel
 from .settings import SimulatorSettings
@@ -196,7 +197,6 @@ class SimulatorCore:
             inv[self._g_idx] = 1.0 / self._g_bound[:self._g_idx.size]
             inv[pl.i_qh:pl.i_qh + self.n_blades - 3] = 1.0 / b["beta"]
             self._g_inv = inv
-            self._g_tmp = np.zeros(pl.i_w)
         self._xdot = np.zeros(model.n_states)
         self._mbc = np.zeros(self.n_blades)
         self._mbc_rate = np.zeros(self.n_blades)
@@ -292,10 +292,7 @@ class SimulatorCore:
 
     def _check_guard(self) -> None:
         if self._g_fast:
-            t = self._g_tmp
-            np.multiply(self.plant.full_state[:t.size], self._g_inv, out=t)
-            np.abs(t, out=t)
-            if t.max() < 1.0:       # NaN compares False
+            if scaled_abs_max_below_one(self.plant.full_state, self._g_inv):
                 return
         x = self.plant.state
         v = self._g_vals

@@ -35,6 +35,7 @@ from rsra_common.feedback import CONTROLLER_MODES, FEEDBACK_MODES
 from rsra_common.interfaces import ACCEL_FIELDS
 
 from .gains import Gains
+from .kernels import filter_step, law_output
 
 __all__ = ["FilterBank", "AzimuthFilterBank", "ControlLaw", "MODES", "ACCEL_ORDER", "mode_mask",
            "filter_response_error", "FILTER_DOMAINS", "azimuth_filter_matrices", "phase_compensate"]
@@ -103,10 +104,7 @@ class FilterBank:
             self.Gamma[2 * i:2 * i + 2, i] = Gamma
         self.z = np.zeros(2 * nf)
         self._a_prev = np.zeros(nf)
-        self._a_now = np.zeros(nf)
-        self._a_sum = np.zeros(nf)
         self._tmp = np.zeros(2 * nf)
-        self._tmp2 = np.zeros(2 * nf)
         self.primed = False
 
     def reset(self) -> None:
@@ -116,17 +114,12 @@ class FilterBank:
 
     def step(self, accel: np.ndarray) -> np.ndarray:
         """Advance one period with the accelerations ``accel`` (shape (6,), :data:`ACCEL_ORDER`)."""
-        np.take(accel, self._src, out=self._a_now)
         if not self.primed:
             # First sample after a reset: the filter starts at rest with a_{-1} = a_0,
             # which is the trapezoid of a signal switched on at t_0.
-            self._a_prev[:] = self._a_now
+            np.take(accel, self._src, out=self._a_prev)
             self.primed = True
-        np.add(self._a_prev, self._a_now, out=self._a_sum)
-        np.dot(self.Phi, self.z, out=self._tmp)
-        np.dot(self.Gamma, self._a_sum, out=self._tmp2)
-        np.add(self._tmp, self._tmp2, out=self.z)
-        self._a_prev[:] = self._a_now
+        filter_step(accel, self._src, self._a_prev, self.Phi, self.Gamma, self.z, self._tmp)
         return self.z
 
 
@@ -306,6 +299,7 @@ class ControlLaw:
         #: servo states of a servo-augmented design (written by the caller before each step)
         self.x_servo = self._x[self.n_model - gains.n_servo_states:self.n_model]
         self._u = np.zeros(len(gains.control_names))
+        self._no_fuselage = np.zeros(self.fuselage_idx.size)
         self.set_mode(mode)
 
     def set_mode(self, mode: str) -> None:
@@ -326,10 +320,8 @@ class ControlLaw:
         azimuth increment since the last step [rad] (azimuth-domain filters only).
         """
         z = self.filters.step(accel) if dpsi is None else self.filters.step(accel, dpsi)
-        x = self._x
-        x[self.rotor_idx] = rotor
-        if fuselage is not None:
-            x[self.fuselage_idx] = fuselage
-        x[self.n_model:] = z
-        np.dot(self.K, x, out=self._u)
+        use_fus = fuselage is not None
+        law_output(self.K, self._x, rotor, self.rotor_idx,
+                   fuselage if use_fus else self._no_fuselage, self.fuselage_idx, use_fus, z,
+                   self.n_model, self._u)
         return self._u

@@ -48,6 +48,7 @@ from rsra_common.model import RotorcraftModel
 from .control_law import FILTER_DOMAINS, MODES, ControlLaw
 from .estimator import MEASUREMENTS, EstimatorError, EstimatorNoise, RotorEstimator
 from .gains import Gains
+from .kernels import all_finite, limit_output
 
 __all__ = ["ControllerSettings", "StepResult", "VibrationController", "parse_controller_settings",
            "load_controller_settings", "settings_to_dict", "build_controller"]
@@ -357,8 +358,6 @@ class VibrationController:
         self._rate_step = np.array(settings.rate_limit_rad_s, dtype=float) * self.period_s
         self._u_raw = np.zeros(m)      # law output before fade, held over invalid steps
         self._u = np.zeros(m)          # last output after fade and limits
-        self._du = np.zeros(m)
-        self._tmp = np.zeros(m)
         self.fade = 0.0
         self._was_active = False
         self._last_valid_t = {"accel": -math.inf, "rotor": -math.inf, "fuselage": -math.inf}
@@ -448,11 +447,10 @@ class VibrationController:
         limit = s.stale_after_periods * self.period_s + 1e-9 * self.period_s
         needs_fus = self.needs_fuselage
         est = self.estimator if s.mode == "estimated_rotor" else None
-        finite = bool(np.isfinite(accel).all()
-                      and (est is not None or np.isfinite(rotor).all())
-                      and (not needs_fus or (fuselage is not None and np.isfinite(fuselage).all()))
-                      and (est is None or (u_applied is not None
-                                           and np.isfinite(u_applied).all())))
+        finite = bool(all_finite(accel)
+                      and (est is not None or all_finite(rotor))
+                      and (not needs_fus or (fuselage is not None and all_finite(fuselage)))
+                      and (est is None or (u_applied is not None and all_finite(u_applied))))
         nonfinite = not finite
         if finite:
             # Only finite inputs refresh the watchdog.
@@ -498,14 +496,8 @@ class VibrationController:
             self._u_raw[:] = 0.0  # faded out: nothing held over to the next switch-on
 
         # u_new = clip(u_prev + clip(fade * mask * u_raw - u_prev, +-rate T), +-authority)
-        np.multiply(self._u_raw, self._out_mask, out=self._tmp)
-        self._tmp *= self.fade
-        np.subtract(self._tmp, self._u, out=self._du)
-        rate_limited = bool((np.abs(self._du) > self._rate_step).any())
-        np.clip(self._du, -self._rate_step, self._rate_step, out=self._du)
-        self._u += self._du
-        saturated = bool((np.abs(self._u) > self._authority).any())
-        np.clip(self._u, -self._authority, self._authority, out=self._u)
+        rate_limited, saturated = limit_output(self._u_raw, self._out_mask, self.fade,
+                                               self._rate_step, self._authority, self._u)
         if self._servo is not None:
             sz = self._servo_z
             nm = self._u.size

@@ -1,0 +1,43 @@
+"""Compiled per-step kernels of the linear plant (numba; no fastmath, so NaN and inf behave as
+in numpy and the divergence guard sees them)."""
+from __future__ import annotations
+
+from numba import njit
+
+__all__ = ["linear_step", "scaled_abs_max_below_one"]
+
+
+@njit(cache=True)
+def linear_step(Md, T, z, n_x, vel_idx, inv_dt, truth_flat, v0, tmp, mean):
+    """One exact ZOH step of the joint linear system, in place.
+
+    z = [X; u] (n_x + m,): X <- Md z. Before it: truth_flat <- T z (the accelerations at the
+    step's truth points) and v0 <- X[vel_idx]; after it: mean <- (X[vel_idx] - v0) * inv_dt,
+    the exact mean acceleration over the step.
+    """
+    nc = z.shape[0]
+    for r in range(T.shape[0]):
+        a = 0.0
+        for c in range(nc):
+            a += T[r, c] * z[c]
+        truth_flat[r] = a
+    for i in range(vel_idx.shape[0]):
+        v0[i] = z[vel_idx[i]]
+    for r in range(n_x):
+        a = 0.0
+        for c in range(nc):
+            a += Md[r, c] * z[c]
+        tmp[r] = a
+    for r in range(n_x):
+        z[r] = tmp[r]
+    for i in range(vel_idx.shape[0]):
+        mean[i] = (z[vel_idx[i]] - v0[i]) * inv_dt
+
+
+@njit(cache=True)
+def scaled_abs_max_below_one(x, inv_bound):
+    """True when |x_i| * inv_bound_i < 1 for every i (NaN or 0 * inf compare False)."""
+    for i in range(inv_bound.shape[0]):
+        if not abs(x[i]) * inv_bound[i] < 1.0:
+            return False
+    return True

@@ -1,0 +1,85 @@
+"""Compiled per-period kernels of the FS-LQR controller (numba; no fastmath, so NaN and inf
+behave as in numpy).
+
+At 500 Hz a period's arithmetic is a few dozen flops on vectors of 4–20; one compiled call
+per stage replaces the many small numpy calls whose overhead dominated the step.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+__all__ = ["filter_step", "law_output", "limit_output", "all_finite"]
+
+
+@njit(cache=True)
+def filter_step(accel, src, a_prev, Phi, Gamma, z, tmp):
+    """Trapezoidal step of the filter bank: z <- Phi z + Gamma (a_prev + a_now), in place.
+
+    accel (6,) accelerations; src (nf,) their indices feeding each filter; a_prev (nf,) the
+    previous inputs (overwritten with the new ones); Phi (2nf, 2nf); Gamma (2nf, nf);
+    z (2nf,) state; tmp (2nf,) scratch.
+    """
+    nz = z.shape[0]
+    nf = src.shape[0]
+    for r in range(nz):
+        a = 0.0
+        for c in range(nz):
+            a += Phi[r, c] * z[c]
+        b = 0.0
+        for c in range(nf):
+            b += Gamma[r, c] * (a_prev[c] + accel[src[c]])
+        tmp[r] = a + b
+    for r in range(nz):
+        z[r] = tmp[r]
+    for c in range(nf):
+        a_prev[c] = accel[src[c]]
+
+
+@njit(cache=True)
+def law_output(K, x, rotor, rotor_idx, fuselage, fuselage_idx, use_fuselage, z, n_model, u):
+    """u = K x with x = [model states; filter states]: the rotor (and, if ``use_fuselage``,
+    fuselage) entries of x are overwritten from ``rotor``/``fuselage`` at their indices, the
+    filter part from ``z``; the other model entries (e.g. servo states) are left as they are."""
+    for i in range(rotor_idx.shape[0]):
+        x[rotor_idx[i]] = rotor[i]
+    if use_fuselage:
+        for i in range(fuselage_idx.shape[0]):
+            x[fuselage_idx[i]] = fuselage[i]
+    for i in range(z.shape[0]):
+        x[n_model + i] = z[i]
+    for r in range(u.shape[0]):
+        a = 0.0
+        for c in range(x.shape[0]):
+            a += K[r, c] * x[c]
+        u[r] = a
+
+
+@njit(cache=True)
+def limit_output(u_raw, mask, fade, rate_step, authority, u):
+    """u <- clip(u + clip(fade mask u_raw - u, +-rate_step), +-authority), in place.
+
+    Returns (rate_limited, saturated): whether any channel hit its rate or authority limit.
+    """
+    rate_limited = False
+    saturated = False
+    for i in range(u.shape[0]):
+        du = u_raw[i] * mask[i] * fade - u[i]
+        if abs(du) > rate_step[i]:
+            rate_limited = True
+        du = min(max(du, -rate_step[i]), rate_step[i])
+        ui = u[i] + du
+        if abs(ui) > authority[i]:
+            saturated = True
+        u[i] = min(max(ui, -authority[i]), authority[i])
+    return rate_limited, saturated
+
+
+@njit(cache=True)
+def all_finite(a):
+    """True when no entry of ``a`` (1-D) is NaN or infinite."""
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return False
+    return True
