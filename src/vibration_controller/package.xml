@@ -14,6 +14,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>  <!-- compiled per-step kernels -->
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>  <!-- rsra design plots -->
   <!-- pip-only (no rosdep key): control (python-control: LQR, discretisation). Install with
