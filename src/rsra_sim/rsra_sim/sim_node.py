@@ -46,6 +46,7 @@ from array import array
 import numpy as np
 
 from .latency import WindowedLatency
+from .stall_trace import StallTrace
 from .node_common import (EXIT_DIVERGED, EXIT_PARAM, EXIT_STARTUP, ParamError, config_path,
                           declare, install_stop_handlers, load_settings_param)
 
@@ -403,6 +404,7 @@ class SimNode:
         self.timeouts = 0
         self.deadline_misses = 0
         self.lateness = WindowedLatency(window=5000)
+        self.stalls = StallTrace(threshold_s=0.010)
         self._last_reject_log = -1e9
         self._last_timeout_log = -1e9
         self._pending_applied = None
@@ -468,6 +470,7 @@ class SimNode:
             if g:
                 s += (f", gc {g['passes']} passes in tick slack, {g['collected']} objects "
                       f"collected, longest {g['max_ms']:.2f} ms")
+            s += f"; stalls: {self.stalls.summary()}"
         return s
 
     def _flush(self, bound_s: float = 4.0):
@@ -610,6 +613,7 @@ class SimNode:
             self._realtime_loop(ex, core, stop, n_steps, period, margin, lateness, t0)
         finally:
             gc.enable()
+            self.stalls.close()
         self.k = core.k
 
     def _enter_realtime(self):
@@ -630,8 +634,11 @@ class SimNode:
         gc_every = max(1, int(round(1.0 / period)))     # about once a second
         gc_next = gc_every
         gcs = self.gc_stats = {"passes": 0, "collected": 0, "max_ms": 0.0}
+        stalls = self.stalls
+        stalls.start(time.perf_counter())
         while not stop.set:
             deadline = t0 + k * period
+            gc_ran = False
             if k >= gc_next and deadline - time.perf_counter() > 0.0015:
                 # The cyclic collector is off in the loop (no pauses at random ticks); collect
                 # the young generation here, in a tick's slack, so that cycles made by rclpy
@@ -641,6 +648,7 @@ class SimNode:
                 gcs["collected"] += gc.collect(1 if gcs["passes"] % 10 == 9 else 0)
                 gcs["passes"] += 1
                 gcs["max_ms"] = max(gcs["max_ms"], 1e3 * (time.perf_counter() - tg))
+                gc_ran = True
             # wait for the tick, taking in commands meanwhile
             while True:
                 rem = deadline - time.perf_counter()
@@ -653,6 +661,7 @@ class SimNode:
             now = time.perf_counter()
             late = now - deadline
             lateness(late)
+            stalls.tick(now, late, k, gc_ran)
             if late > period:
                 self.deadline_misses += 1
             if k > 0:
