@@ -7,7 +7,9 @@
 node's resident set size (VmRSS) is sampled every few seconds; after the warm-up (the
 first 20 % of the run, at least 60 s) it must stay within 5 % (max/min). Missed deadlines
 < 0.1 %, and the bag complete: every simulator topic holds one message per step, the peers
-answered >= 99.9 % of the steps, and the recorder's received counts equal the bag's. The figures are printed (run with -s).
+answered >= 99.9 % of the steps, and the recorder's received counts equal the bag's. The figures
+are printed (run with -s), with the simulator's stall trace: the longest ticks over 10 ms late
+and their cause (:mod:`rsra_sim.stall_trace`).
 """
 import json
 import os
@@ -115,6 +117,8 @@ def test_soak_real_time_with_recorder(tmp_path, ros_env):
                            "missed_deadline_pct": float(m.group(4)),
                            "jitter_p50_us": float(m.group(5)), "jitter_p99_us": float(m.group(6)),
                            "jitter_max_us": float(m.group(7))}
+    st = re.search(r"stalls: (.*)", sim_log)
+    report["simulator"]["stalls"] = st.group(1).strip() if st else "not traced"
     meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     from rsra_tools.bagio import parse_received_counts
