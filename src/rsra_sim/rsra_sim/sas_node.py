@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import sys
 
-from .node_common import (EXIT_PARAM, ParamError, config_path, declare, install_stop_handlers,
-                          load_settings_param)
+from rsra_common.node_common import (EXIT_PARAM, ParamError, config_path, declare,
+                                     install_stop_handlers)
+
+from .node_params import load_settings_param
 
 
 class SasNode:

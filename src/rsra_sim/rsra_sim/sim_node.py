@@ -46,8 +46,10 @@ from array import array
 import numpy as np
 
 from .latency import WindowedLatency
-from .node_common import (EXIT_DIVERGED, EXIT_PARAM, EXIT_STARTUP, ParamError, config_path,
-                          declare, install_stop_handlers, load_settings_param)
+from rsra_common.node_common import (EXIT_DIVERGED, EXIT_PARAM, EXIT_STARTUP, ParamError,
+                                     config_path, declare, install_stop_handlers)
+
+from .node_params import load_settings_param
 
 CLOCK_MODES = ("lockstep", "realtime")
 

@@ -5,9 +5,10 @@ the count-and-log of messages the CDR reader refuses, and the status message fil
 from __future__ import annotations
 
 import array
-import signal
 import sys
 import time
+
+from rsra_common.node_common import EXIT_PARAM, install_stop_handlers
 
 __all__ = ["Refusals", "fill_status", "run_node"]
 
@@ -48,15 +49,8 @@ def fill_status(st, step: int, stamp_ns: int, mode: str, r, stale_events: int,
     st.compute_time_us = float(r.compute_time_us)
 
 
-class _StopFlag:
-    set = False
-
-    def __call__(self, signum, frame):
-        self.set = True
-
-
 def run_node(make_node, name: str, refuse_start: tuple, args=None,
-             exit_bad_parameter: int = 2) -> int:
+             exit_bad_parameter: int = EXIT_PARAM) -> int:
     """Run a controller node until SIGINT/SIGTERM/SIGHUP or its parent's death.
 
     ``make_node()`` builds the node (exceptions in ``refuse_start`` are start-up refusals:
@@ -67,11 +61,7 @@ def run_node(make_node, name: str, refuse_start: tuple, args=None,
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
-    from rsra_common.procwatch import STOP_SIGNALS, watch_parent
-    stop = _StopFlag()
-    for sig in STOP_SIGNALS:
-        signal.signal(sig, stop)
-    watch_parent()
+    stop = install_stop_handlers()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0

@@ -1,22 +1,25 @@
-"""Shared plumbing of the rsra_sim node shells (no physics here).
+"""What every rsra node shell shares (no physics, no rclpy at import).
 
 * :func:`config_path` -- the installed config file (``share/rsra_bringup/config/<name>``),
   falling back to the repository's ``config/`` when no install has it.
 * :class:`ParamError` and :func:`declare` -- typed, range-checked ROS 2 parameters; a bad
-  value raises ParamError naming the parameter (the nodes log it and exit 2).
+  value raises ParamError naming the parameter (the nodes log it and exit
+  :data:`EXIT_PARAM`).
 * :func:`install_stop_handlers` -- SIGINT/SIGTERM/SIGHUP set a flag (no exception
   mid-publish), so the loops finish the step, publish a final status and exit 0; the node
   also stops when its parent process dies (:func:`rsra_common.procwatch.watch_parent`).
+* Exit codes shared by the nodes: :data:`EXIT_PARAM`, :data:`EXIT_DIVERGED`,
+  :data:`EXIT_STARTUP`.
 """
 from __future__ import annotations
 
 import math
 import signal
-from rsra_common.paths import config_path as _config_path
 
-__all__ = ["config_path", "ParamError", "declare", "install_stop_handlers", "load_settings_param",
-           "EXIT_PARAM",
-           "EXIT_STARTUP", "EXIT_DIVERGED"]
+from .paths import config_path as _config_path
+
+__all__ = ["config_path", "ParamError", "declare", "StopFlag", "install_stop_handlers",
+           "EXIT_PARAM", "EXIT_STARTUP", "EXIT_DIVERGED"]
 
 EXIT_PARAM = 2       # malformed / out-of-range parameter or config value
 EXIT_DIVERGED = 3    # divergence guard fired
@@ -29,6 +32,8 @@ def config_path(name: str) -> str:
 
 
 class ParamError(ValueError):
+    """A parameter the node refuses; ``name`` is the parameter, the message says why."""
+
     def __init__(self, name: str, reason: str):
         self.name = name
         super().__init__(f"parameter '{name}': {reason}")
@@ -83,7 +88,9 @@ def declare(node, name: str, default, *, minimum=None, maximum=None, choices=Non
 
 
 class StopFlag:
-    def __init__(self):
+    """A signal handler that only records the signal: ``set`` (bool) and ``signum``."""
+
+    def __init__(self) -> None:
         self.set = False
         self.signum = None
 
@@ -93,42 +100,10 @@ class StopFlag:
 
 
 def install_stop_handlers() -> StopFlag:
-    from rsra_common.procwatch import STOP_SIGNALS, watch_parent
+    """A :class:`StopFlag` set by SIGINT/SIGTERM/SIGHUP or by the death of the parent."""
+    from .procwatch import STOP_SIGNALS, watch_parent
     flag = StopFlag()
     for sig in STOP_SIGNALS:
         signal.signal(sig, flag)
     watch_parent()
     return flag
-
-
-def load_settings_param(simulator_file: str, overrides_yaml: str, step_rate_hz: float):
-    """Simulator settings from the node parameters; a bad value names its parameter.
-
-    ``overrides_yaml`` (a YAML mapping) is merged into ``simulator_file``; a
-    ``step_rate_hz`` > 0 overrides the file's rate. A ConfigError is reported against
-    the parameter that supplied the offending field.
-    """
-    import yaml
-    from rsra_common.config import ConfigError
-    from .settings import load_simulator_settings
-    overrides = {}
-    if overrides_yaml.strip():
-        try:
-            overrides = yaml.safe_load(overrides_yaml)
-        except yaml.YAMLError as exc:
-            raise ParamError("overrides_yaml", f"not valid YAML: {exc}") from None
-        if not isinstance(overrides, dict):
-            raise ParamError("overrides_yaml", "expected a YAML mapping")
-    if step_rate_hz > 0:
-        overrides = dict(overrides, step_rate_hz=step_rate_hz)
-    try:
-        return load_simulator_settings(simulator_file, overrides)
-    except ConfigError as exc:
-        top = exc.field.split(".")[0].split("[")[0]
-        if top == "step_rate_hz" and step_rate_hz > 0:
-            which = "step_rate_hz"
-        elif top in overrides:
-            which = "overrides_yaml"
-        else:
-            which = "simulator_file"
-        raise ParamError(which, str(exc)) from None
