@@ -5,13 +5,13 @@ import math
 
 import pytest
 
+from rsra_common.interfaces import ACCEL_FIELDS as AXES
 from rsra_tools.analysis import analyze
 from rsra_tools.bagio import read_run
 from rsra_tools.inproc import run_inproc, write_bag
 from rsra_tools.scenario import load_scenario
 from velocity_check import velocity_attenuation_db
 
-AXES = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")
 PAPER = ("w_dot", "p_dot", "q_dot")
 
 

@@ -83,7 +83,7 @@ def main():
         I.fill_header(tr, ns, 'cg')
         tr.step, tr.points, tr.sample_period_s = k, 8, 1.0 / args.rate / 8
         tm = t + (np.arange(8) + 0.5) / args.rate / 8
-        for i, f in enumerate(('u_dot', 'v_dot', 'w_dot', 'p_dot', 'q_dot', 'r_dot')):
+        for i, f in enumerate(I.ACCEL_FIELDS):
             setattr(tr, f, np.sin(2 * math.pi * 5 * 3.6 * tm + i).tolist())
         tr.mean = np.sin(w + np.arange(6))
         tr.velocity = np.cos(w + np.arange(6))

@@ -12,9 +12,8 @@ import math
 
 import numpy as np
 
+from rsra_common.interfaces import ACCEL_FIELDS as AXES, FUSELAGE_FIELDS
 from rsra_tools.inproc import FUSELAGE_TO_MODEL, build_cores
-
-AXES = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")
 
 
 def truth_run(scenario, controller: bool = True, n_steps: int | None = None):
@@ -94,7 +93,7 @@ def with_sensor_noise(scenario, scale: float):
     from rsra_sim.settings import load_simulator_settings
     from vibration_controller.controller import DEFAULT_ACCEL_DENSITY, DEFAULT_GYRO_DENSITY
     k = math.sqrt(scenario.step_rate_hz / 2.0) * scale
-    fus = {c: 0.0 for c in ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi")}
+    fus = {c: 0.0 for c in FUSELAGE_FIELDS}
     fus.update({c: d * k for c, d in DEFAULT_GYRO_DENSITY.items()})
     over = deep_merge(scenario.simulator_overrides, {"sensors": {
         "accelerometer": {"noise_density": {c: d * scale for c, d in DEFAULT_ACCEL_DENSITY.items()}},

@@ -18,7 +18,8 @@ import numpy as np
 __all__ = [
     "CLOCK", "ACCEL", "FUSELAGE_STATE", "ROTOR_STATE", "CMD_SAS", "CMD_VIBRATION", "CMD_APPLIED",
     "CONTROLLER_STATUS", "SIM_STATUS", "TRUTH", "TRUTH_TYPE", "TOPICS", "SENSOR_TOPICS", "SOURCES",
-    "ACCEL_FIELDS", "FUSELAGE_MODEL_FIELDS", "COMMAND_FIELDS",
+    "ACCEL_FIELDS", "FUSELAGE_FIELDS", "FUSELAGE_MODEL_FIELDS", "ROTOR_MODEL_FIELDS", "MODEL_STATES",
+    "COMMAND_FIELDS", "CONTROL_NAMES",
     "period_ns", "step_time_s", "qos", "fill_header", "stamp_ns_of", "stamp_s",
     "fill_accel", "accel_array", "fill_fuselage_state", "fuselage_array", "fill_rotor_state",
     "rotor_mbc_array", "fill_command", "command_array",
@@ -58,12 +59,24 @@ SENSOR_TOPICS = (ACCEL, FUSELAGE_STATE, ROTOR_STATE)
 #: Command sources the simulator accepts, by topic.
 SOURCES = {CMD_SAS: "sas", CMD_VIBRATION: "vibration_controller"}
 
-#: Field order of the acceleration vector everywhere in the cores.
+#: The six accelerations [ft/s^2 x3, rad/s^2 x3]: FuselageAccel's and TruthAccel's field
+#: names and the order of the acceleration vector everywhere (cores, bags, reports). The
+#: one name tuple; every other module takes it from here.
 ACCEL_FIELDS = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")
+#: FuselageState's fields in message order [ft/s x3, rad/s x3, rad x3] (psi = integral of r).
+FUSELAGE_FIELDS = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
 #: Field order of the fuselage state vector (the model's fuselage-state order).
 FUSELAGE_MODEL_FIELDS = ("u", "w", "theta", "q", "v", "phi", "p", "r")
+#: The model's rotor (multi-blade coordinate) states in model order; their rates are
+#: ``<name>_dot`` (:func:`rotor_from_cdr` fills ``out`` in this order, then the rates).
+ROTOR_MODEL_FIELDS = ("beta_0", "beta_1c", "beta_1s")
+#: The 14 states of the hover model (``config/rsra_hover_model.yaml``), in order.
+MODEL_STATES = (FUSELAGE_MODEL_FIELDS + ROTOR_MODEL_FIELDS
+                + tuple(f"{s}_dot" for s in ROTOR_MODEL_FIELDS))
 #: SwashplateCommand fields in the model's control order.
 COMMAND_FIELDS = ("b1s", "theta_c", "a1s", "theta_tr")
+#: The model's control names [rad], in the same order (COMMAND_FIELDS[i] carries CONTROL_NAMES[i]).
+CONTROL_NAMES = ("B1s", "theta_C", "A1s", "theta_TR")
 
 
 def period_ns(rate_hz: float) -> int:

@@ -17,12 +17,13 @@ import numpy as np
 
 from .config import (ConfigError, check_keys, get_choice, get_int, get_matrix, get_name_list,
                      get_number, get_number_list, get_str, load_yaml)
+from .interfaces import ACCEL_FIELDS
 
 __all__ = ["RotorcraftModel", "DesignSpec", "load_model", "model_from_dict",
            "ACCEL_CHANNELS", "FILTER_INPUT_GAINS"]
 
 #: Acceleration channels a filter may be put on: measured derivative -> state it differentiates.
-ACCEL_CHANNELS = {"u_dot": "u", "v_dot": "v", "w_dot": "w", "p_dot": "p", "q_dot": "q", "r_dot": "r"}
+ACCEL_CHANNELS = {f: f.removesuffix("_dot") for f in ACCEL_FIELDS}
 
 #: Scalings of the filter input, see :mod:`vibration_controller.design` for the evidence.
 FILTER_INPUT_GAINS = ("unity", "omega", "omega_squared")

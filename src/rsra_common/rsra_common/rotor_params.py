@@ -24,10 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .interfaces import ROTOR_MODEL_FIELDS
+
 __all__ = ["FlapRowEstimate", "FlapParameters", "blade_flap_mbc", "derive_flap_parameters"]
-
-_ROTOR = ("beta_0", "beta_1c", "beta_1s")
-
 
 def blade_flap_mbc(omega: float, damping: float, stiffness: float) -> tuple[np.ndarray, np.ndarray]:
     """Closed-form MBC damping and stiffness of the blade equation (module docstring).
@@ -142,8 +141,8 @@ def derive_flap_parameters(model, omega: float | None = None) -> FlapParameters:
     if not W > 0:
         raise ValueError(f"omega must be > 0 rad/s, got {W!r}")
     F = np.asarray(model.F, dtype=float)
-    q = [model.state_index(s) for s in _ROTOR]
-    qd = [model.state_index(s + "_dot") for s in _ROTOR]
+    q = [model.state_index(s) for s in ROTOR_MODEL_FIELDS]
+    qd = [model.state_index(s + "_dot") for s in ROTOR_MODEL_FIELDS]
     # row beta_1c'': -(k-W^2) b1c - cW b1s - c b1c' - 2W b1s';  beta_1s'': mirrored signs
     spec = {"beta_1c": (qd[1], q[1], q[2], qd[1], qd[2], -1.0),
             "beta_1s": (qd[2], q[2], q[1], qd[2], qd[1], +1.0)}
@@ -168,7 +167,7 @@ def derive_flap_parameters(model, omega: float | None = None) -> FlapParameters:
     C, K = blade_flap_mbc(W, c, k)
     residuals = {}
     for name, (r, own, other, own_d, other_d, _s) in spec.items():
-        i, j = _ROTOR.index(name), _ROTOR.index("beta_1s" if name == "beta_1c" else "beta_1c")
+        i, j = ROTOR_MODEL_FIELDS.index(name), ROTOR_MODEL_FIELDS.index("beta_1s" if name == "beta_1c" else "beta_1c")
         ideal = np.array([-K[i, i], -K[i, j], -C[i, i], -C[i, j]])
         residuals[name] = np.array(_row_entries(F, r, own, other, own_d, other_d)) - ideal
     residuals["beta_0"] = np.array([F[qd[0], q[0]] + K[0, 0], F[qd[0], qd[0]] + C[0, 0]])

@@ -32,10 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-__all__ = ["ACCEL_NAMES", "AccelerometerSpec", "Accelerometer", "lever_arm_matrix"]
+__all__ = ["AccelerometerSpec", "Accelerometer", "lever_arm_matrix"]
 
-#: Channel order [ft/s^2 x3, rad/s^2 x3].
-ACCEL_NAMES = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")
 SAMPLING_MODES = ("mean_over_step", "anti_alias")
 
 
@@ -48,7 +46,7 @@ class AccelerometerSpec:
     sampling : {'mean_over_step', 'anti_alias'}
     anti_alias_cutoff_hz : float        low-pass natural frequency [Hz] (< Nyquist)
     anti_alias_damping : float          its damping ratio
-    noise_density : tuple of 6 floats   [unit/sqrt(Hz)], ACCEL_NAMES order
+    noise_density : tuple of 6 floats   [unit/sqrt(Hz)], rsra_common.interfaces.ACCEL_FIELDS order
     bias : tuple of 6 floats            [unit]
     quantisation : tuple of 6 floats    LSB [unit]; 0 = off
     delay_steps : int                   transport delay [steps]

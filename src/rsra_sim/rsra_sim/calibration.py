@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from rsra_common.interfaces import ACCEL_FIELDS
 from rsra_common.model import RotorcraftModel
 
 from .airloads import AirloadSpec, Harmonic
@@ -18,8 +19,6 @@ from .plant import LinearPlant
 from .sas import SasGains, _gain_matrices
 
 __all__ = ["steady_state_phasors", "calibrate_airloads"]
-
-_CHANNELS = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")
 
 
 def steady_state_phasors(model: RotorcraftModel, airloads: AirloadSpec, gains: SasGains,
@@ -44,7 +43,7 @@ def steady_state_phasors(model: RotorcraftModel, airloads: AirloadSpec, gains: S
     wi = list(range(iw, nX))
     Pi = scipy.linalg.solve_sylvester(Acl[np.ix_(keep, keep)], -pl.exo.S, -Acl[np.ix_(keep, wi)])
     out = {}
-    for ch in _CHANNELS:
+    for ch in ACCEL_FIELDS:
         r = model.accel_row(ch)
         row = Acl[r, keep] @ Pi + Acl[r, wi]
         for j, (h, kind) in enumerate(pl.exo.columns):

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rsra_common.interfaces import CONTROL_NAMES
+
 __all__ = ["ExcitationSpec", "Excitation", "check_excitation"]
 
 
@@ -156,7 +158,7 @@ class Excitation:
 
 
 def check_excitation(spec: ExcitationSpec, dt: float, omega: float, authority_rad, rate_limit_rad_s,
-                     control_names=("B1s", "theta_C", "A1s", "theta_TR")) -> Excitation:
+                     control_names=CONTROL_NAMES) -> Excitation:
     """Build the excitation and check it against the actuation limits.
 
     The excitation may use at most half of each channel's authority and rate limit, so the SAS

@@ -26,6 +26,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from rsra_common.interfaces import FUSELAGE_FIELDS
 from rsra_common.mbc import mbc_inverse_matrix, mbc_matrix, mbc_matrix_derivative, mbc_names
 
 __all__ = ["RotorLayout", "jacobians", "mbc_transform", "periodic_linearisation",
@@ -314,7 +315,7 @@ def linearise_plant(plant, y0, u0, omega: float, n_blades: int, model_names, *, 
 
 def blade_element_state_names(n_blades: int, lag: bool = False) -> list:
     """Names of the blade-element kernel state y (rsra_sim.blade_element.kernel)."""
-    names = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi"]
+    names = list(FUSELAGE_FIELDS)   # the kernel's first 9 states are FuselageState's fields
     names += [f"beta_{i}" for i in range(1, n_blades + 1)]
     names += [f"beta_dot_{i}" for i in range(1, n_blades + 1)]
     if lag:

@@ -19,17 +19,17 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from rsra_common.interfaces import ROTOR_MODEL_FIELDS
 from rsra_common.mbc import mbc_names
-from rsra_common.model import RotorcraftModel
+from rsra_common.model import ACCEL_CHANNELS, RotorcraftModel
 
 from .airloads import AirloadSpec, build_exosystem, higher_mbc_dynamics, higher_mbc_names
 
 __all__ = ["Plant", "LinearPlant", "RotorPerturbation", "OmegaRamp", "perturbed_model_matrices",
            "BODY_VELOCITY_NAMES"]
 
-_MODEL_ROTOR = ("beta_0", "beta_1c", "beta_1s")
-#: Velocity states whose derivatives are the six accelerations (ACCEL_NAMES order).
-BODY_VELOCITY_NAMES = ("u", "v", "w", "p", "q", "r")
+#: Velocity states whose derivatives are the six accelerations (ACCEL_FIELDS order).
+BODY_VELOCITY_NAMES = tuple(ACCEL_CHANNELS.values())
 
 
 class Plant(abc.ABC):
@@ -191,8 +191,8 @@ def perturbed_model_matrices(model: RotorcraftModel, pert: RotorPerturbation):
     """
     F = model.F.copy()
     G = model.G.copy()
-    idx = [model.state_index(s) for s in _MODEL_ROTOR]
-    dd = [model.state_index(s + "_dot") for s in _MODEL_ROTOR]
+    idx = [model.state_index(s) for s in ROTOR_MODEL_FIELDS]
+    dd = [model.state_index(s + "_dot") for s in ROTOR_MODEL_FIELDS]
     F[dd] *= pert.F_scale
     G[dd] *= pert.G_scale
     W = model.omega
@@ -297,8 +297,8 @@ class LinearPlant(Plant):
         self._acc = np.zeros(n)
         self._k = 0
         self._X0 = self._initial(initial_state, initial_offset or {})
-        self._rot_idx = _as_index([model.state_index(s) for s in _MODEL_ROTOR])
-        self._rot_rate_idx = _as_index([model.state_index(s + "_dot") for s in _MODEL_ROTOR])
+        self._rot_idx = _as_index([model.state_index(s) for s in ROTOR_MODEL_FIELDS])
+        self._rot_rate_idx = _as_index([model.state_index(s + "_dot") for s in ROTOR_MODEL_FIELDS])
         self.mbc_names = mbc_names(self.n_blades)
         self.reset()
 
@@ -319,7 +319,7 @@ class LinearPlant(Plant):
         A[self.i_qh:self.i_w, self.i_qh:self.i_w] = higher_mbc_dynamics(
             self.n_blades, omega, self.airloads.flap_damping * sc,
             self.airloads.flap_stiffness * sc * sc)
-        rows = [model.state_index(s + "_dot") for s in _MODEL_ROTOR]
+        rows = [model.state_index(s + "_dot") for s in ROTOR_MODEL_FIELDS]
         A[rows, self.i_w:] = self.exo.C_mbc[:3]
         A[model.state_index("w"), self.i_w:] += self.exo.C_w_dot
         A[self.i_qh + nh:self.i_w, self.i_w:] = self.exo.C_mbc[3:]

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rsra_common.interfaces import CONTROL_NAMES
 from rsra_common.model import RotorcraftModel
 
 __all__ = ["SasGains", "Sas", "sas_closed_loop_matrix", "sas_closed_loop_eigenvalues",
@@ -117,13 +118,12 @@ class Sas:
     [rad] (a preallocated array, overwritten on the next call).
     """
 
-    def __init__(self, gains: SasGains, dt: float, control_names=("B1s", "theta_C", "A1s",
-                                                                  "theta_TR")):
+    def __init__(self, gains: SasGains, dt: float, control_names=CONTROL_NAMES):
         self.gains = gains
         self.dt = float(dt)
         tau = 1.0 / (2.0 * np.pi * gains.roll_rate_lowpass_hz)
         self._alpha = 1.0 - np.exp(-self.dt / tau)
-        self._i = [list(control_names).index(c) for c in ("B1s", "theta_C", "A1s", "theta_TR")]
+        self._i = [list(control_names).index(c) for c in CONTROL_NAMES]
         self._u = np.zeros(len(control_names))
         self.p_f = 0.0
 

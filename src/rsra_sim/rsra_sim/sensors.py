@@ -11,13 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rsra_common.interfaces import FUSELAGE_FIELDS
 from rsra_common.model import RotorcraftModel
 
-from .accelerometer import ACCEL_NAMES, AccelerometerSpec
+from .accelerometer import AccelerometerSpec
 
-__all__ = ["ACCEL_NAMES", "FUSELAGE_NAMES", "SensorSpec", "SensorModel"]
-#: Published fuselage state [ft/s, rad/s, rad]; psi = integral of r (a plant state).
-FUSELAGE_NAMES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "psi")
+__all__ = ["SensorSpec", "SensorModel"]
 
 
 @dataclass(frozen=True)
@@ -29,7 +28,7 @@ class SensorSpec:
     truth_points : int
         M, samples per step of the truth channel (>= 8).
     accelerometer : AccelerometerSpec
-    fuselage_noise_std : tuple of 9 floats, in FUSELAGE_NAMES order (per-sample std)
+    fuselage_noise_std : tuple of 9 floats, in FUSELAGE_FIELDS order (per-sample std)
     blade_flap_noise_std_rad : float
     blade_flap_rate_noise_std_rad_s : float
     """
@@ -51,7 +50,7 @@ class SensorModel:
     def __init__(self, model: RotorcraftModel, spec: SensorSpec, n_blades: int):
         self.spec = spec
         n = self.n_blades = int(n_blades)
-        self._if = np.array([model.state_index(c) for c in FUSELAGE_NAMES[:-1]])
+        self._if = np.array([model.state_index(c) for c in FUSELAGE_FIELDS[:-1]])
         self._fn = np.asarray(spec.fuselage_noise_std, float)
         self._fus_noisy = bool(np.any(self._fn > 0))
         self.fuselage = np.zeros(9)

@@ -13,23 +13,21 @@ from typing import Mapping
 
 from rsra_common.config import (ConfigError, check_keys, deep_merge, get_bool, get_choice,
                                 get_int, get_name_list, get_number, get_str, load_yaml)
+from rsra_common.interfaces import ACCEL_FIELDS, CONTROL_NAMES, FUSELAGE_FIELDS, MODEL_STATES
 
 from .accelerometer import SAMPLING_MODES, AccelerometerSpec
-
 from .actuation import ActuationSpec, ServoSpec
 from .airloads import AirloadSpec, Harmonic
 from .excitation import ExcitationSpec
 from .sas import SasGains
-from .sensors import ACCEL_NAMES, FUSELAGE_NAMES, SensorSpec
+from .sensors import SensorSpec
 
 __all__ = ["SimulatorSettings", "load_simulator_settings", "settings_from_dict",
            "DEFAULT_SETTINGS_PATH", "CONTROL_NAMES"]
 
-CONTROL_NAMES = ("B1s", "theta_C", "A1s", "theta_TR")
 DEFAULT_SETTINGS_PATH = Path(__file__).resolve().parents[3] / "config" / "simulator.yaml"
-_MODEL_STATES = ("u", "w", "theta", "q", "v", "phi", "p", "r", "beta_0", "beta_1c", "beta_1s",
-                 "beta_0_dot", "beta_1c_dot", "beta_1s_dot")
-_GUARD = ("u", "v", "w", "p", "q", "r", "phi", "theta", "beta")
+#: guard_bounds keys: the fuselage states but psi, and "beta" for every flap coordinate
+_GUARD = FUSELAGE_FIELDS[:8] + ("beta",)
 
 
 @dataclass(frozen=True)
@@ -120,9 +118,9 @@ def _sensors(d: Mapping, rate: float) -> SensorSpec:
         anti_alias_cutoff_hz=cutoff,
         anti_alias_damping=get_number(aa, "damping", p + ".anti_alias", minimum=0.0,
                                       exclusive_minimum=True, maximum=5.0),
-        noise_density=_channels(ac, "noise_density", p, ACCEL_NAMES, minimum=0.0),
-        bias=_channels(ac, "bias", p, ACCEL_NAMES),
-        quantisation=_channels(ac, "quantisation", p, ACCEL_NAMES, minimum=0.0),
+        noise_density=_channels(ac, "noise_density", p, ACCEL_FIELDS, minimum=0.0),
+        bias=_channels(ac, "bias", p, ACCEL_FIELDS),
+        quantisation=_channels(ac, "quantisation", p, ACCEL_FIELDS, minimum=0.0),
         delay_steps=get_int(ac, "delay_steps", p, minimum=0, maximum=MAX_DELAY_STEPS),
         location_ft=tuple(get_number(loc, c, p + ".location_ft", minimum=-200.0, maximum=200.0)
                           for c in ("x", "y", "z")),
@@ -130,7 +128,7 @@ def _sensors(d: Mapping, rate: float) -> SensorSpec:
     return SensorSpec(
         truth_points=get_int(se, "truth_points", "sensors", minimum=8, maximum=64),
         accelerometer=acc,
-        fuselage_noise_std=_channels(se, "fuselage_noise_std", "sensors", FUSELAGE_NAMES,
+        fuselage_noise_std=_channels(se, "fuselage_noise_std", "sensors", FUSELAGE_FIELDS,
                                      minimum=0.0),
         blade_flap_noise_std_rad=get_number(se, "blade_flap_noise_std_rad", "sensors", minimum=0.0),
         blade_flap_rate_noise_std_rad_s=get_number(se, "blade_flap_rate_noise_std_rad_s", "sensors",
@@ -163,7 +161,7 @@ def _parse(d: Mapping) -> SimulatorSettings:
     check_keys(ini, ("mode", "offset"), "initial_state")
     mode = get_choice(ini, "mode", ("rest", "forced_steady_state"), "initial_state")
     off_raw = ini.get("offset") or {}
-    check_keys(off_raw, _MODEL_STATES, "initial_state.offset")
+    check_keys(off_raw, MODEL_STATES, "initial_state.offset")
     offset = {k: get_number(off_raw, k, "initial_state.offset") for k in off_raw}
 
     ro = d.get("rotor")

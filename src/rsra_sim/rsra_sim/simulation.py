@@ -26,6 +26,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from rsra_common.interfaces import ACCEL_FIELDS, FUSELAGE_FIELDS, ROTOR_MODEL_FIELDS
 from rsra_common.mbc import mbc_names
 from rsra_common.model import RotorcraftModel
 
@@ -34,7 +35,7 @@ from .actuation import Actuation
 from .excitation import check_excitation
 from .plant import BODY_VELOCITY_NAMES, LinearPlant, OmegaRamp, Plant, RotorPerturbation
 from .sas import Sas
-from .sensors import ACCEL_NAMES, FUSELAGE_NAMES, SensorModel
+from .sensors import SensorModel
 from .settings import SimulatorSettings
 
 __all__ = ["SensorFrame", "TruthFrame", "Diverged", "SimulatorCore", "make_plant", "run_in_process"]
@@ -84,10 +85,10 @@ class SensorFrame:
     mbc_rate: np.ndarray
 
     def get(self, name: str) -> float:
-        """A channel by name: an ACCEL_NAMES or FUSELAGE_NAMES entry."""
-        if name in ACCEL_NAMES:
-            return float(self.accel[ACCEL_NAMES.index(name)])
-        return float(self.fuselage[FUSELAGE_NAMES.index(name)])
+        """A channel by name: an ACCEL_FIELDS or FUSELAGE_FIELDS entry."""
+        if name in ACCEL_FIELDS:
+            return float(self.accel[ACCEL_FIELDS.index(name)])
+        return float(self.fuselage[FUSELAGE_FIELDS.index(name)])
 
 
 @dataclass
@@ -181,8 +182,8 @@ class SimulatorCore:
         self.mbc_names = mbc_names(self.n_blades)
         b = settings.guard_bounds
         names = list(model.state_names)
-        guard = [(names.index(s), s, b[s]) for s in ("u", "v", "w", "p", "q", "r", "phi", "theta")]
-        guard += [(names.index(s), s, b["beta"]) for s in ("beta_0", "beta_1c", "beta_1s")]
+        guard = [(names.index(s), s, b[s]) for s in FUSELAGE_FIELDS[:8]]   # all but psi
+        guard += [(names.index(s), s, b["beta"]) for s in ROTOR_MODEL_FIELDS]
         self._g_idx = np.array([g[0] for g in guard])
         self._g_names = [g[1] for g in guard] + self.mbc_names[3:]
         self._g_bound = np.array([g[2] for g in guard] + [b["beta"]] * (self.n_blades - 3))

@@ -21,13 +21,17 @@ import numpy as np
 import yaml
 
 from rsra_common.config import ConfigError, deep_merge, load_yaml
+from rsra_common.interfaces import ACCEL_FIELDS
+
+from .judge import AXES as JUDGED_AXES
 
 __all__ = ["parse_speeds", "sweep_airspeed", "plot_sweep", "AXES"]
 
 #: power jump against the previous speed that flags a trim as a suspect stalled solution
 STALL_POWER_RATIO = 1.8
 
-AXES = ("w_dot", "p_dot", "q_dot", "u_dot", "v_dot", "r_dot")
+#: Display order: the paper's three judged axes first, then the others in ACCEL_FIELDS order.
+AXES = JUDGED_AXES + tuple(a for a in ACCEL_FIELDS if a not in JUDGED_AXES)
 
 
 def parse_speeds(text: str) -> list[float]:

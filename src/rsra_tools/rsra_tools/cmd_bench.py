@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rsra_common import interfaces as io
+
 
 def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -196,7 +198,7 @@ def bench_graph(env: dict, rate_hz: float, duration_s: float, clock: str, workdi
         "rsra_simulator": {"ros__parameters": {
             "step_rate_hz": float(rate_hz), "clock_mode": clock, "duration_s": float(duration_s),
             "lockstep_sources": ["sas", "vibration_controller"],
-            "wait_for_subscribers": ["/rsra/rotor/state:1", "/rsra/fuselage/state:1"],
+            "wait_for_subscribers": [f"{io.ROTOR_STATE}:1", f"{io.FUSELAGE_STATE}:1"],
             "overrides_yaml": over}},
         "rsra_sas": {"ros__parameters": {"step_rate_hz": float(rate_hz), "overrides_yaml": over}},
         "vibration_controller": {"ros__parameters": {"step_rate_hz": float(rate_hz),

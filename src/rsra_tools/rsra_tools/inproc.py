@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from rsra_common.interfaces import period_ns
+from rsra_common.interfaces import FUSELAGE_FIELDS, FUSELAGE_MODEL_FIELDS, period_ns
 
 __all__ = ["RunArrays", "run_inproc", "build_cores", "write_bag", "FUSELAGE_TO_MODEL"]
 
 #: Indices taking the FuselageState order (u, v, w, p, q, r, phi, theta, psi) to the
-#: model's fuselage-state order (u, w, theta, q, v, phi, p, r).
-FUSELAGE_TO_MODEL = np.array([0, 2, 7, 4, 1, 6, 3, 5])
+#: model's fuselage-state order (u, w, theta, q, v, phi, p, r): [0, 2, 7, 4, 1, 6, 3, 5].
+FUSELAGE_TO_MODEL = np.array([FUSELAGE_FIELDS.index(f) for f in FUSELAGE_MODEL_FIELDS])
 
 
 @dataclass

@@ -20,11 +20,8 @@ from .bagio import RunData, TopicData
 
 __all__ = ["run_data"]
 
-_CMD = ("b1s", "theta_c", "a1s", "theta_tr")
-
-
 def _cmd_topic(t, u, flags=None) -> TopicData:
-    f = {name: u[:, i] for i, name in enumerate(_CMD)}
+    f = {name: u[:, i] for i, name in enumerate(io.COMMAND_FIELDS)}
     if flags is not None:
         f.update(saturated=flags[:, 0].astype(bool), rate_limited=flags[:, 1].astype(bool),
                  stale_hold=flags[:, 2].astype(bool))

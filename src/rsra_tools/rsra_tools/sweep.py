@@ -44,6 +44,7 @@ from typing import Callable
 import numpy as np
 import yaml
 
+from rsra_common import interfaces as io
 from rsra_common.config import ConfigError, check_keys, deep_merge, get_int, get_number, load_yaml
 
 __all__ = ["KNOBS", "Knob", "SweepSpec", "load_spec", "parse_spec", "expand_cases",
@@ -109,7 +110,7 @@ KNOBS.update({
     "filter_domain": Knob("FS-LQR filter domain (controller.filter_domain)",
                           _set("controller.filter_domain"), ("time", "azimuth")),
 })
-for _ax in ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot"):
+for _ax in io.ACCEL_FIELDS:
     KNOBS[f"accel_noise_density.{_ax}"] = Knob(
         f"accelerometer noise density of {_ax} [unit/sqrt(Hz)] "
         f"(simulator.sensors.accelerometer.noise_density.{_ax})",

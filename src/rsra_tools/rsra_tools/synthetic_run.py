@@ -27,13 +27,11 @@ from typing import Mapping
 
 import numpy as np
 
-from rsra_common.interfaces import TOPICS as _TOPICS, TRUTH
-TRUTH_TYPE = _TOPICS[TRUTH]
+from rsra_common import interfaces as io
+from rsra_common.interfaces import (ACCEL_FIELDS as AXES, COMMAND_FIELDS as CHANNELS, TRUTH,
+                                    TRUTH_TYPE)
 
 from .bagio import TOPICS, received_counts_custom_data, repo_typestore
-
-AXES = ('u_dot', 'v_dot', 'w_dot', 'p_dot', 'q_dot', 'r_dot')
-CHANNELS = ('b1s', 'theta_c', 'a1s', 'theta_tr')
 
 #: N/rev amplitude per axis before switch-on (ft/s^2, rad/s^2), paper-like.
 DEFAULT_NREV = {'u_dot': 0.3, 'v_dot': 0.4, 'w_dot': 1.5, 'p_dot': np.radians(1.5),
@@ -201,14 +199,14 @@ def write_run_bag(bag_dir: str | os.PathLike, sig: Mapping, *, status_every: int
             hdr = Header(stamp=stamp, frame_id='base_link')
             ts = sec * 1_000_000_000 + nsec
             msgs = {}
-            if '/clock' in topics:
-                msgs['/clock'] = T['rosgraph_msgs/msg/Clock'](clock=stamp)
-            if '/rsra/fuselage/accel' in topics:
+            if io.CLOCK in topics:
+                msgs[io.CLOCK] = T['rosgraph_msgs/msg/Clock'](clock=stamp)
+            if io.ACCEL in topics:
                 a = sig['accel']
-                msgs['/rsra/fuselage/accel'] = T['rsra_msgs/msg/FuselageAccel'](
+                msgs[io.ACCEL] = T['rsra_msgs/msg/FuselageAccel'](
                     header=hdr, step=k, **{ax: float(a[ax][k]) for ax in AXES})
-            if '/rsra/fuselage/state' in topics:
-                msgs['/rsra/fuselage/state'] = T['rsra_msgs/msg/FuselageState'](
+            if io.FUSELAGE_STATE in topics:
+                msgs[io.FUSELAGE_STATE] = T['rsra_msgs/msg/FuselageState'](
                     header=hdr, step=k, u=0.0, v=0.0, w=0.0, p=0.0, q=0.0, r=0.0,
                     phi=0.0, theta=0.0, psi=0.0)
             if TRUTH in topics:
@@ -219,30 +217,30 @@ def write_run_bag(bag_dir: str | os.PathLike, sig: Mapping, *, status_every: int
                     **{ax: np.ascontiguousarray(tr['samples'][ax][k]) for ax in AXES},
                     mean=np.ascontiguousarray(tr['mean'][k]),
                     velocity=np.ascontiguousarray(tr['velocity'][k]))
-            if '/rsra/rotor/state' in topics:
-                msgs['/rsra/rotor/state'] = T['rsra_msgs/msg/RotorState'](
+            if io.ROTOR_STATE in topics:
+                msgs[io.ROTOR_STATE] = T['rsra_msgs/msg/RotorState'](
                     header=hdr, step=k, azimuth=float((omega * t[k]) % (2 * np.pi)),
                     omega=omega, n_blades=n_blades, blade_flap=zeros_n,
                     blade_flap_rate=zeros_n, mbc=zeros_n, mbc_rate=zeros_n)
-            for name, src in (('sas', 'sas'), ('vibration', 'vibration_controller'),
-                              ('applied', 'applied')):
-                tp = f'/rsra/swashplate/{name}'
+            for name, src, tp in (('sas', 'sas', io.CMD_SAS),
+                                  ('vibration', 'vibration_controller', io.CMD_VIBRATION),
+                                  ('applied', 'applied', io.CMD_APPLIED)):
                 if tp in topics:
                     s = sig[name]
                     msgs[tp] = T['rsra_msgs/msg/SwashplateCommand'](
                         header=hdr, step=k, source=src,
                         **{ch: float(s[ch][k]) for ch in CHANNELS},
                         saturated=False, rate_limited=False, stale_hold=False)
-            if '/rsra/controller/status' in topics:
-                msgs['/rsra/controller/status'] = T['rsra_msgs/msg/ControllerStatus'](
+            if io.CONTROLLER_STATUS in topics:
+                msgs[io.CONTROLLER_STATUS] = T['rsra_msgs/msg/ControllerStatus'](
                     header=hdr, step=k, mode='rotor_and_filter',
                     enabled=bool(sig['enabled'][k]), fade=float(sig['fade'][k]),
                     filter_names=['z1w', 'z2w', 'z1q', 'z2q', 'z1p', 'z2p'],
                     filter_states=np.zeros(6), saturated=False, rate_limited=False,
                     stale=False, nonfinite_input=False, stale_events=stale_events,
                     nonfinite_events=0, compute_time_us=12.5)
-            if '/rsra/sim/status' in topics and (k % status_every == 0 or k == len(t) - 1):
-                msgs['/rsra/sim/status'] = T['rsra_msgs/msg/SimulatorStatus'](
+            if io.SIM_STATUS in topics and (k % status_every == 0 or k == len(t) - 1):
+                msgs[io.SIM_STATUS] = T['rsra_msgs/msg/SimulatorStatus'](
                     header=hdr, step=k, clock_mode=clock_mode, step_rate_hz=500.0,
                     lockstep_timeouts=0, deadline_misses=0, rejected_commands=0,
                     stale_commands=0, latency_p99_us=0.0, diverged=False, message='')

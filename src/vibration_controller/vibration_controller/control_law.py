@@ -36,14 +36,11 @@ from rsra_common.interfaces import ACCEL_FIELDS
 
 from .gains import Gains
 
-__all__ = ["FilterBank", "AzimuthFilterBank", "ControlLaw", "MODES", "ACCEL_ORDER", "mode_mask",
+__all__ = ["FilterBank", "AzimuthFilterBank", "ControlLaw", "MODES", "mode_mask",
            "filter_response_error", "FILTER_DOMAINS", "azimuth_filter_matrices", "phase_compensate"]
 
 #: Independent variable of the N/rev filters.
 FILTER_DOMAINS = ("time", "azimuth")
-
-#: Order of the acceleration vector the control law takes (the FuselageAccel fields).
-ACCEL_ORDER = ACCEL_FIELDS
 
 #: Feedback modes the controller runs: which state groups it feeds back
 #: (from the one table, :data:`rsra_common.feedback.FEEDBACK_MODES`).
@@ -89,12 +86,12 @@ class FilterBank:
     period_s : float
         Control period T [s].
 
-    :meth:`step` takes the full acceleration vector in :data:`ACCEL_ORDER`.
+    :meth:`step` takes the full acceleration vector in :data:`ACCEL_FIELDS`.
     """
 
     def __init__(self, gains: Gains, period_s: float):
         nf = len(gains.filters)
-        self._src = np.array([ACCEL_ORDER.index(f.channel) for f in gains.filters], dtype=int)
+        self._src = np.array([ACCEL_FIELDS.index(f.channel) for f in gains.filters], dtype=int)
         self.Phi = np.zeros((2 * nf, 2 * nf))
         self.Gamma = np.zeros((2 * nf, nf))
         for i, f in enumerate(gains.filters):
@@ -115,7 +112,7 @@ class FilterBank:
         self.primed = False
 
     def step(self, accel: np.ndarray) -> np.ndarray:
-        """Advance one period with the accelerations ``accel`` (shape (6,), :data:`ACCEL_ORDER`)."""
+        """Advance one period with the accelerations ``accel`` (shape (6,), :data:`ACCEL_FIELDS`)."""
         np.take(accel, self._src, out=self._a_now)
         if not self.primed:
             # First sample after a reset: the filter starts at rest with a_{-1} = a_0,
@@ -168,7 +165,7 @@ class AzimuthFilterBank:
     """
 
     def __init__(self, gains: Gains):
-        self._src = [ACCEL_ORDER.index(f.channel) for f in gains.filters]
+        self._src = [ACCEL_FIELDS.index(f.channel) for f in gains.filters]
         self._spec = [(f.harmonic, f.damping, f.input_gain) for f in gains.filters]
         self.omega0 = float(gains.omega_rad_s)
         nf = len(gains.filters)
@@ -321,7 +318,7 @@ class ControlLaw:
              fuselage: np.ndarray | None = None, dpsi: float | None = None) -> np.ndarray:
         """One control period; returns ``u`` (an array reused on the next call) [rad].
 
-        ``accel`` shape (6,) in :data:`ACCEL_ORDER` [ft/s^2, rad/s^2]; ``rotor``
+        ``accel`` shape (6,) in :data:`ACCEL_FIELDS` [ft/s^2, rad/s^2]; ``rotor``
         the rotor states, ``fuselage`` the fuselage states (model order); ``dpsi`` the
         azimuth increment since the last step [rad] (azimuth-domain filters only).
         """

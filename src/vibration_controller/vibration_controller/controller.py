@@ -43,10 +43,11 @@ import numpy as np
 
 from rsra_common.config import (ConfigError, check_keys, get_bool, get_choice, get_int,
                                 get_name_list, get_number, get_number_list)
+from rsra_common.interfaces import ACCEL_FIELDS
 from rsra_common.model import RotorcraftModel
 
 from .control_law import FILTER_DOMAINS, MODES, ControlLaw
-from .estimator import MEASUREMENTS, EstimatorError, EstimatorNoise, RotorEstimator
+from .estimator import GYRO_STATES, MEASUREMENTS, EstimatorError, EstimatorNoise, RotorEstimator
 from .gains import Gains
 
 __all__ = ["ControllerSettings", "StepResult", "VibrationController", "parse_controller_settings",
@@ -88,7 +89,6 @@ _EST_KEYS = {"sensor_file", "measurement", "rotor_process_density", "fuselage_pr
 DEFAULT_ACCEL_DENSITY = {"u_dot": 9.7e-5, "v_dot": 9.7e-5, "w_dot": 9.7e-5,
                          "p_dot": 1.4e-5, "q_dot": 3.4e-6, "r_dot": 3.4e-6}
 DEFAULT_GYRO_DENSITY = {"p": 6.3e-5, "q": 6.3e-5, "r": 6.3e-5}
-_ACCEL = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")
 
 
 def _parse_estimator(d, prefix: str) -> dict:
@@ -106,8 +106,8 @@ def _parse_estimator(d, prefix: str) -> dict:
                                                minimum=0.0, exclusive_minimum=True),
            "fuselage_process_density": get_number(d, "fuselage_process_density", prefix, 0.1,
                                                   minimum=0.0, exclusive_minimum=True)}
-    for key, names, dflt in (("accel_noise_density", _ACCEL, DEFAULT_ACCEL_DENSITY),
-                             ("gyro_noise_density", ("p", "q", "r"), DEFAULT_GYRO_DENSITY)):
+    for key, names, dflt in (("accel_noise_density", ACCEL_FIELDS, DEFAULT_ACCEL_DENSITY),
+                             ("gyro_noise_density", GYRO_STATES, DEFAULT_GYRO_DENSITY)):
         sub = d.get(key, dflt)
         if not isinstance(sub, Mapping):
             raise ConfigError(f"{prefix}.{key}", "expected a mapping of channel -> density")
@@ -232,7 +232,7 @@ def estimator_noise(est: dict, period_s: float, sensors: Mapping | None = None) 
     acc_model = sensors.get("accelerometer") if isinstance(sensors.get("accelerometer"), Mapping) else None
     src = {}
     acc = []
-    for ch in _ACCEL:
+    for ch in ACCEL_FIELDS:
         v = 0.0
         if acc_model is not None:
             nd = (acc_model.get("noise_density") or {}).get(ch, 0.0)
@@ -245,7 +245,7 @@ def estimator_noise(est: dict, period_s: float, sensors: Mapping | None = None) 
             src[ch] = f"estimator.accel_noise_density.{ch}"
         acc.append(v)
     gyro = []
-    for ch in ("p", "q", "r"):
+    for ch in GYRO_STATES:
         std = float((sensors.get("fuselage_noise_std") or {}).get(ch, 0.0))
         v, src[ch] = std ** 2, f"{path}: sensors.fuselage_noise_std.{ch}"
         if not v > 0:
@@ -327,7 +327,7 @@ class VibrationController:
         self._est_rotor = np.zeros(len(model.rotor_state_indices))
         self._gyro = np.zeros(3)
         self._gyro_idx = np.array([list(model.fuselage_state_indices).index(model.state_index(s))
-                                   for s in ("p", "q", "r")])
+                                   for s in GYRO_STATES])
         if settings.mode == "estimated_rotor":
             self._build_estimator()
         self._servo = None
@@ -431,7 +431,8 @@ class VibrationController:
         Parameters
         ----------
         accel : ndarray, shape (6,)
-            Latest accelerations in :data:`ACCEL_ORDER` [ft/s^2, rad/s^2], stamped ``accel_stamp`` [s].
+            Latest accelerations in :data:`~rsra_common.interfaces.ACCEL_FIELDS` order
+            [ft/s^2, rad/s^2], stamped ``accel_stamp`` [s].
         rotor : ndarray, shape (6,)
             Latest rotor states (beta_0, beta_1c, beta_1s [rad] and their rates [rad/s]).
         fuselage : ndarray, shape (8,), optional

@@ -47,17 +47,18 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from rsra_common.model import RotorcraftModel
+from rsra_common.interfaces import ROTOR_MODEL_FIELDS
+from rsra_common.model import ACCEL_CHANNELS, RotorcraftModel
 
 __all__ = ["EstimatorError", "EstimatorNoise", "RotorEstimator", "doubling_dare",
            "MEASUREMENTS", "ACCEL_STATES", "GYRO_STATES"]
 
 MEASUREMENTS = ("instantaneous", "mean_over_step")
-#: Model states whose derivatives the accelerometers sense, in ACCEL_ORDER.
-ACCEL_STATES = ("u", "v", "w", "p", "q", "r")
+#: Model states whose derivatives the accelerometers sense, in ACCEL_FIELDS order (the body
+#: velocities: the fuselage process noise drives them).
+ACCEL_STATES = tuple(ACCEL_CHANNELS.values())
 GYRO_STATES = ("p", "q", "r")
-_ROTOR_RATES = ("beta_0_dot", "beta_1c_dot", "beta_1s_dot")
-_VELOCITIES = ("u", "v", "w", "p", "q", "r")
+_ROTOR_RATES = tuple(f"{s}_dot" for s in ROTOR_MODEL_FIELDS)
 
 
 class EstimatorError(ValueError):
@@ -219,7 +220,7 @@ class RotorEstimator:
         for s in _ROTOR_RATES:
             i = model.state_index(s)
             Qc[i, i] = noise.rotor_process_density ** 2
-        for s in _VELOCITIES:
+        for s in ACCEL_STATES:
             i = model.state_index(s)
             Qc[i, i] = noise.fuselage_process_density ** 2
         Qd = _van_loan(F, Qc, T)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from rsra_common.config import ConfigError
+from rsra_common.interfaces import MODEL_STATES  # the hover model's states (re-exported)
 from rsra_common.mbc import mbc_names
 from rsra_common.model import RotorcraftModel
 
@@ -23,9 +24,6 @@ from .params import BladeElementParams
 from .trim import TrimResult, trim
 
 __all__ = ["BladeElementPlant", "MODEL_STATES"]
-
-MODEL_STATES = ("u", "w", "theta", "q", "v", "phi", "p", "r", "beta_0", "beta_1c", "beta_1s",
-                "beta_0_dot", "beta_1c_dot", "beta_1s_dot")
 
 
 class BladeElementPlant(Plant):

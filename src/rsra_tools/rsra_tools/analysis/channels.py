@@ -12,8 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-AXES = ('u_dot', 'v_dot', 'w_dot', 'p_dot', 'q_dot', 'r_dot')
-ACCEL, ROTOR, TRUTH = '/rsra/fuselage/accel', '/rsra/rotor/state', '/rsra/truth/accel'
+from rsra_common.interfaces import ACCEL, ACCEL_FIELDS as AXES, ROTOR_STATE as ROTOR, TRUTH
 
 
 @dataclass

@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import math
 
+from rsra_common.interfaces import CMD_APPLIED as APPLIED, CMD_VIBRATION as VIBRATION
+
 from .channels import AXES, TRUTH, rotor_reference, sensed_series, truth_series
 from .facts import CTRL_STATUS, clean, controller_facts, sim_facts
 from .harmonics import time_constant
 from .levels import CONTROLS, FLOOR_SIGMAS, channel_axes, control_levels
 from .windows import fixed_windows, switch_on_time
 
-APPLIED, VIBRATION = '/rsra/swashplate/applied', '/rsra/swashplate/vibration'
 TAU_SIGNALS = ('p_dot', 'q_dot', 'w_dot', 'A1s')
 #: Acceleration axes whose N/rev envelope sets a tau-based settle time.
 SETTLE_TAU_AXES = ('p_dot', 'q_dot', 'w_dot')

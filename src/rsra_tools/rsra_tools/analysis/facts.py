@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-CTRL_STATUS, SIM_STATUS = '/rsra/controller/status', '/rsra/sim/status'
+from rsra_common.interfaces import CONTROLLER_STATUS as CTRL_STATUS, SIM_STATUS
 
 
 def clean(x):

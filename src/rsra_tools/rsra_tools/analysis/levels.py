@@ -11,15 +11,17 @@ import math
 
 import numpy as np
 
+from rsra_common.interfaces import ACCEL_FIELDS, COMMAND_FIELDS, CONTROL_NAMES
+
 from .harmonics import harmonic_fit
 
 FLOOR_SIGMAS = 3.0
 MIN_SAMPLES = 16
 
-AXIS_UNITS = {'u_dot': 'ft/s^2', 'v_dot': 'ft/s^2', 'w_dot': 'ft/s^2',
-              'p_dot': 'rad/s^2', 'q_dot': 'rad/s^2', 'r_dot': 'rad/s^2'}
+#: Unit of each acceleration: three linear [ft/s^2], then three angular [rad/s^2].
+AXIS_UNITS = {ax: 'ft/s^2' if i < 3 else 'rad/s^2' for i, ax in enumerate(ACCEL_FIELDS)}
 #: Report name -> SwashplateCommand field.
-CONTROLS = {'B1s': 'b1s', 'theta_C': 'theta_c', 'A1s': 'a1s', 'theta_TR': 'theta_tr'}
+CONTROLS = dict(zip(CONTROL_NAMES, COMMAND_FIELDS))
 
 
 def db(num, den):

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-CTRL_STATUS = '/rsra/controller/status'
+from rsra_common.interfaces import CONTROLLER_STATUS as CTRL_STATUS
 
 
 @dataclass
