@@ -2,9 +2,15 @@
 
 The ROS shell around :class:`rsra_sim.simulation.SimulatorCore`. Per step k it publishes, in
 this order, ``/clock`` (t_k), FuselageAccel, FuselageState and RotorState (last: the
-controller's trigger), all stamped ``k * period_ns`` with ``step = k``; after mixing the
-commands it publishes ``/rsra/swashplate/applied`` (source "applied", the u held over step k),
-and every ``status_period_steps`` plus once at the end a SimulatorStatus.
+controller's trigger), all stamped ``k * period_ns`` with ``step = k``; the mixed command of
+step k goes out on ``/rsra/swashplate/applied`` (source "applied", the u held over step k)
+right after step k+1's sensors, with the truth of step k; every ``status_period_steps``, plus
+once at the end, a SimulatorStatus.
+
+This module only reads the parameters, builds the core and wires the parts, each readable
+alone: :mod:`rsra_sim.sim_intake` (the command subscriptions and their checks),
+:mod:`rsra_sim.sim_outputs` (the publications), :mod:`rsra_sim.sim_loops` (one loop per clock
+mode).
 
 Clock modes
 -----------
@@ -36,26 +42,19 @@ Exit codes: 0 finished (``duration_s``) or SIGINT/SIGTERM; 2 bad parameter/confi
 """
 from __future__ import annotations
 
-import gc
 import math
-import os
 import sys
 import time
-from array import array
 
-import numpy as np
-
-from .latency import WindowedLatency
 from rsra_common.node_common import (EXIT_DIVERGED, EXIT_PARAM, EXIT_STARTUP, ParamError,
                                      config_path, declare, install_stop_handlers)
 
 from .node_params import load_settings_param
+from .sim_intake import CommandIntake
+from .sim_loops import Diverged, LockstepLoop, RealtimeLoop, StartupTimeout
+from .sim_outputs import SimOutputs
 
 CLOCK_MODES = ("lockstep", "realtime")
-
-
-class StartupTimeout(RuntimeError):
-    pass
 
 
 class SimNode:
@@ -155,46 +154,13 @@ class SimNode:
     # -- ROS entities -------------------------------------------------------------------
     def _create_entities(self):
         from rclpy.executors import SingleThreadedExecutor
-        from rosgraph_msgs.msg import Clock
-        from rsra_msgs.msg import (FuselageAccel, FuselageState, RotorState, SimulatorStatus,
-                                   SwashplateCommand, TruthAccel)
         from rsra_common import interfaces as I
+        from rsra_common.fastspin import SubscriptionSpinner
         n = self.node
-        q = I.qos("data")
-        qs = I.qos("stream")
-        self.pub_clock = n.create_publisher(Clock, I.CLOCK, I.qos("clock"))
-        self.pub_accel = n.create_publisher(FuselageAccel, I.ACCEL, qs)
-        self.pub_fus = n.create_publisher(FuselageState, I.FUSELAGE_STATE, qs)
-        self.pub_rotor = n.create_publisher(RotorState, I.ROTOR_STATE, qs)
-        self.pub_applied = n.create_publisher(SwashplateCommand, I.CMD_APPLIED, qs)
-        self.pub_status = n.create_publisher(SimulatorStatus, I.SIM_STATUS, qs)
-        # judging only: no controller subscribes to it (the recorder and analysis do)
-        self.pub_truth = n.create_publisher(TruthAccel, I.TRUTH, qs)
-        self.msg_truth = TruthAccel()
-        I.fill_header(self.msg_truth, 0, self.core.frame_id)
-        self.msg_truth.points = int(self.core.plant.truth_points)
-        self.msg_truth.sample_period_s = self.core.dt / self.core.plant.truth_points
-        self.msg_clock = Clock()
-        self.msg_accel = FuselageAccel()
-        self.msg_fus = FuselageState()
-        self.msg_rotor = RotorState()
-        self.msg_applied = SwashplateCommand()
-        self.msg_status = SimulatorStatus()
-        I.fill_header(self.msg_accel, 0, self.core.frame_id)
-        I.fill_header(self.msg_fus, 0, "body")
-        I.fill_header(self.msg_rotor, 0, "rotor")
-        I.fill_header(self.msg_applied, 0, "swashplate")
-        self.msg_applied.source = "applied"
-        self.msg_rotor.omega = float(self.core.omega)
-        self.msg_rotor.n_blades = int(self.core.n_blades)
-        self.subs = {}
-        for topic, source in I.SOURCES.items():
-            self.subs[source] = n.create_subscription(
-                SwashplateCommand, topic, self._make_callback(source), q)
-        self.topic_pub = {I.CLOCK: self.pub_clock, I.ACCEL: self.pub_accel,
-                          I.FUSELAGE_STATE: self.pub_fus, I.ROTOR_STATE: self.pub_rotor,
-                          I.CMD_APPLIED: self.pub_applied, I.SIM_STATUS: self.pub_status,
-                          I.TRUTH: self.pub_truth}
+        self.out = SimOutputs(n, self.core, self.period_ns, self.drop_accel_k, self.nan_accel_k)
+        self.intake = CommandIntake(self.clock_mode == "lockstep", self.lockstep_sources,
+                                    self.period_ns, self.log)
+        self.intake.subscribe(n, I.qos("data"))
         need = dict(self.wait_for)
         if "sas" in self.lockstep_sources:
             need[I.FUSELAGE_STATE] = max(need.get(I.FUSELAGE_STATE, 0), 1)
@@ -205,8 +171,7 @@ class SimNode:
         self.executor.add_node(n)
         # hot path: wait on the two command subscriptions only (parameter services etc. are
         # served by executor.spin_once(0) with each status message)
-        from rsra_common.fastspin import SubscriptionSpinner
-        self.spinner = SubscriptionSpinner(n, list(self.subs.values()), self.executor)
+        self.spinner = SubscriptionSpinner(n, list(self.intake.subs.values()), self.executor)
         # sim time without subscribing to our own /clock
         ts = getattr(n, "_time_source", None)
         if ts is not None and getattr(ts, "_clock_sub", None) is not None:
@@ -214,160 +179,15 @@ class SimNode:
             ts._clock_sub = None
         self._time_source = ts if (ts is not None and ts.ros_time_is_active) else None
 
-    # -- command intake -------------------------------------------------------------------
-    def _make_callback(self, source):
-        state = self
-        isfinite = math.isfinite
-
-        def on_command(msg):
-            # Called from the executor; ``state.k`` is the step being waited for (lockstep)
-            # or the last published step (real time).
-            if msg.source != source:
-                state.rejected += 1
-                state._note_rejection(f"command on the {source} topic with source "
-                                      f"{msg.source!r}")
-                return
-            k = state.k
-            step = msg.step
-            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            if step > k or stamp > k * state.period_ns:
-                state.rejected += 1
-                state._note_rejection(f"{source} command from the future (step {step}, stamp "
-                                      f"{stamp} ns; current step {k})")
-                return
-            if state.lockstep:
-                if step != k:
-                    return          # an older step: ignored
-                if state._got.get(source, False):
-                    return          # a repeat of this step's command
-                state._got[source] = True
-                if source in state._waiting:
-                    state._need -= 1
-            u = state._cmd_buf[source]
-            u[0] = b = msg.b1s
-            u[1] = c = msg.theta_c
-            u[2] = a = msg.a1s
-            u[3] = t = msg.theta_tr
-            if not (isfinite(b) and isfinite(c) and isfinite(a) and isfinite(t)):
-                state.rejected += 1
-                state._note_rejection(f"non-finite {source} command at step {step}")
-                # handed to the actuation anyway: it refuses it and decays the source
-            state._cmds[source] = u     # lockstep: this step's; real time: latest since the tick
-        return on_command
-
-    def _note_rejection(self, what):
-        now = time.monotonic()
-        if now - self._last_reject_log > 1.0:
-            self._last_reject_log = now
-            self.log.warning(f"rejected {what} ({self.rejected} rejected so far)")
-
-    # -- publishing -------------------------------------------------------------------------
-    def _publish_sensors(self, k, fr):
-        stamp = k * self.period_ns
-        sec, nsec = divmod(stamp, 1_000_000_000)
-        c = self.msg_clock
-        c.clock.sec = sec
-        c.clock.nanosec = nsec
-        self.pub_clock.publish(c)
-        if self.drop_accel_k is None or k < self.drop_accel_k:
-            m = self.msg_accel
-            h = m.header.stamp
-            h.sec = sec
-            h.nanosec = nsec
-            m.step = k
-            a = fr.accel.tolist()
-            if k == self.nan_accel_k:
-                a = [math.nan] * 6
-            m.u_dot, m.v_dot, m.w_dot, m.p_dot, m.q_dot, m.r_dot = a
-            self.pub_accel.publish(m)
-        m = self.msg_fus
-        h = m.header.stamp
-        h.sec = sec
-        h.nanosec = nsec
-        m.step = k
-        (m.u, m.v, m.w, m.p, m.q, m.r, m.phi, m.theta, m.psi) = fr.fuselage.tolist()
-        self.pub_fus.publish(m)
-        m = self.msg_rotor
-        h = m.header.stamp
-        h.sec = sec
-        h.nanosec = nsec
-        m.step = k
-        m.azimuth = float(fr.azimuth)
-        m.omega = float(fr.omega)   # follows a rotor-speed ramp
-        # array('d', bytes) is the setter's fast path for float64[] fields
-        m.blade_flap = array("d", fr.blade_flap.tobytes())
-        m.blade_flap_rate = array("d", fr.blade_flap_rate.tobytes())
-        m.mbc = array("d", fr.mbc.tobytes())
-        m.mbc_rate = array("d", fr.mbc_rate.tobytes())
-        self.pub_rotor.publish(m)
-        self._flush_applied()
-
-    def _flush_applied(self):
-        # The applied command of step k-1 goes out right after step k's sensors: off the
-        # critical path (the peers compute while we publish it); order on its topic unchanged.
-        p = self._pending_applied
-        if p is not None:
-            self._pending_applied = None
-            self._publish_applied(*p)
-            self._publish_truth(p[0])
-
-    def _publish_truth(self, k):
-        # the core's truth buffers hold step k until the next apply()
-        core = self.core
-        m = self.msg_truth
-        h = m.header.stamp
-        h.sec, h.nanosec = divmod(k * self.period_ns, 1_000_000_000)
-        m.step = k
-        ts = core.truth_samples
-        m.u_dot = array("d", ts[:, 0].tobytes())
-        m.v_dot = array("d", ts[:, 1].tobytes())
-        m.w_dot = array("d", ts[:, 2].tobytes())
-        m.p_dot = array("d", ts[:, 3].tobytes())
-        m.q_dot = array("d", ts[:, 4].tobytes())
-        m.r_dot = array("d", ts[:, 5].tobytes())
-        m.mean = core.truth_mean
-        m.velocity = core.truth_velocity
-        self.pub_truth.publish(m)
-
-    def _publish_applied(self, k, u):
-        m = self.msg_applied
-        h = m.header.stamp
-        h.sec, h.nanosec = divmod(k * self.period_ns, 1_000_000_000)
-        m.step = k
-        m.b1s, m.theta_c, m.a1s, m.theta_tr = u.tolist()
-        act = self.core.actuation
-        m.saturated = bool(act.saturated.any())
-        m.rate_limited = bool(act.rate_limited.any())
-        m.stale_hold = any(s.decaying for s in act.sources.values())
-        self.pub_applied.publish(m)
-
-    def _stale_total(self):
-        return sum(s.stale_events for s in self.core.actuation.sources.values())
-
-    def _p99_us(self, recent=True):
-        lat = self.lateness
-        if lat.count == 0:
-            return 0.0
-        if recent:
-            return lat.recent_quantile(0.99) * 1e6
-        return lat.all.quantiles([0.99])[0] * 1e6
-
-    def _publish_status(self, diverged=False, message="", final=False):
-        m = self.msg_status
-        k = self.core.k
-        h = m.header.stamp
-        h.sec, h.nanosec = divmod(k * self.period_ns, 1_000_000_000)
-        m.step = k
-        m.clock_mode = self.clock_mode
-        m.step_rate_hz = float(self.rate)
-        m.lockstep_timeouts = self.timeouts
-        m.deadline_misses = self.deadline_misses
-        m.rejected_commands = self.rejected
-        m.stale_commands = self._stale_total()
-        m.latency_p99_us = self._p99_us(recent=not final) if not self.lockstep else 0.0
-        m.diverged = diverged
-        m.message = message
-        self.pub_status.publish(m)
+    def _make_loop(self):
+        args = (self.core, self.out, self.intake, self.spinner, self.executor, self._stop)
+        kw = dict(n_steps=self.n_steps, status_period_steps=self.status_period_steps,
+                  rate_hz=self.rate, time_source=self._time_source, log=self.log)
+        if self.clock_mode == "lockstep":
+            return LockstepLoop(*args, lockstep_timeout_s=self.lockstep_timeout_s,
+                                startup_timeout_s=self.startup_timeout_s, **kw)
+        return RealtimeLoop(*args, rt_priority=self.rt_priority, rt_margin_s=self.rt_margin_s,
+                            **kw)
 
     # -- startup --------------------------------------------------------------------------
     def _missing(self):
@@ -375,10 +195,10 @@ class SimNode:
         topic_of = {v: k for k, v in SOURCES.items()}
         miss = []
         for s in self.lockstep_sources:
-            if self.subs[s].get_publisher_count() < 1:
+            if self.intake.subs[s].get_publisher_count() < 1:
                 miss.append(f"a publisher of {topic_of[s]} (source {s!r})")
         for topic, count in sorted(self.need_subscribers.items()):
-            have = self.topic_pub[topic].get_subscription_count()
+            have = self.out.topic_pub[topic].get_subscription_count()
             if have < count:
                 miss.append(f"{count} subscriber(s) of {topic} (have {have})")
         return miss
@@ -396,24 +216,11 @@ class SimNode:
                                      % (self.startup_timeout_s, "; ".join(miss)))
             ex.spin_once(timeout_sec=0.05)
 
-    # -- main loops -----------------------------------------------------------------------
+    # -- the run --------------------------------------------------------------------------
     def run(self) -> int:
+        """Wait for the peers, run the clock loop, publish the final status; the exit code."""
         self._create_entities()
-        self.k = 0
-        self.lockstep = self.clock_mode == "lockstep"
-        self.rejected = 0
-        self.timeouts = 0
-        self.deadline_misses = 0
-        self.lateness = WindowedLatency(window=5000)
-        self._last_reject_log = -1e9
-        self._last_timeout_log = -1e9
-        self._pending_applied = None
-        self._cmd_buf = {s: np.zeros(4) for s in ("sas", "vibration_controller")}
-        self._cmds = {}
-        self._got = {}
-        self._waiting = set(self.lockstep_sources) if self.lockstep else set()
-        self._gone = set()   # lockstep sources whose publisher vanished
-        self._need = 0
+        loop = self._make_loop()
         t_end = time.monotonic() + self.startup_timeout_s
         self.log.info(f"waiting for peers ({self.clock_mode}, {self.rate:g} Hz, lockstep "
                       f"sources {self.lockstep_sources}, subscribers {self.need_subscribers})")
@@ -421,257 +228,34 @@ class SimNode:
             self._wait_ready(t_end)
             self.log.info("ready")
             wall0 = time.monotonic()
-            if self.lockstep:
-                self._run_lockstep(t_end)
+            if isinstance(loop, LockstepLoop):
+                loop.run(t_end)
             else:
-                self._run_realtime()
+                loop.run()
         except StartupTimeout as exc:
             self.log.error(str(exc))
             return EXIT_STARTUP
         except KeyboardInterrupt:
             self.log.info("interrupted before start")
             return 0
-        except _Diverged as d:
-            exc = d.exc
-            msg = str(exc)
+        except Diverged as d:
+            msg = str(d.exc)
             self.log.error(f"DIVERGED: {msg}")
-            self._flush_applied()
-            self._publish_status(diverged=True, message=msg, final=True)
-            self._flush()
-            self.log.info("finished (diverged): " + self._summary(time.monotonic() - wall0))
+            self.out.flush_applied()
+            loop.publish_status(diverged=True, message=msg, final=True)
+            self.out.wait_acked(self.log)
+            self.log.info("finished (diverged): " + loop.summary(time.monotonic() - wall0))
             return EXIT_DIVERGED
         wall = time.monotonic() - wall0
-        self._flush_applied()
-        summary = self._summary(wall)
-        self._publish_status(message=("interrupted: " if self._stop.set else "finished: ")
-                             + summary, final=True)
+        self.out.flush_applied()
+        summary = loop.summary(wall)
+        loop.publish_status(message=("interrupted: " if self._stop.set else "finished: ")
+                            + summary, final=True)
         # Logged at the end of the loop (its wall stamp times the run), then the bounded
         # wait for the readers' acknowledgements.
         self.log.info(("interrupted: " if self._stop.set else "finished: ") + summary)
-        self._flush()
+        self.out.wait_acked(self.log)
         return 0
-
-    def _summary(self, wall):
-        k = self.core.k
-        sim_t = k * self.period_ns * 1e-9
-        s = (f"{k} steps ({sim_t:.3f} s simulated in {wall:.3f} s wall, real-time factor "
-             f"{(sim_t / wall if wall > 0 else float('inf')):.2f}), "
-             f"lockstep_timeouts={self.timeouts}, rejected_commands={self.rejected}, "
-             f"stale_commands={self._stale_total()}")
-        if not self.lockstep:
-            h = self.lateness.all
-            n = h.count
-            p50, p99 = (1e6 * v for v in h.quantiles([0.5, 0.99]))
-            mx = h.max * 1e6
-            s += (f", deadline_misses={self.deadline_misses} "
-                  f"({100.0 * self.deadline_misses / max(n, 1):.3f} %), jitter p50={p50:.1f} us "
-                  f"p99={p99:.1f} us max={mx:.1f} us")
-            g = getattr(self, "gc_stats", None)
-            if g:
-                s += (f", gc {g['passes']} passes in tick slack, {g['collected']} objects "
-                      f"collected, longest {g['max_ms']:.2f} ms")
-        return s
-
-    def _flush(self, bound_s: float = 4.0):
-        """Wait (bounded) until every reliable reader acknowledged everything published.
-
-        A reader that fell behind (a recorder on a loaded machine) may still need
-        repairs from the writers' histories; leaving before they are acknowledged would
-        lose the end of the run. Acknowledgements come with the writers' heartbeat
-        cycle, so this typically takes a fraction of a second; it never exceeds
-        ``bound_s`` in total.
-        """
-        from rclpy.duration import Duration
-        t0 = time.monotonic()
-        deadline = t0 + bound_s
-        for pub in (self.pub_accel, self.pub_fus, self.pub_rotor, self.pub_applied,
-                    self.pub_truth, self.pub_clock, self.pub_status):
-            left = deadline - time.monotonic()
-            if left <= 0:
-                self.log.warning(f"not every reader acknowledged within {bound_s:g} s")
-                break
-            try:
-                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
-            except Exception as exc:  # noqa: BLE001 - best effort at exit; say why it failed
-                self.log.warning(f"cannot wait for acknowledgements on {pub.topic_name}: {exc}")
-            dt = time.monotonic() - t0
-            if dt > 0.5 and pub is self.pub_status:
-                self.log.info(f"waited {dt:.2f} s for the readers' acknowledgements")
-
-    def _step_apply(self, k, cmds):
-        from .simulation import Diverged
-        try:
-            u = self.core.apply(k, cmds)
-        except Diverged as exc:
-            raise _Diverged(exc) from None
-        self._pending_applied = (k, u)
-        if (k + 1) % self.status_period_steps == 0:
-            self._publish_status()
-            if self._time_source is not None:   # the node's own sim time (log/clock users)
-                self._time_source.clock_callback(self.msg_clock)
-            self.executor.spin_once(timeout_sec=0)   # parameter services, graph events
-
-    def _run_lockstep(self, t_end):
-        ex = self.spinner
-        core = self.core
-        timeout = self.lockstep_timeout_s
-        waiting = self._waiting
-        stop = self._stop
-        n_steps = self.n_steps
-        k = 0
-        first = True
-        while (n_steps is None or k < n_steps) and not stop.set:
-            self.k = k
-            self._got.clear()
-            self._cmds.clear()
-            if self._gone and k % self.status_period_steps == 0:
-                self._readd_sources(k)
-            self._need = n_wait = len(waiting)
-            fr = core.sensors(k, copy=False)
-            self._publish_sensors(k, fr)
-            if first:
-                # step 0: republish until every lockstep source answers (asymmetric discovery)
-                first = False
-                if n_wait:
-                    t_re = time.monotonic() + 0.5
-                    while self._need > 0 and not stop.set:
-                        ex.spin_once(0.05)
-                        now = time.monotonic()
-                        if now > t_end:
-                            missing = [s for s in waiting if not self._got.get(s)]
-                            raise StartupTimeout(f"startup timed out after "
-                                                 f"{self.startup_timeout_s:g} s: no answer to "
-                                                 f"step 0 from {missing}")
-                        if self._need > 0 and now > t_re:
-                            t_re = now + 0.5
-                            self._publish_sensors(k, fr)
-                self.log.info("running")
-            else:
-                t_dead = time.monotonic() + timeout
-                while self._need > 0:
-                    ex.spin_once(min(0.1, max(0.0, t_dead - time.monotonic())))
-                    if self._need <= 0:
-                        break
-                    if self._drop_vanished_sources(k):
-                        break
-                    now = time.monotonic()
-                    if now >= t_dead:
-                        self.timeouts += 1
-                        if now - self._last_timeout_log > 2.0:
-                            self._last_timeout_log = now
-                            missing = [s for s in waiting if not self._got.get(s)]
-                            self.log.warning(f"lockstep timeout at step {k}: no command from "
-                                             f"{missing} within {timeout:g} s "
-                                             f"({self.timeouts} timeouts so far)")
-                        break
-                    if stop.set:
-                        break
-            if stop.set:
-                break
-            self._step_apply(k, self._cmds)
-            k += 1
-        self.k = k
-
-    def _drop_vanished_sources(self, k) -> bool:
-        """Stop waiting for a lockstep source whose publisher has gone (the node died).
-
-        Its last command then goes stale and decays (the actuation's stale path); the
-        source is waited for again as soon as a publisher reappears (see _readd_sources).
-        Returns True when nothing is left to wait for in this step.
-        """
-        dropped = False
-        for source in list(self._waiting):
-            if not self._got.get(source) and self.subs[source].get_publisher_count() < 1:
-                self._waiting.discard(source)
-                self._gone.add(source)
-                self._need -= 1
-                dropped = True
-                self.log.warning(f"lockstep source {source!r} has no publisher any more at step "
-                                 f"{k}: continuing without it (its command goes stale)")
-        return dropped and self._need <= 0
-
-    def _readd_sources(self, k):
-        for source in list(self._gone):
-            if self.subs[source].get_publisher_count() > 0:
-                self._gone.discard(source)
-                self._waiting.add(source)
-                self.log.info(f"lockstep source {source!r} is back at step {k}")
-
-    def _run_realtime(self):
-        ex = self.spinner
-        core = self.core
-        stop = self._stop
-        n_steps = self.n_steps
-        period = self.period_ns * 1e-9
-        margin = self.rt_margin_s
-        lateness = self.lateness.add
-        self._enter_realtime()
-        self.log.info("running")
-        t0 = time.perf_counter()
-        try:
-            self._realtime_loop(ex, core, stop, n_steps, period, margin, lateness, t0)
-        finally:
-            gc.enable()
-        self.k = core.k
-
-    def _enter_realtime(self):
-        """Best effort for a periodic loop in Python: no cyclic GC pauses, a FIFO priority."""
-        gc.collect()
-        gc.freeze()      # everything allocated so far is never scanned again
-        gc.disable()     # the loop allocates little and nothing cyclic
-        if self.rt_priority > 0:
-            try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.rt_priority))
-                self.log.info(f"real time: SCHED_FIFO priority {self.rt_priority}")
-            except (AttributeError, OSError) as exc:
-                self.log.warning(f"real time: SCHED_FIFO priority {self.rt_priority} not "
-                                 f"available ({exc}); running at normal priority")
-
-    def _realtime_loop(self, ex, core, stop, n_steps, period, margin, lateness, t0):
-        k = 0
-        gc_every = max(1, int(round(1.0 / period)))     # about once a second
-        gc_next = gc_every
-        gcs = self.gc_stats = {"passes": 0, "collected": 0, "max_ms": 0.0}
-        while not stop.set:
-            deadline = t0 + k * period
-            if k >= gc_next and deadline - time.perf_counter() > 0.0015:
-                # The cyclic collector is off in the loop (no pauses at random ticks); collect
-                # the young generation here, in a tick's slack, so that cycles made by rclpy
-                # or the numerics do not accumulate over a long run.
-                gc_next = k + gc_every
-                tg = time.perf_counter()
-                gcs["collected"] += gc.collect(1 if gcs["passes"] % 10 == 9 else 0)
-                gcs["passes"] += 1
-                gcs["max_ms"] = max(gcs["max_ms"], 1e3 * (time.perf_counter() - tg))
-            # wait for the tick, taking in commands meanwhile
-            while True:
-                rem = deadline - time.perf_counter()
-                if rem <= 0:
-                    break
-                if rem > margin:
-                    ex.spin_once(rem - margin)
-                else:
-                    ex.spin_once(0)
-            now = time.perf_counter()
-            late = now - deadline
-            lateness(late)
-            if late > period:
-                self.deadline_misses += 1
-            if k > 0:
-                cmds = self._cmds
-                self._cmds = {}
-                self._step_apply(k - 1, cmds)
-            if n_steps is not None and k >= n_steps:
-                break
-            self.k = k
-            fr = core.sensors(k, copy=False)
-            self._publish_sensors(k, fr)
-            k += 1
-
-
-class _Diverged(Exception):
-    def __init__(self, exc):
-        self.exc = exc
 
 
 def main(args=None):

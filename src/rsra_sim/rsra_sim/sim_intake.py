@@ -1,0 +1,138 @@
+"""The simulator's command intake: the sources' SwashplateCommands, checked and collected.
+
+One subscription per command topic of :data:`rsra_common.interfaces.SOURCES`. A command is
+rejected and counted (``rejected``; logged at most once a second) when its ``source`` is not
+its topic's, when its step or stamp is from the future (past :attr:`CommandIntake.k`), or when
+a value is non-finite (that one is still handed on: the actuation refuses it and decays the
+source). Older steps are ignored.
+
+Lockstep: :attr:`~CommandIntake.k` is the step being waited for; the first command of each
+waited-for source decrements :attr:`~CommandIntake.need`, repeats are ignored, and
+:attr:`~CommandIntake.cmds` holds this step's commands. A source whose publisher vanished is
+no longer waited for until a publisher reappears. Real time: :attr:`~CommandIntake.k` is the
+last published step, and :attr:`~CommandIntake.cmds` the latest command of each source since
+the tick (the loop swaps in a fresh dict each tick).
+
+The callbacks run on the loop's thread (inside ``spin_once``); no locking.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+__all__ = ["CommandIntake"]
+
+
+class CommandIntake:
+    """Command state shared by the subscriptions' callbacks and the clock loop.
+
+    Parameters
+    ----------
+    lockstep : bool
+        Clock mode (see module docstring).
+    lockstep_sources : list of str
+        Sources waited for each step (lockstep only).
+    period_ns : int
+        Step period [ns]; a stamp past ``k * period_ns`` is from the future.
+    log : rclpy logger
+    """
+
+    def __init__(self, lockstep: bool, lockstep_sources, period_ns: int, log):
+        self.lockstep = lockstep
+        self.period_ns = period_ns
+        self.log = log
+        self.k = 0
+        self.rejected = 0
+        self.cmds: dict = {}     # source -> (4,) command buffer (see module docstring)
+        self.got: dict = {}      # lockstep: source -> answered the step being waited for
+        self.waiting = set(lockstep_sources) if lockstep else set()
+        self.gone: set = set()   # lockstep sources whose publisher vanished
+        self.need = 0            # lockstep: waited-for sources that have not answered yet
+        self.subs: dict = {}     # source -> subscription
+        self._buf = {s: np.zeros(4) for s in ("sas", "vibration_controller")}
+        self._last_reject_log = -1e9
+
+    def subscribe(self, node, qos) -> None:
+        """One subscription per command topic (:data:`rsra_common.interfaces.SOURCES`)."""
+        from rsra_common.interfaces import SOURCES
+        from rsra_msgs.msg import SwashplateCommand
+        for topic, source in SOURCES.items():
+            self.subs[source] = node.create_subscription(
+                SwashplateCommand, topic, self._make_callback(source), qos)
+
+    def _make_callback(self, source: str):
+        state = self
+        isfinite = math.isfinite
+        u = self._buf[source]
+
+        def on_command(msg):
+            if msg.source != source:
+                state.rejected += 1
+                state._note_rejection(f"command on the {source} topic with source "
+                                      f"{msg.source!r}")
+                return
+            k = state.k
+            step = msg.step
+            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            if step > k or stamp > k * state.period_ns:
+                state.rejected += 1
+                state._note_rejection(f"{source} command from the future (step {step}, stamp "
+                                      f"{stamp} ns; current step {k})")
+                return
+            if state.lockstep:
+                if step != k:
+                    return          # an older step: ignored
+                if state.got.get(source, False):
+                    return          # a repeat of this step's command
+                state.got[source] = True
+                if source in state.waiting:
+                    state.need -= 1
+            u[0] = b = msg.b1s
+            u[1] = c = msg.theta_c
+            u[2] = a = msg.a1s
+            u[3] = t = msg.theta_tr
+            if not (isfinite(b) and isfinite(c) and isfinite(a) and isfinite(t)):
+                state.rejected += 1
+                state._note_rejection(f"non-finite {source} command at step {step}")
+                # handed to the actuation anyway: it refuses it and decays the source
+            state.cmds[source] = u     # lockstep: this step's; real time: latest since the tick
+        return on_command
+
+    def _note_rejection(self, what: str) -> None:
+        now = time.monotonic()
+        if now - self._last_reject_log > 1.0:
+            self._last_reject_log = now
+            self.log.warning(f"rejected {what} ({self.rejected} rejected so far)")
+
+    # -- lockstep bookkeeping --------------------------------------------------------------
+    def missing(self) -> list:
+        """Waited-for sources that have not answered the current step."""
+        return [s for s in self.waiting if not self.got.get(s)]
+
+    def drop_vanished(self, k: int) -> bool:
+        """Stop waiting for a lockstep source whose publisher has gone (the node died).
+
+        Its last command then goes stale and decays (the actuation's stale path); the
+        source is waited for again as soon as a publisher reappears (see :meth:`readd`).
+        Returns True when nothing is left to wait for in this step.
+        """
+        dropped = False
+        for source in list(self.waiting):
+            if not self.got.get(source) and self.subs[source].get_publisher_count() < 1:
+                self.waiting.discard(source)
+                self.gone.add(source)
+                self.need -= 1
+                dropped = True
+                self.log.warning(f"lockstep source {source!r} has no publisher any more at step "
+                                 f"{k}: continuing without it (its command goes stale)")
+        return dropped and self.need <= 0
+
+    def readd(self, k: int) -> None:
+        """Wait again for the dropped sources whose publisher is back."""
+        for source in list(self.gone):
+            if self.subs[source].get_publisher_count() > 0:
+                self.gone.discard(source)
+                self.waiting.add(source)
+                self.log.info(f"lockstep source {source!r} is back at step {k}")

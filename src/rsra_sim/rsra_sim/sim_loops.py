@@ -1,0 +1,307 @@
+"""The simulator's two clock loops; each one is the whole per-step life of a run.
+
+:class:`LockstepLoop` (``clock_mode: lockstep``): after step k's sensors, wait until every
+lockstep source has answered step k (wall-clock timeout ``lockstep_timeout_s``, counted in
+``timeouts``), mix, advance. Step 0 is republished every 0.5 s until every source answers it
+(discovery is not symmetric: a peer may not yet have matched our publisher). Deterministic,
+as fast as the graph allows.
+
+:class:`RealtimeLoop` (``clock_mode: realtime``): paced to the wall clock; at tick k+1 the
+latest valid commands received since tick k are mixed into step k. The lateness of every
+tick goes into a bounded streaming histogram (:mod:`rsra_sim.latency`); a tick more than
+one period late is a deadline miss. The cyclic GC is off in the loop and its young
+generation is collected about once a second in a tick's slack.
+
+Both share :class:`ClockLoop`: applying a step (and the periodic status), the counters and
+the run summary. The hot paths keep everything in locals and reused buffers: no per-step
+allocation beyond what the publications need.
+"""
+from __future__ import annotations
+
+import gc
+import os
+import time
+
+from .latency import WindowedLatency
+from .simulation import Diverged as CoreDiverged
+
+__all__ = ["StartupTimeout", "Diverged", "ClockLoop", "LockstepLoop", "RealtimeLoop"]
+
+
+class StartupTimeout(RuntimeError):
+    """The peers did not appear (or answer step 0) within ``startup_timeout_s``."""
+
+
+class Diverged(Exception):
+    """The core's divergence guard fired while applying a step (``exc``: its exception)."""
+
+    def __init__(self, exc):
+        self.exc = exc
+
+
+class ClockLoop:
+    """What both clock modes share (see module docstring).
+
+    Parameters
+    ----------
+    core : rsra_sim.simulation.SimulatorCore
+    out : rsra_sim.sim_outputs.SimOutputs
+    intake : rsra_sim.sim_intake.CommandIntake
+    spinner : rsra_common.fastspin.SubscriptionSpinner
+        The lean wait over the command subscriptions (the hot path).
+    executor : rclpy executor
+        Spun once with each status message (parameter services, graph events).
+    stop : rsra_common.node_common.StopFlag
+    n_steps : int or None
+        Steps to run (None: until stopped).
+    status_period_steps : int
+        A SimulatorStatus every this many steps.
+    rate_hz : float
+        Step rate [Hz] (status, summary).
+    time_source : rclpy TimeSource or None
+        The node's own sim-time source, fed the published /clock with each status.
+    log : rclpy logger
+    """
+
+    clock_mode = ""
+
+    def __init__(self, core, out, intake, spinner, executor, stop, *, n_steps,
+                 status_period_steps: int, rate_hz: float, time_source, log):
+        self.core = core
+        self.out = out
+        self.intake = intake
+        self.spinner = spinner
+        self.executor = executor
+        self.stop = stop
+        self.n_steps = n_steps
+        self.status_period_steps = status_period_steps
+        self.rate_hz = rate_hz
+        self.time_source = time_source
+        self.log = log
+        self.timeouts = 0
+        self.deadline_misses = 0
+
+    def apply(self, k: int, cmds: dict) -> None:
+        """Mix ``cmds`` into step k and advance; the applied command goes out with step k+1."""
+        try:
+            u = self.core.apply(k, cmds)
+        except CoreDiverged as exc:
+            raise Diverged(exc) from None
+        self.out.pending_applied = (k, u)
+        if (k + 1) % self.status_period_steps == 0:
+            self.publish_status()
+            if self.time_source is not None:   # the node's own sim time (log/clock users)
+                self.time_source.clock_callback(self.out.msg_clock)
+            self.executor.spin_once(timeout_sec=0)   # parameter services, graph events
+
+    def publish_status(self, diverged: bool = False, message: str = "",
+                       final: bool = False) -> None:
+        self.out.publish_status(self.core.k, self.clock_mode, self.rate_hz, self.timeouts,
+                                self.deadline_misses, self.intake.rejected, self.stale_total(),
+                                self.p99_us(recent=not final), diverged, message)
+
+    def stale_total(self) -> int:
+        return sum(s.stale_events for s in self.core.actuation.sources.values())
+
+    def p99_us(self, recent: bool = True) -> float:
+        """Tick lateness p99 [us] (0 in lockstep)."""
+        return 0.0
+
+    def summary(self, wall: float) -> str:
+        """One line: steps, simulated and wall time, real-time factor, the counters."""
+        k = self.core.k
+        sim_t = k * self.out.period_ns * 1e-9
+        return (f"{k} steps ({sim_t:.3f} s simulated in {wall:.3f} s wall, real-time factor "
+                f"{(sim_t / wall if wall > 0 else float('inf')):.2f}), "
+                f"lockstep_timeouts={self.timeouts}, rejected_commands={self.intake.rejected}, "
+                f"stale_commands={self.stale_total()}")
+
+
+class LockstepLoop(ClockLoop):
+    """Step k waits for every lockstep source's command for step k (see module docstring)."""
+
+    clock_mode = "lockstep"
+
+    def __init__(self, *args, lockstep_timeout_s: float, startup_timeout_s: float, **kw):
+        super().__init__(*args, **kw)
+        self.lockstep_timeout_s = lockstep_timeout_s
+        self.startup_timeout_s = startup_timeout_s
+        self._last_timeout_log = -1e9
+
+    def run(self, t_end: float) -> None:
+        """Run until ``n_steps`` or a stop; ``t_end`` (monotonic [s]) bounds the wait for step 0."""
+        ex = self.spinner
+        core = self.core
+        intake = self.intake
+        publish_sensors = self.out.publish_sensors
+        timeout = self.lockstep_timeout_s
+        waiting = intake.waiting
+        stop = self.stop
+        n_steps = self.n_steps
+        k = 0
+        first = True
+        while (n_steps is None or k < n_steps) and not stop.set:
+            intake.k = k
+            intake.got.clear()
+            intake.cmds.clear()
+            if intake.gone and k % self.status_period_steps == 0:
+                intake.readd(k)
+            intake.need = n_wait = len(waiting)
+            fr = core.sensors(k, copy=False)
+            publish_sensors(k, fr)
+            if first:
+                first = False
+                if n_wait:
+                    self._answer_step0(k, fr, t_end)
+                self.log.info("running")
+            else:
+                t_dead = time.monotonic() + timeout
+                while intake.need > 0:
+                    ex.spin_once(min(0.1, max(0.0, t_dead - time.monotonic())))
+                    if intake.need <= 0:
+                        break
+                    if intake.drop_vanished(k):
+                        break
+                    now = time.monotonic()
+                    if now >= t_dead:
+                        self._timed_out(k, now)
+                        break
+                    if stop.set:
+                        break
+            if stop.set:
+                break
+            self.apply(k, intake.cmds)
+            k += 1
+        intake.k = k
+
+    def _answer_step0(self, k: int, fr, t_end: float) -> None:
+        """Step 0: republish every 0.5 s until every lockstep source answers (asymmetric
+        discovery)."""
+        intake = self.intake
+        stop = self.stop
+        t_re = time.monotonic() + 0.5
+        while intake.need > 0 and not stop.set:
+            self.spinner.spin_once(0.05)
+            now = time.monotonic()
+            if now > t_end:
+                raise StartupTimeout(f"startup timed out after {self.startup_timeout_s:g} s: "
+                                     f"no answer to step 0 from {intake.missing()}")
+            if intake.need > 0 and now > t_re:
+                t_re = now + 0.5
+                self.out.publish_sensors(k, fr)
+
+    def _timed_out(self, k: int, now: float) -> None:
+        self.timeouts += 1
+        if now - self._last_timeout_log > 2.0:
+            self._last_timeout_log = now
+            self.log.warning(f"lockstep timeout at step {k}: no command from "
+                             f"{self.intake.missing()} within {self.lockstep_timeout_s:g} s "
+                             f"({self.timeouts} timeouts so far)")
+
+
+class RealtimeLoop(ClockLoop):
+    """Paced to the wall clock, the latest commands mixed at each tick (see module docstring)."""
+
+    clock_mode = "realtime"
+
+    def __init__(self, *args, rt_priority: int, rt_margin_s: float, **kw):
+        super().__init__(*args, **kw)
+        self.rt_priority = rt_priority
+        self.rt_margin_s = rt_margin_s
+        self.lateness = WindowedLatency(window=5000)
+        self.gc_stats = {"passes": 0, "collected": 0, "max_ms": 0.0}
+
+    def run(self) -> None:
+        """Run until ``n_steps`` or a stop."""
+        self._enter_realtime()
+        self.log.info("running")
+        try:
+            self._loop(self.out.period_ns * 1e-9, time.perf_counter())
+        finally:
+            gc.enable()
+        self.intake.k = self.core.k
+
+    def _enter_realtime(self) -> None:
+        """Best effort for a periodic loop in Python: no cyclic GC pauses, a FIFO priority."""
+        gc.collect()
+        gc.freeze()      # everything allocated so far is never scanned again
+        gc.disable()     # the loop allocates little and nothing cyclic
+        if self.rt_priority > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.rt_priority))
+                self.log.info(f"real time: SCHED_FIFO priority {self.rt_priority}")
+            except (AttributeError, OSError) as exc:
+                self.log.warning(f"real time: SCHED_FIFO priority {self.rt_priority} not "
+                                 f"available ({exc}); running at normal priority")
+
+    def _loop(self, period: float, t0: float) -> None:
+        ex = self.spinner
+        core = self.core
+        intake = self.intake
+        publish_sensors = self.out.publish_sensors
+        stop = self.stop
+        n_steps = self.n_steps
+        margin = self.rt_margin_s
+        lateness = self.lateness.add
+        k = 0
+        gc_every = max(1, int(round(1.0 / period)))     # about once a second
+        gc_next = gc_every
+        gcs = self.gc_stats
+        while not stop.set:
+            deadline = t0 + k * period
+            if k >= gc_next and deadline - time.perf_counter() > 0.0015:
+                # The cyclic collector is off in the loop (no pauses at random ticks); collect
+                # the young generation here, in a tick's slack, so that cycles made by rclpy
+                # or the numerics do not accumulate over a long run.
+                gc_next = k + gc_every
+                tg = time.perf_counter()
+                gcs["collected"] += gc.collect(1 if gcs["passes"] % 10 == 9 else 0)
+                gcs["passes"] += 1
+                gcs["max_ms"] = max(gcs["max_ms"], 1e3 * (time.perf_counter() - tg))
+            # wait for the tick, taking in commands meanwhile
+            while True:
+                rem = deadline - time.perf_counter()
+                if rem <= 0:
+                    break
+                if rem > margin:
+                    ex.spin_once(rem - margin)
+                else:
+                    ex.spin_once(0)
+            now = time.perf_counter()
+            late = now - deadline
+            lateness(late)
+            if late > period:
+                self.deadline_misses += 1
+            if k > 0:
+                cmds = intake.cmds
+                intake.cmds = {}
+                self.apply(k - 1, cmds)
+            if n_steps is not None and k >= n_steps:
+                break
+            intake.k = k
+            fr = core.sensors(k, copy=False)
+            publish_sensors(k, fr)
+            k += 1
+
+    def p99_us(self, recent: bool = True) -> float:
+        lat = self.lateness
+        if lat.count == 0:
+            return 0.0
+        if recent:
+            return lat.recent_quantile(0.99) * 1e6
+        return lat.all.quantiles([0.99])[0] * 1e6
+
+    def summary(self, wall: float) -> str:
+        s = super().summary(wall)
+        h = self.lateness.all
+        n = h.count
+        p50, p99 = (1e6 * v for v in h.quantiles([0.5, 0.99]))
+        mx = h.max * 1e6
+        s += (f", deadline_misses={self.deadline_misses} "
+              f"({100.0 * self.deadline_misses / max(n, 1):.3f} %), jitter p50={p50:.1f} us "
+              f"p99={p99:.1f} us max={mx:.1f} us")
+        g = self.gc_stats
+        if g:
+            s += (f", gc {g['passes']} passes in tick slack, {g['collected']} objects "
+                  f"collected, longest {g['max_ms']:.2f} ms")
+        return s
