@@ -8,12 +8,13 @@ for ``full_state``), publishes ``/rsra/swashplate/vibration`` and
 :class:`~vibration_controller.controller.VibrationController`; this node only
 translates messages, parameters and time.
 
-Step trigger: the simulator publishes RotorState last for each step, so a
-RotorState for step k triggers control step k. In lockstep the node waits (a
-short wall-clock grace) for the step-k accelerations if they have not arrived
-yet; if they never do, the step runs on the last valid data and the stamp-based
-watchdog decides. In real time the node steps at once with the latest data.
-Control time is the RotorState stamp (sim time), never the arrival time.
+Step trigger (:class:`~vibration_controller.node_shell.StepTriggered`): the simulator
+publishes RotorState last for each step, so a RotorState for step k triggers control step k.
+In lockstep the node waits (a short wall-clock grace) for the step-k accelerations (and the
+fuselage state or applied command its mode needs) if they have not arrived yet; if they never
+do, the step runs on the last valid data and the stamp-based watchdog decides. In real time
+the node steps at once with the latest data. Control time is the RotorState stamp (sim time),
+never the arrival time.
 
 Input bytes are decoded in any plain CDR encapsulation (XCDR1 or XCDR2, either byte
 order; :mod:`rsra_common.cdr`). A message in another encapsulation, or truncated, is
@@ -22,11 +23,8 @@ reason), and the node carries on; the count is logged again at exit.
 """
 from __future__ import annotations
 
-import array
-import time
-
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -42,9 +40,8 @@ from rsra_msgs.msg import (ControllerStatus, FuselageAccel, FuselageState, Rotor
 from .controller import (build_controller, load_controller_settings, parse_controller_settings,
                          settings_to_dict)
 from .gains import GainsError
-from .node_shell import Refusals, fill_status, run_node
-
-EXIT_BAD_PARAMETER = 2
+from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock, declare_dynamic,
+                         fill_status, parameter_changes, run_node)
 
 #: Settings that may change while running (validated, previous value kept on error).
 RUNTIME_KEYS = ("mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_policy", "outputs",
@@ -55,11 +52,7 @@ STARTUP_KEYS = ("model_file", "controller_file", "gains_file", "step_rate_hz", "
                 "estimator_sensor_file")
 
 
-class StartupError(Exception):
-    """A parameter is malformed; the message names it."""
-
-
-class ControllerNode(Node):
+class ControllerNode(StepTriggered, Node):
 
     def __init__(self):
         super().__init__("vibration_controller", parameter_overrides=[
@@ -80,8 +73,6 @@ class ControllerNode(Node):
         self._rotor_stamp = -1
         self._fus_stamp = -1
         self._fus_step = -1
-        self._pending = None      # (step, stamp_ns) waiting for its accelerations
-        self._last_step = -1
         self._refuse = Refusals(self.get_logger())
         self._cmd = SwashplateCommand()
         self._status = ControllerStatus()
@@ -107,7 +98,6 @@ class ControllerNode(Node):
         self._executor = None
         self.spinner = None
         self._sync_fuselage_subscription()
-        self._grace_deadline = None   # wall time [s] until which a pending step waits
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f"ready: mode {s.mode}, {'enabled' if s.enabled else 'disabled'}, switch-on at "
@@ -117,11 +107,7 @@ class ControllerNode(Node):
     # -- parameters ----------------------------------------------------------------------
     def _declare_and_load(self):
         def declare(name, default):
-            # Dynamic typing: the values are validated (and named) by our own checks,
-            # so "-p switch_on_time_s:=2" (an integer) is as good as 2.0.
-            value = self.declare_parameter(
-                name, default, ParameterDescriptor(dynamic_typing=True)).value
-            return list(value) if isinstance(value, (tuple, array.array)) else value
+            return declare_dynamic(self, name, default)
         model_file = declare("model_file", "") or str(config_path("rsra_hover_model.yaml"))
         controller_file = declare("controller_file", "") or str(config_path("controller.yaml"))
         model, _ = load_model(model_file)
@@ -133,22 +119,12 @@ class ControllerNode(Node):
             if isinstance(default, list):
                 default = [float(v) for v in default] if key != "outputs" else list(default)
             values[key] = declare(key, default)
-        rate = declare("step_rate_hz", 500.0)
-        self._clock_mode = declare("clock_mode", "lockstep")
-        self._grace_s = declare("lockstep_grace_s", 0.05)
+        self._clock_mode, self._grace_s, self._period_ns = declare_clock(self)
         self._status_every = declare("status_every_steps", 1)
         self._last_switched_on = None
         if not (isinstance(self._status_every, int) and self._status_every >= 1):
             raise StartupError(f"status_every_steps: must be an integer >= 1, got "
                                f"{self._status_every!r}")
-        if self._clock_mode not in ("lockstep", "realtime"):
-            raise StartupError(f"clock_mode: must be lockstep or realtime, got {self._clock_mode!r}")
-        if not (isinstance(self._grace_s, (int, float)) and 0.0 < self._grace_s <= 10.0):
-            raise StartupError(f"lockstep_grace_s: must be in (0, 10] s, got {self._grace_s!r}")
-        try:
-            self._period_ns = io.period_ns(float(rate))
-        except (ValueError, TypeError) as exc:
-            raise StartupError(f"step_rate_hz: {exc}") from None
         values["estimator"] = dict(file_values["estimator"])   # file-only sections
         sensor_file = declare("estimator_sensor_file", "")
         if not isinstance(sensor_file, str):
@@ -160,14 +136,9 @@ class ControllerNode(Node):
         return build_controller(model_file, settings, self._period_ns * 1e-9)
 
     def _on_set_parameters(self, params):
-        changes = {}
-        for prm in params:
-            if prm.name in STARTUP_KEYS:
-                return SetParametersResult(successful=False,
-                                           reason=f"{prm.name} is fixed at start-up")
-            if prm.name in RUNTIME_KEYS:
-                v = prm.value
-                changes[prm.name] = list(v) if isinstance(v, (tuple, array.array)) else v
+        changes = parameter_changes(params, STARTUP_KEYS, RUNTIME_KEYS)
+        if isinstance(changes, SetParametersResult):
+            return changes
         if not changes:
             return SetParametersResult(successful=True)
         current = settings_to_dict(self.ctrl.settings)
@@ -185,10 +156,6 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     # -- inputs --------------------------------------------------------------------------
-    @property
-    def refused_messages(self) -> int:
-        return self._refuse.count
-
     def _on_accel(self, raw: bytes) -> None:
         acc = self._accel_in
         try:
@@ -257,41 +224,15 @@ class ControllerNode(Node):
             self._refuse(io.ROTOR_STATE, exc)
             return
         self._azimuth_in = io.rotor_azimuth_from_cdr(raw)[2]
-        if self._pending is not None and k == self._pending[0]:
-            return  # a repeat of the step still waiting for its accelerations
-        if k <= self._last_step:
-            if k == self._last_step:
-                # The simulator repeats a step (step 0 during discovery) until every source
-                # answered it: give the same answer again, computed once.
-                self.pub_cmd.publish(self._cmd)
+        if not self._new_step(k):
             return
-        if self._pending is not None:
-            # A newer step overtook the one still waiting: run that one on its own data.
-            self._run_pending()
         self._rotor[:] = self._rotor_in
         self._azimuth = self._azimuth_in
         self._rotor_stamp = stamp
-        self._pending = (k, stamp)
-        if self._clock_mode == "realtime" or self._inputs_complete(k):
-            self._run_pending()
-        else:
-            self._grace_deadline = time.monotonic() + self._grace_s
-
-    def spin_once(self, timeout_s: float) -> None:
-        """Take in messages for up to ``timeout_s``; run a pending step whose grace expired."""
-        if self._pending is not None and self._grace_deadline is not None:
-            timeout_s = max(0.0, min(timeout_s, self._grace_deadline - time.monotonic()))
-        self.spinner.spin_once(timeout_s)
-        if self._pending is not None and self._grace_deadline is not None \
-                and time.monotonic() >= self._grace_deadline:
-            self._run_pending()
+        self._arm(k, stamp)
 
     # -- the step ------------------------------------------------------------------------
-    def _run_pending(self) -> None:
-        k, stamp = self._pending
-        self._pending = None
-        self._grace_deadline = None
-        self._last_step = k
+    def _control_step(self, k: int, stamp: int) -> None:
         r = self.ctrl.step(stamp * 1e-9, self._accel, self._accel_stamp * 1e-9, self._rotor,
                            self._rotor_stamp * 1e-9, self._fus, self._fus_stamp * 1e-9,
                            self._azimuth, self._applied)
@@ -319,7 +260,7 @@ class ControllerNode(Node):
 
 def main(args=None):
     return run_node(ControllerNode, "vibration_controller",
-                    (StartupError, ConfigError, GainsError), args, EXIT_BAD_PARAMETER)
+                    (StartupError, ConfigError, GainsError), args)
 
 
 if __name__ == "__main__":

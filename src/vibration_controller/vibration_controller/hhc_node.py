@@ -8,7 +8,7 @@ azimuth is the HHC's clock), publishes ``/rsra/swashplate/vibration`` (source
 ``vibration_controller``) and ``/rsra/controller/status`` (mode ``hhc``; the "filter
 states" are the harmonics in use and the last measured ones) once per step. A RotorState
 for step k triggers control step k; in lockstep the node waits a short grace for the
-step-k accelerations. All numerics live in :class:`~vibration_controller.hhc.HhcController`.
+step-k accelerations (:class:`~vibration_controller.node_shell.StepTriggered`). All numerics live in :class:`~vibration_controller.hhc.HhcController`.
 
 Parameters: ``model_file``, ``hhc_file`` (config/hhc.yaml), ``overrides_yaml`` (merged; `rsra run`
 passes the fully resolved settings, supervision inherited from the FS-LQR controller included,
@@ -18,13 +18,11 @@ into its ``hhc`` section), ``t_file``, ``step_rate_hz``, ``clock_mode``,
 """
 from __future__ import annotations
 
-import array
-import time
 from dataclasses import replace
 
 import numpy as np
 import yaml
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -36,21 +34,17 @@ from rsra_common.model import load_model
 from rsra_common.paths import config_path
 from rsra_msgs.msg import ControllerStatus, FuselageAccel, RotorState, SwashplateCommand
 
-from .node_shell import Refusals, fill_status, run_node
 from .hhc import (TMatrixError, build_hhc_controller, hhc_settings_to_dict, load_hhc_settings,
                   parse_hhc_settings)
+from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock, declare_dynamic,
+                         fill_status, parameter_changes, run_node)
 
-EXIT_BAD_PARAMETER = 2
 RUNTIME_KEYS = ("enabled", "switch_on_time_s", "fade_time_s")
 STARTUP_KEYS = ("model_file", "hhc_file", "overrides_yaml", "t_file", "step_rate_hz",
                 "clock_mode", "lockstep_grace_s")
 
 
-class StartupError(Exception):
-    """A parameter is malformed; the message names it."""
-
-
-class HhcNode(Node):
+class HhcNode(StepTriggered, Node):
 
     def __init__(self):
         super().__init__("hhc_controller", parameter_overrides=[
@@ -63,9 +57,6 @@ class HhcNode(Node):
         self._accel_stamp = -1
         self._azimuth = 0.0
         self._rotor_stamp = -1
-        self._pending = None
-        self._last_step = -1
-        self._grace_deadline = None
         self._cmd = SwashplateCommand()
         self._status = ControllerStatus()
         self._status.filter_names = list(self.ctrl.filter_names)
@@ -89,30 +80,18 @@ class HhcNode(Node):
 
     def _declare_and_load(self):
         def declare(name, default):
-            v = self.declare_parameter(name, default,
-                                       ParameterDescriptor(dynamic_typing=True)).value
-            return list(v) if isinstance(v, (tuple, array.array)) else v
+            return declare_dynamic(self, name, default)
         model_file = declare("model_file", "") or str(config_path("rsra_hover_model.yaml"))
         hhc_file = declare("hhc_file", "") or str(config_path("hhc.yaml"))
         over_text = declare("overrides_yaml", "")
         t_file = declare("t_file", "")
-        rate = declare("step_rate_hz", 500.0)
-        self._clock_mode = declare("clock_mode", "lockstep")
-        self._grace_s = declare("lockstep_grace_s", 0.05)
-        if self._clock_mode not in ("lockstep", "realtime"):
-            raise StartupError(f"clock_mode: must be lockstep or realtime, got {self._clock_mode!r}")
-        if not (isinstance(self._grace_s, (int, float)) and 0.0 < self._grace_s <= 10.0):
-            raise StartupError(f"lockstep_grace_s: must be in (0, 10] s, got {self._grace_s!r}")
+        self._clock_mode, self._grace_s, self._period_ns = declare_clock(self)
         try:
             over = yaml.safe_load(over_text) if over_text else {}
         except yaml.YAMLError as exc:
             raise StartupError(f"overrides_yaml: not valid YAML: {exc}") from None
         if not isinstance(over, dict):
             raise StartupError("overrides_yaml: expected a mapping of hhc.yaml overrides")
-        try:
-            self._period_ns = io.period_ns(float(rate))
-        except (ValueError, TypeError) as exc:
-            raise StartupError(f"step_rate_hz: {exc}") from None
         model, _ = load_model(model_file)
         base = load_hhc_settings(hhc_file, model.control_names, over)
         values = hhc_settings_to_dict(base)
@@ -123,13 +102,9 @@ class HhcNode(Node):
                                     t_file=t_file or None)
 
     def _on_set_parameters(self, params):
-        changes = {}
-        for prm in params:
-            if prm.name in STARTUP_KEYS:
-                return SetParametersResult(successful=False,
-                                           reason=f"{prm.name} is fixed at start-up")
-            if prm.name in RUNTIME_KEYS:
-                changes[prm.name] = prm.value
+        changes = parameter_changes(params, STARTUP_KEYS, RUNTIME_KEYS)
+        if isinstance(changes, SetParametersResult):
+            return changes
         if not changes:
             return SetParametersResult(successful=True)
         current = hhc_settings_to_dict(self.ctrl.settings)
@@ -140,10 +115,6 @@ class HhcNode(Node):
             return SetParametersResult(successful=False, reason=str(exc))
         self.ctrl.update_settings(replace(new, t_file=self.ctrl.settings.t_file))
         return SetParametersResult(successful=True)
-
-    @property
-    def refused_messages(self) -> int:
-        return self._refuse.count
 
     def make_spinner(self, executor) -> SubscriptionSpinner:
         """The lean wait set over the two sensor subscriptions."""
@@ -156,8 +127,11 @@ class HhcNode(Node):
         except CdrError as exc:
             self._refuse(io.ACCEL, exc)
             return
-        if self._pending is not None and self._accel_step >= self._pending[0]:
+        if self._pending is not None and self._inputs_complete(self._pending[0]):
             self._run_pending()
+
+    def _inputs_complete(self, k: int) -> bool:
+        return self._accel_step >= k
 
     def _on_rotor(self, raw: bytes) -> None:
         try:
@@ -165,35 +139,13 @@ class HhcNode(Node):
         except CdrError as exc:
             self._refuse(io.ROTOR_STATE, exc)
             return
-        if self._pending is not None and k == self._pending[0]:
+        if not self._new_step(k):
             return
-        if k <= self._last_step:
-            if k == self._last_step:
-                self.pub_cmd.publish(self._cmd)   # a repeated step gets the same answer
-            return
-        if self._pending is not None:
-            self._run_pending()
         self._azimuth = azimuth
         self._rotor_stamp = stamp
-        self._pending = (k, stamp)
-        if self._clock_mode == "realtime" or self._accel_step >= k:
-            self._run_pending()
-        else:
-            self._grace_deadline = time.monotonic() + self._grace_s
+        self._arm(k, stamp)
 
-    def spin_once(self, timeout_s: float) -> None:
-        if self._pending is not None and self._grace_deadline is not None:
-            timeout_s = max(0.0, min(timeout_s, self._grace_deadline - time.monotonic()))
-        self.spinner.spin_once(timeout_s)
-        if self._pending is not None and self._grace_deadline is not None \
-                and time.monotonic() >= self._grace_deadline:
-            self._run_pending()
-
-    def _run_pending(self) -> None:
-        k, stamp = self._pending
-        self._pending = None
-        self._grace_deadline = None
-        self._last_step = k
+    def _control_step(self, k: int, stamp: int) -> None:
         r = self.ctrl.step(stamp * 1e-9, self._accel, self._accel_stamp * 1e-9, self._azimuth,
                            self._rotor_stamp * 1e-9)
         io.fill_command(self._cmd, k, stamp, "vibration_controller", r.u, r.saturated,
@@ -206,8 +158,7 @@ class HhcNode(Node):
 
 def main(args=None):
     return run_node(HhcNode, "hhc_controller",
-                    (StartupError, ConfigError, TMatrixError, ValueError), args,
-                    EXIT_BAD_PARAMETER)
+                    (StartupError, ConfigError, TMatrixError, ValueError), args)
 
 
 if __name__ == "__main__":

@@ -1,16 +1,156 @@
-"""What every vibration-controller node (FS-LQR ``controller_node``, ``hhc_node``) shares: the
-main loop (stop signals, parent watch, lean spin with periodic service spin, refusal to start),
-the count-and-log of messages the CDR reader refuses, and the status message fill.
+"""What every vibration-controller node (FS-LQR ``controller_node``, ``hhc_node``) shares.
+
+* :class:`StepTriggered` -- the step trigger: a RotorState for step k triggers control step k.
+  In lockstep the node waits a short wall-clock grace (``lockstep_grace_s``) for the step's
+  other inputs; if they never come, the step runs on the last valid data and the stamp-based
+  watchdog decides. In real time it steps at once with the latest data. A repeated step gets
+  the same command again (computed once), an older one is ignored, and a newer step
+  overtaking a waiting one runs the waiting one first on its own data.
+* :func:`declare_dynamic`, :func:`declare_clock` and :func:`parameter_changes` -- the
+  parameters both nodes read the same way (dynamic typing, validated by name).
+* :class:`Refusals` -- the count-and-log of messages the CDR reader refuses.
+* :func:`fill_status` -- the ControllerStatus fill from a step result.
+* :func:`run_node` -- the main loop (stop signals, parent watch, lean spin with periodic
+  service spin, refusal to start).
 """
 from __future__ import annotations
 
 import array
 import sys
 import time
+from typing import Any
 
 from rsra_common.node_common import EXIT_PARAM, install_stop_handlers
 
-__all__ = ["Refusals", "fill_status", "run_node"]
+__all__ = ["StartupError", "StepTriggered", "Refusals", "declare_dynamic", "declare_clock",
+           "parameter_changes", "fill_status", "run_node"]
+
+CLOCK_MODES = ("lockstep", "realtime")
+
+
+class StartupError(Exception):
+    """A parameter is malformed; the message names it."""
+
+
+def declare_dynamic(node, name: str, default):
+    """Declare ``name`` with dynamic typing and return its value (arrays as lists).
+
+    The values are validated (and named) by the node's own checks, so
+    ``-p switch_on_time_s:=2`` (an integer) is as good as 2.0.
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+    value = node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
+    return list(value) if isinstance(value, (tuple, array.array)) else value
+
+
+def declare_clock(node) -> tuple[str, float, int]:
+    """``step_rate_hz``, ``clock_mode``, ``lockstep_grace_s``: declared, checked, returned as
+    ``(clock_mode, grace_s, period_ns)``; StartupError names a bad one."""
+    from rsra_common import interfaces as io
+    rate = declare_dynamic(node, "step_rate_hz", 500.0)
+    clock_mode = declare_dynamic(node, "clock_mode", "lockstep")
+    grace_s = declare_dynamic(node, "lockstep_grace_s", 0.05)
+    if clock_mode not in CLOCK_MODES:
+        raise StartupError(f"clock_mode: must be lockstep or realtime, got {clock_mode!r}")
+    if not (isinstance(grace_s, (int, float)) and 0.0 < grace_s <= 10.0):
+        raise StartupError(f"lockstep_grace_s: must be in (0, 10] s, got {grace_s!r}")
+    try:
+        period_ns = io.period_ns(float(rate))
+    except (ValueError, TypeError) as exc:
+        raise StartupError(f"step_rate_hz: {exc}") from None
+    return clock_mode, grace_s, period_ns
+
+
+def parameter_changes(params, startup_keys, runtime_keys):
+    """``{name: value}`` of the run-time parameters in a set-parameters request, or the
+    refusal (``SetParametersResult``) if it touches a start-up one."""
+    from rcl_interfaces.msg import SetParametersResult
+    changes = {}
+    for prm in params:
+        if prm.name in startup_keys:
+            return SetParametersResult(successful=False,
+                                       reason=f"{prm.name} is fixed at start-up")
+        if prm.name in runtime_keys:
+            v = prm.value
+            changes[prm.name] = list(v) if isinstance(v, (tuple, array.array)) else v
+    return changes
+
+
+class StepTriggered:
+    """Mixin of an rclpy Node: the step trigger (see module docstring).
+
+    The node sets ``_clock_mode``, ``_grace_s``, ``pub_cmd``, ``_cmd`` (the last command,
+    republished for a repeated step), ``spinner`` (from ``make_spinner``) and ``_refuse``
+    (:class:`Refusals`), and defines :meth:`_inputs_complete` and :meth:`_control_step`. Its
+    RotorState callback calls :meth:`_new_step`, stores the step's rotor data, then
+    :meth:`_arm`; its other input callbacks run a waiting step once
+    ``_inputs_complete(self._pending[0])``.
+    """
+
+    _clock_mode: str
+    _grace_s: float
+    pub_cmd: Any
+    _cmd: Any
+    spinner: Any
+    _refuse: Refusals
+    _pending: tuple[int, int] | None = None   # (step, stamp_ns) waiting for its other inputs
+    _last_step = -1                            # the last step run
+    _grace_deadline: float | None = None       # monotonic [s] until which _pending waits
+
+    @property
+    def refused_messages(self) -> int:
+        return self._refuse.count
+
+    def _inputs_complete(self, k: int) -> bool:
+        raise NotImplementedError
+
+    def _control_step(self, k: int, stamp: int) -> None:
+        """Run control step k (stamp [ns]) and publish its command (into ``_cmd``)."""
+        raise NotImplementedError
+
+    def _new_step(self, k: int) -> bool:
+        """Whether RotorState step ``k`` starts a new step; answers repeats, runs an overtaken
+        pending step."""
+        p = self._pending
+        if p is not None and k == p[0]:
+            return False  # a repeat of the step still waiting for its other inputs
+        if k <= self._last_step:
+            if k == self._last_step:
+                # The simulator repeats a step (step 0 during discovery) until every source
+                # answered it: give the same answer again, computed once.
+                self.pub_cmd.publish(self._cmd)
+            return False
+        if p is not None:
+            # A newer step overtook the one still waiting: run that one on its own data.
+            self._run_pending()
+        return True
+
+    def _arm(self, k: int, stamp: int) -> None:
+        """Step k is triggered: run it now (real time, or inputs complete) or start its grace."""
+        self._pending = (k, stamp)
+        if self._clock_mode == "realtime" or self._inputs_complete(k):
+            self._run_pending()
+        else:
+            self._grace_deadline = time.monotonic() + self._grace_s
+
+    def spin_once(self, timeout_s: float) -> None:
+        """Take in messages for up to ``timeout_s``; run a pending step whose grace expired."""
+        if self._pending is not None and self._grace_deadline is not None:
+            timeout_s = max(0.0, min(timeout_s, self._grace_deadline - time.monotonic()))
+        self.spinner.spin_once(timeout_s)
+        if self._pending is not None and self._grace_deadline is not None \
+                and time.monotonic() >= self._grace_deadline:
+            self._run_pending()
+
+    def _run_pending(self) -> None:
+        p = self._pending
+        if p is None:
+            return
+        k, stamp = p
+        self._pending = None
+        self._grace_deadline = None
+        self._last_step = k
+        self._control_step(k, stamp)
 
 
 class Refusals:
