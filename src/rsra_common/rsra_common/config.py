@@ -82,15 +82,17 @@ def _join(prefix: str, key: str) -> str:
     return f"{prefix}.{key}" if prefix else key
 
 
-def check_keys(data: Mapping, allowed: Iterable[str], prefix: str = "") -> None:
-    """Refuse keys that are not in ``allowed`` (typos must not be silently ignored)."""
+def check_keys(data: object, allowed: Iterable[str], prefix: str = "") -> Mapping[str, Any]:
+    """Refuse a non-mapping, and keys that are not in ``allowed`` (typos must not be silently
+    ignored); returns ``data`` (so ``sec = check_keys(sec, ...)`` types it as a mapping)."""
     if not isinstance(data, Mapping):
         raise ConfigError(prefix or "<root>", f"expected a mapping, got {type(data).__name__}")
-    allowed = set(allowed)
+    names = set(allowed)
     for key in data:
-        if key not in allowed:
+        if key not in names:
             raise ConfigError(_join(prefix, str(key)),
-                              f"unknown key (allowed: {', '.join(sorted(allowed))})")
+                              f"unknown key (allowed: {', '.join(sorted(names))})")
+    return data
 
 
 _MISSING = object()

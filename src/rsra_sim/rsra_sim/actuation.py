@@ -25,7 +25,7 @@ advanced exactly (zero-order hold of c over the step, one 2x2 transition per cha
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import math
 
@@ -145,6 +145,10 @@ class _Source:
     __slots__ = ("value_l", "last_k", "decaying", "stale_events", "nonfinite_events", "received")
 
     def __init__(self, m: int):
+        self.reset(m)
+
+    def reset(self, m: int) -> None:
+        """Back to no command received (value 0 in ``m`` channels, counters 0)."""
         self.value_l = [0.0] * m
         self.last_k = -1
         self.decaying = False
@@ -188,7 +192,7 @@ class Actuation:
 
     def reset(self) -> None:
         for s in self.sources.values():
-            s.__init__(self.m)
+            s.reset(self.m)
         self.u[:] = self.trim
         self._y[:] = self.trim
         if self.servo is not None:
@@ -207,13 +211,14 @@ class Actuation:
 
     def counters(self) -> dict:
         """Event counters per source plus ``unknown_source``."""
-        out = {name: {"stale_events": s.stale_events, "nonfinite_events": s.nonfinite_events,
+        out: dict[str, object] = {name: {"stale_events": s.stale_events, "nonfinite_events": s.nonfinite_events,
                       "received": s.received, "decaying": s.decaying}
                for name, s in self.sources.items()}
         out["unknown_source"] = self.unknown_source_events
         return out
 
-    def mix(self, k: int, commands: Mapping[str, object]) -> np.ndarray:
+    def mix(self, k: int, commands: Mapping[str, np.ndarray | Sequence[float] | None]
+            ) -> np.ndarray:
         """Mix the step-k commands (source -> array of m increments [rad], or None = none).
 
         Small fixed-size vectors: plain Python floats are faster here than numpy calls.

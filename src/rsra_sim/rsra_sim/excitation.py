@@ -100,7 +100,7 @@ class Excitation:
         self.dt = float(dt)
         self.m = len(spec.low_rms_rad)
         self.freqs_hz, self.amps_rad, self.phases = [], [], []
-        bands = []
+        bands: list[tuple[np.ndarray, tuple]] = []
         for band, rms, key in ((spec.low_band_hz, spec.low_rms_rad, "low_band_hz"),
                                ((spec.rotor_band_per_rev[0] * omega / (2 * math.pi),
                                  spec.rotor_band_per_rev[1] * omega / (2 * math.pi)),

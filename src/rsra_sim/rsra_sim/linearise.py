@@ -190,9 +190,9 @@ def periodic_linearisation(f: Callable, trajectory: Callable, u0, omega: float,
         Ti = _t_inverse(layout, T, psi)
         As.append(Ti @ (A @ T - Td))
         Bs.append(Ti @ B)
-    As, Bs = np.array(As), np.array(Bs)
-    A, B = As.mean(axis=0), Bs.mean(axis=0)
-    spread = float(np.abs(As - A).max() / max(np.abs(A).max(), 1e-300))
+    As_, Bs_ = np.array(As), np.array(Bs)
+    A, B = As_.mean(axis=0), Bs_.mean(axis=0)
+    spread = float(np.abs(As_ - A).max() / max(np.abs(A).max(), 1e-300))
     return LinearisationResult(A=A, B=B, names=state_names_mbc(A.shape[0], layout, names),
                                periodic_spread=spread, n_psi=n_psi)
 

@@ -98,9 +98,18 @@ class Plant(abc.ABC):
     def yaw(self) -> float:
         """Heading psi [rad] = integral of r."""
 
+    @property
     @abc.abstractmethod
-    def rotor_mbc(self) -> tuple[np.ndarray, np.ndarray]:
-        """All N MBC coordinates and rates [rad, rad/s], shapes (N,), in MBC order."""
+    def full_state(self) -> np.ndarray:
+        """The plant's whole integration state (view; its layout is the plant's own)."""
+
+    @abc.abstractmethod
+    def rotor_mbc(self, out_mbc: np.ndarray | None = None,
+                  out_rate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """All N MBC coordinates and rates [rad, rad/s], shapes (N,), in MBC order.
+
+        Written into ``out_mbc`` / ``out_rate`` when given (no allocation), else new arrays.
+        """
 
     @property
     @abc.abstractmethod
@@ -246,6 +255,8 @@ class LinearPlant(Plant):
         Its exact ZOH discretisation.
     """
 
+    _T: np.ndarray   # truth map on [X; u], (truth_points * 6, nX + m); built by _build
+
     def __init__(self, model: RotorcraftModel, airloads: AirloadSpec, dt: float = 1.0 / 500.0,
                  perturbation: RotorPerturbation | None = None, initial_state: str = "rest",
                  initial_offset: dict | None = None, truth_points: int = 8,
@@ -377,19 +388,20 @@ class LinearPlant(Plant):
             self._build(self._omega0)
         self._built_omega = self.omega
 
-    def _advance_speed(self) -> None:
+    def _advance_speed(self, ramp: OmegaRamp) -> None:
         # Ramp: discretise this step at its midpoint speed; omega becomes the speed at t_k+1.
         t = self._k * self.dt
-        om = self.omega_ramp.omega(t + 0.5 * self.dt, self._omega0)
+        om = ramp.omega(t + 0.5 * self.dt, self._omega0)
         if om != self._built_omega:
             self._build(om)
             self._built_omega = om
         self._psi += om * self.dt
-        self.omega = self.omega_ramp.omega(t + self.dt, self._omega0)
+        self.omega = ramp.omega(t + self.dt, self._omega0)
 
     def step(self, u: np.ndarray, evaluate_accelerations: bool = True) -> None:
-        if self.omega_ramp is not None:
-            self._advance_speed()
+        ramp = self.omega_ramp
+        if ramp is not None:
+            self._advance_speed(ramp)
         self._u[:] = u
         if evaluate_accelerations:
             np.dot(self._Mc, self._z, out=self._acc)
@@ -448,7 +460,8 @@ class LinearPlant(Plant):
             return self.airloads.azimuth0_rad + self.omega * self._k * self.dt
         return self._psi
 
-    def rotor_mbc(self, out_mbc: np.ndarray | None = None, out_rate: np.ndarray | None = None):
+    def rotor_mbc(self, out_mbc: np.ndarray | None = None,
+                  out_rate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         N, nh = self.n_blades, self._nh
         mbc = np.empty(N) if out_mbc is None else out_mbc
         rate = np.empty(N) if out_rate is None else out_rate

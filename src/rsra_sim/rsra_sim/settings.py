@@ -54,7 +54,7 @@ class SimulatorSettings:
     blade_sensors: bool = True
     plant: str = "linear"
     blade_element_file: str = ""
-    blade_element_overrides: dict = None
+    blade_element_overrides: dict | None = None
 
     @property
     def dt(self) -> float:
@@ -66,7 +66,7 @@ def _channels(d, key, prefix, names, minimum=None, maximum=None):
     sub = d.get(key)
     if not isinstance(sub, Mapping):
         raise ConfigError(p, f"expected a mapping {{{', '.join(names)}}}")
-    check_keys(sub, names, p)
+    sub = check_keys(sub, names, p)
     return tuple(get_number(sub, n, p, minimum=minimum, maximum=maximum) for n in names)
 
 
@@ -78,7 +78,7 @@ def _harmonics(d, key, prefix):
     out = []
     for i, it in enumerate(items):
         pi = f"{p}[{i}]"
-        check_keys(it, ("harmonic", "cos", "sin"), pi)
+        it = check_keys(it, ("harmonic", "cos", "sin"), pi)
         out.append(Harmonic(get_int(it, "harmonic", pi, minimum=0, maximum=100),
                             get_number(it, "cos", pi), get_number(it, "sin", pi)))
     return tuple(out)
@@ -91,15 +91,15 @@ MAX_DELAY_STEPS = 1000
 
 def _sensors(d: Mapping, rate: float) -> SensorSpec:
     se = d.get("sensors")
-    check_keys(se, ("truth_points", "accelerometer", "fuselage_noise_std",
-                    "blade_flap_noise_std_rad", "blade_flap_rate_noise_std_rad_s",
-                    "blade_sensors"), "sensors")
+    se = check_keys(se, ("truth_points", "accelerometer", "fuselage_noise_std",
+                         "blade_flap_noise_std_rad", "blade_flap_rate_noise_std_rad_s",
+                         "blade_sensors"), "sensors")
     ac = se.get("accelerometer")
     p = "sensors.accelerometer"
-    check_keys(ac, ("sampling", "anti_alias", "noise_density", "bias", "quantisation",
-                    "delay_steps", "location_ft", "frame_id"), p)
+    ac = check_keys(ac, ("sampling", "anti_alias", "noise_density", "bias", "quantisation",
+                         "delay_steps", "location_ft", "frame_id"), p)
     aa = ac.get("anti_alias")
-    check_keys(aa, ("cutoff_hz", "damping"), p + ".anti_alias")
+    aa = check_keys(aa, ("cutoff_hz", "damping"), p + ".anti_alias")
     nyquist = 0.5 * rate
     cutoff = get_number(aa, "cutoff_hz", p + ".anti_alias", minimum=0.0, exclusive_minimum=True)
     if not cutoff < nyquist:
@@ -109,7 +109,7 @@ def _sensors(d: Mapping, rate: float) -> SensorSpec:
     loc = ac.get("location_ft")
     if not isinstance(loc, Mapping):
         raise ConfigError(p + ".location_ft", "expected a mapping {x, y, z} [ft]")
-    check_keys(loc, ("x", "y", "z"), p + ".location_ft")
+    loc = check_keys(loc, ("x", "y", "z"), p + ".location_ft")
     frame_id = get_str(ac, "frame_id", p)
     if not _FRAME_ID.match(frame_id):
         raise ConfigError(p + ".frame_id", f"expected a ROS frame name, got {frame_id!r}")
@@ -150,7 +150,7 @@ def _parse(d: Mapping) -> SimulatorSettings:
     rate = get_number(d, "step_rate_hz", minimum=50.0, maximum=20000.0)
     plant = get_choice(d, "plant", ("linear", "blade_element"), "")
     be = d.get("blade_element")
-    check_keys(be, ("file", "overrides"), "blade_element")
+    be = check_keys(be, ("file", "overrides"), "blade_element")
     be_file = str(be.get("file") or "")
     be_over = be.get("overrides") or {}
     if not isinstance(be_over, Mapping):
@@ -158,15 +158,15 @@ def _parse(d: Mapping) -> SimulatorSettings:
     if plant == "blade_element":
         _check_blade_element(be_file, be_over)
     ini = d.get("initial_state")
-    check_keys(ini, ("mode", "offset"), "initial_state")
+    ini = check_keys(ini, ("mode", "offset"), "initial_state")
     mode = get_choice(ini, "mode", ("rest", "forced_steady_state"), "initial_state")
     off_raw = ini.get("offset") or {}
-    check_keys(off_raw, MODEL_STATES, "initial_state.offset")
+    off_raw = check_keys(off_raw, MODEL_STATES, "initial_state.offset")
     offset = {k: get_number(off_raw, k, "initial_state.offset") for k in off_raw}
 
     ro = d.get("rotor")
-    check_keys(ro, ("azimuth0_rad", "omega_scale", "kinematic_terms", "F_scale", "G_scale",
-                    "omega_ramp"), "rotor")
+    ro = check_keys(ro, ("azimuth0_rad", "omega_scale", "kinematic_terms", "F_scale", "G_scale",
+                         "omega_ramp"), "rotor")
     az0 = get_number(ro, "azimuth0_rad", "rotor")
     om_s = get_number(ro, "omega_scale", "rotor", minimum=0.5, maximum=1.5)
     kin = get_bool(ro, "kinematic_terms", "rotor")
@@ -175,13 +175,13 @@ def _parse(d: Mapping) -> SimulatorSettings:
     ramp = None
     rr = ro.get("omega_ramp")   # optional: a linear rotor-speed ramp from omega_scale
     if rr is not None:
-        check_keys(rr, ("start_s", "duration_s", "final_scale"), "rotor.omega_ramp")
+        rr = check_keys(rr, ("start_s", "duration_s", "final_scale"), "rotor.omega_ramp")
         ramp = (get_number(rr, "start_s", "rotor.omega_ramp", minimum=0.0),
                 get_number(rr, "duration_s", "rotor.omega_ramp", minimum=0.0),
                 get_number(rr, "final_scale", "rotor.omega_ramp", minimum=0.5, maximum=1.5))
 
     al = d.get("airloads")
-    check_keys(al, ("flap_damping_1_s", "flap_stiffness_1_s2", "flap", "hub_shear"), "airloads")
+    al = check_keys(al, ("flap_damping_1_s", "flap_stiffness_1_s2", "flap", "hub_shear"), "airloads")
     airloads = AirloadSpec(flap=_harmonics(al, "flap", "airloads"),
                            hub_shear=_harmonics(al, "hub_shear", "airloads"),
                            flap_damping=get_number(al, "flap_damping_1_s", "airloads", minimum=0.0),
@@ -190,17 +190,17 @@ def _parse(d: Mapping) -> SimulatorSettings:
                            azimuth0_rad=az0)
 
     sensors = _sensors(d, rate)
-    blade_sensors = get_bool(d.get("sensors"), "blade_sensors", "sensors", True)
+    blade_sensors = get_bool(d["sensors"], "blade_sensors", "sensors", True)  # checked: _sensors
 
     ac = d.get("actuation")
-    check_keys(ac, ("trim_rad", "authority_rad", "rate_limit_rad_s", "actuator_lag", "sources",
-                    "stale_after_steps", "stale_decay_time_s", "servo"), "actuation")
+    ac = check_keys(ac, ("trim_rad", "authority_rad", "rate_limit_rad_s", "actuator_lag", "sources",
+                         "stale_after_steps", "stale_decay_time_s", "servo"), "actuation")
     servo = None
     sv = ac.get("servo")     # optional: second-order servos (issue 13)
     if sv is not None:
         sp = "actuation.servo"
-        check_keys(sv, ("enabled", "natural_frequency_hz", "damping", "rate_limit_rad_s",
-                        "hysteresis_rad", "deadband_rad"), sp)
+        sv = check_keys(sv, ("enabled", "natural_frequency_hz", "damping", "rate_limit_rad_s",
+                             "hysteresis_rad", "deadband_rad"), sp)
         if get_bool(sv, "enabled", sp):
             wn = _channels(sv, "natural_frequency_hz", sp, CONTROL_NAMES, minimum=0.0)
             for name, f in zip(CONTROL_NAMES, wn):
@@ -218,7 +218,7 @@ def _parse(d: Mapping) -> SimulatorSettings:
                 deadband_rad=_channels(sv, "deadband_rad", sp, CONTROL_NAMES, minimum=0.0,
                                        maximum=0.1))
     lag = ac.get("actuator_lag")
-    check_keys(lag, ("enabled", "time_constant_s"), "actuation.actuator_lag")
+    lag = check_keys(lag, ("enabled", "time_constant_s"), "actuation.actuator_lag")
     actuation = ActuationSpec(
         trim_rad=_channels(ac, "trim_rad", "actuation", CONTROL_NAMES, minimum=-0.5, maximum=0.5),
         authority_rad=_channels(ac, "authority_rad", "actuation", CONTROL_NAMES, minimum=0.0,
@@ -234,15 +234,15 @@ def _parse(d: Mapping) -> SimulatorSettings:
         servo=servo)
 
     dg = d.get("divergence_guard")
-    check_keys(dg, _GUARD, "divergence_guard")
+    dg = check_keys(dg, _GUARD, "divergence_guard")
     bounds = {k: get_number(dg, k, "divergence_guard", minimum=0.0, exclusive_minimum=True)
               for k in _GUARD}
 
     sa = d.get("sas")
-    check_keys(sa, ("enabled", "roll_rate_lowpass_hz", "gains"), "sas")
+    sa = check_keys(sa, ("enabled", "roll_rate_lowpass_hz", "gains"), "sas")
     gd = sa.get("gains")
     gnames = ("k_p", "k_phi", "k_q", "k_theta", "k_r", "k_w")
-    check_keys(gd, gnames, "sas.gains")
+    gd = check_keys(gd, gnames, "sas.gains")
     gains = {g: get_number(gd, g, "sas.gains", minimum=-10.0, maximum=10.0) for g in gnames}
     sas = SasGains(enabled=get_bool(sa, "enabled", "sas"),
                    roll_rate_lowpass_hz=get_number(sa, "roll_rate_lowpass_hz", "sas", minimum=0.0,
@@ -268,8 +268,8 @@ def _excitation(ex, rate: float) -> ExcitationSpec:
     p = "excitation"
     if ex is None:
         raise ConfigError(p, "missing section (set enabled: false to switch it off)")
-    check_keys(ex, ("enabled", "start_s", "ramp_s", "period_s", "low_band_hz", "low_rms_rad",
-                    "rotor_band_per_rev", "rotor_rms_rad", "harmonic_guard_hz"), p)
+    ex = check_keys(ex, ("enabled", "start_s", "ramp_s", "period_s", "low_band_hz", "low_rms_rad",
+                         "rotor_band_per_rev", "rotor_rms_rad", "harmonic_guard_hz"), p)
 
     def band(key, hi):
         v = ex.get(key)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -190,9 +190,9 @@ class SimulatorCore:
         self._g_vals = np.zeros(self._g_bound.size)
         # fast path (LinearPlant): one scaled-abs-max over the joint state, 1/bound per entry
         # (0 = unguarded; 0 * inf = NaN still trips the guard)
-        self._g_fast = isinstance(self.plant, LinearPlant)
-        if self._g_fast:
-            pl = self.plant
+        pl = self.plant
+        self._g_fast = isinstance(pl, LinearPlant)
+        if isinstance(pl, LinearPlant):
             inv = np.zeros(pl.i_w)
             inv[self._g_idx] = 1.0 / self._g_bound[:self._g_idx.size]
             inv[pl.i_qh:pl.i_qh + self.n_blades - 3] = 1.0 / b["beta"]
@@ -246,7 +246,9 @@ class SimulatorCore:
                            blade_flap=c(sm.blade_flap), blade_flap_rate=c(sm.blade_flap_rate),
                            mbc=c(sm.mbc), mbc_rate=c(sm.mbc_rate))
 
-    def apply(self, k: int, commands_by_source: Mapping[str, object]) -> np.ndarray:
+    def apply(self, k: int,
+              commands_by_source: Mapping[str, np.ndarray | Sequence[float] | None]
+              ) -> np.ndarray:
         """Mix the commands answering step k, hold them over [t_k, t_k+1), advance one step.
 
         Parameters

@@ -111,8 +111,12 @@ class FilterBank:
         self.z[:] = 0.0
         self.primed = False
 
-    def step(self, accel: np.ndarray) -> np.ndarray:
-        """Advance one period with the accelerations ``accel`` (shape (6,), :data:`ACCEL_FIELDS`)."""
+    def step(self, accel: np.ndarray, dpsi: float | None = None) -> np.ndarray:
+        """Advance one period with the accelerations ``accel`` (shape (6,), :data:`ACCEL_FIELDS`).
+
+        ``dpsi`` is not used: the time-domain filters are discretised at the fixed period
+        (the parameter keeps one call for both banks).
+        """
         np.take(accel, self._src, out=self._a_now)
         if not self.primed:
             # First sample after a reset: the filter starts at rest with a_{-1} = a_0,
@@ -172,8 +176,8 @@ class AzimuthFilterBank:
         self.z = np.zeros(2 * nf)
         self._zl = [0.0] * (2 * nf)
         self._a_prev = [0.0] * nf
-        self._cache_dpsi = None
-        self._mats = [None] * nf
+        self._cache_dpsi: float | None = None
+        self._mats: list[tuple[float, ...]] = [()] * nf   # filled by the first matrices()
         self.primed = False
 
     def reset(self) -> None:
@@ -181,7 +185,7 @@ class AzimuthFilterBank:
         self._zl = [0.0] * len(self._zl)
         self.primed = False
 
-    def matrices(self, dpsi: float) -> list:
+    def matrices(self, dpsi: float) -> list[tuple[float, ...]]:
         """Per filter ``(p11, p12, p21, p22, g1, g2)`` for the step ``dpsi`` [rad] (cached)."""
         if dpsi != self._cache_dpsi:
             memo = {}
@@ -192,8 +196,10 @@ class AzimuthFilterBank:
             self._cache_dpsi = dpsi
         return self._mats
 
-    def step(self, accel: np.ndarray, dpsi: float) -> np.ndarray:
+    def step(self, accel: np.ndarray, dpsi: float | None = None) -> np.ndarray:
         """Advance over the azimuth increment ``dpsi`` [rad] (> 0, checked by the caller)."""
+        if dpsi is None:
+            raise ValueError("azimuth-domain filters need the azimuth increment dpsi")
         mats = self.matrices(dpsi)
         z = self._zl
         a_prev = self._a_prev
@@ -322,7 +328,7 @@ class ControlLaw:
         the rotor states, ``fuselage`` the fuselage states (model order); ``dpsi`` the
         azimuth increment since the last step [rad] (azimuth-domain filters only).
         """
-        z = self.filters.step(accel) if dpsi is None else self.filters.step(accel, dpsi)
+        z = self.filters.step(accel, dpsi)
         x = self._x
         x[self.rotor_idx] = rotor
         if fuselage is not None:

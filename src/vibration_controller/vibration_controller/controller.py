@@ -72,8 +72,8 @@ class ControllerSettings:
     gains_file: str = ""                 # empty: design at start-up from the model file
     loop_delay_steps: float = 1.0        # N/rev delay compensated [periods]; see phase_compensate
     filter_domain: str = "time"          # time | azimuth (independent variable of the filters)
-    estimator: dict = None               # raw ``estimator`` mapping (validated), None = defaults
-    design: dict = None                  # overrides merged into the model file's design section
+    estimator: dict | None = None        # raw ``estimator`` mapping (validated), None = defaults
+    design: dict | None = None           # overrides merged into the model file's design section
 
 
 _KEYS = {"mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_policy", "outputs",
@@ -266,7 +266,7 @@ def estimator_noise(est: dict, period_s: float, sensors: Mapping | None = None) 
         if acc_model is not None and int(acc_model.get("delay_steps", 0) or 0) != 0:
             raise EstimatorError("estimator.measurement",
                                  "sensors.accelerometer.delay_steps > 0 is not modelled by the estimator")
-    loc = (0.0, 0.0, 0.0)
+    loc: tuple[float, ...] = (0.0, 0.0, 0.0)
     if acc_model is not None and isinstance(acc_model.get("location_ft"), Mapping):
         lf = acc_model["location_ft"]
         loc = tuple(float(lf.get(c, 0.0)) for c in ("x", "y", "z"))
@@ -323,7 +323,7 @@ class VibrationController:
         self.azimuth_missing_events = 0
         self.azimuth_jump_events = 0
         self._az_fault = False
-        self.estimator = None
+        self.estimator: RotorEstimator | None = None
         self._est_rotor = np.zeros(len(model.rotor_state_indices))
         self._gyro = np.zeros(3)
         self._gyro_idx = np.array([list(model.fuselage_state_indices).index(model.state_index(s))
@@ -475,7 +475,8 @@ class VibrationController:
         if self._azimuth_domain:
             dpsi = self._azimuth_step(float(azimuth))
             self._az_fault = dpsi is None
-        if est is not None and finite:
+        if est is not None and finite and fuselage is not None and u_applied is not None:
+            # (finite implies both for the estimator's mode: it needs the fuselage)
             fuselage.take(self._gyro_idx, out=self._gyro)
             xh = est.step(accel, self._gyro, u_applied)
             xh.take(self._est_rotor_idx, out=self._est_rotor)

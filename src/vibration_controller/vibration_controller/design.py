@@ -184,9 +184,9 @@ def _check_stabilizable_detectable(aug: AugmentedModel, rtol: float = 1e-9) -> N
     n = A.shape[0]
     evals, right = np.linalg.eig(A)
     C = np.diag(np.sqrt(np.abs(np.diag(aug.Q))))
-    a_norm = max(1.0, np.linalg.norm(A, 2))
-    axis_tol = 1e-7 * max(1.0, np.abs(evals).max())
-    seen = []
+    a_norm = max(1.0, float(np.linalg.norm(A, 2)))
+    axis_tol = 1e-7 * max(1.0, float(np.abs(evals).max()))
+    seen: list[complex] = []
     for i, lam in enumerate(evals):
         if lam.real < -axis_tol or lam.imag < -axis_tol:  # stable, or the conjugate twin
             continue
@@ -223,7 +223,7 @@ def classify_roots(eigvals: np.ndarray, eigvecs: np.ndarray, groups: dict,
     labels = []
     for k in range(len(eigvals)):
         shares = {g: part[idx, k].sum() for g, idx in groups.items()}
-        labels.append(max(shares, key=shares.get))
+        labels.append(max(shares, key=lambda g: shares[g]))
     return labels
 
 

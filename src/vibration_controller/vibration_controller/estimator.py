@@ -98,7 +98,7 @@ class EstimatorNoise:
     rotor_process_density: float
     fuselage_process_density: float
     measurement: str = "instantaneous"
-    sources: dict = None
+    sources: dict | None = None
     lever_arm_ft: tuple = (0.0, 0.0, 0.0)
 
 
@@ -123,7 +123,7 @@ def doubling_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray,
         Ak = Ak @ WiA
         if not np.all(np.isfinite(H_new)):
             raise EstimatorError("estimator", "Riccati doubling diverged (no stabilising solution)")
-        done = np.linalg.norm(H_new - Hk) <= tol * max(1.0, np.linalg.norm(H_new))
+        done = np.linalg.norm(H_new - Hk) <= tol * max(1.0, float(np.linalg.norm(H_new)))
         Hk = H_new
         if done:
             return 0.5 * (Hk + Hk.T)
@@ -257,7 +257,7 @@ class RotorEstimator:
             if abs(lam) < 1.0 - 1e-9:
                 continue
             sv = np.linalg.svd(np.vstack([lam * np.eye(n) - Phi, C]), compute_uv=False)
-            if sv[-1] <= rtol * max(1.0, np.linalg.norm(Phi, 2)):
+            if sv[-1] <= rtol * max(1.0, float(np.linalg.norm(Phi, 2))):
                 order = np.argsort(-np.abs(vecs[:, i]))[:3]
                 raise EstimatorError("estimator", "not detectable: mode "
                                      f"{lam.real:+.6g}{lam.imag:+.6g}j (mostly "

@@ -212,6 +212,14 @@ class TMatrixError(ValueError):
         super().__init__(f"T file {field}: {reason}")
 
 
+def _name_list(d: Mapping, key: str) -> list[str]:
+    """``d[key]``: a non-empty list of names, or TMatrixError naming ``key``."""
+    v = d.get(key)
+    if not isinstance(v, list) or not v or not all(isinstance(s, str) for s in v):
+        raise TMatrixError(key, "expected a non-empty list of names")
+    return v
+
+
 @dataclass
 class TMatrix:
     """Quasi-static N/rev transfer matrix ``z = z0 + T u``.
@@ -265,10 +273,7 @@ class TMatrix:
     def from_dict(cls, d: Mapping) -> "TMatrix":
         if d.get("format") != T_FORMAT:
             raise TMatrixError("format", f"expected {T_FORMAT!r}, got {d.get('format')!r}")
-        ch, co = d.get("channels"), d.get("controls")
-        for key, v in (("channels", ch), ("controls", co)):
-            if not isinstance(v, list) or not v or not all(isinstance(s, str) for s in v):
-                raise TMatrixError(key, "expected a non-empty list of names")
+        ch, co = _name_list(d, "channels"), _name_list(d, "controls")
         try:
             T = np.array(d.get("T"), dtype=float)
             z0 = np.array(d.get("z0", [0.0] * 2 * len(ch)), dtype=float)
@@ -340,7 +345,7 @@ class Demodulator:
         self._outer = np.zeros((6, 6))
         self._outer_b = np.zeros((6, self.nc))
         self.n = 0
-        self._psi_prev = None
+        self._psi_prev: float | None = None
         self.z = np.zeros(2 * self.nc)   # last result [z_c..., z_s...]
 
     def reset(self) -> None:
@@ -535,7 +540,7 @@ class HhcLaw:
         self._a = np.zeros(len(settings.channels))
         self._out = np.zeros(len(self.control_names))
         self._rng = np.random.Generator(np.random.PCG64(settings.seed))
-        self.rls = None
+        self.rls: RlsIdentifier | None = None
         self._new_rls()
         self.reset()
 

@@ -71,7 +71,7 @@ def _frf(a) -> int:
     print(f"{model.n_blades}/rev response ({W / 2 / np.pi:.2f} Hz), SAS on, vibration source "
           f"off; amplitude per rad of input [ft/s^2, rad/s^2, rad] and phase [deg]")
     for plant in ("linear", "blade_element"):
-        over = {"plant": plant}
+        over: dict[str, object] = {"plant": plant}
         if plant == "linear":
             over["airloads"] = {"flap": [], "hub_shear": []}
         else:

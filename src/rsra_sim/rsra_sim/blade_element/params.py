@@ -147,7 +147,7 @@ def _xyz(d, key, prefix):
     sub = d.get(key)
     if not isinstance(sub, Mapping):
         raise ConfigError(p, "expected a mapping {x, y, z}")
-    check_keys(sub, ("x", "y", "z"), p)
+    sub = check_keys(sub, ("x", "y", "z"), p)
     return tuple(get_number(sub, k, p) for k in ("x", "y", "z"))
 
 
@@ -167,10 +167,10 @@ def _parse(d: Mapping, model_omega: float) -> BladeElementParams:
     check_keys(d, ("rotor", "airfoil", "atmosphere", "fuselage", "tail_rotor", "inflow",
                    "integration", "trim"))
     ro = d.get("rotor")
-    check_keys(ro, ("n_blades", "radius_ft", "chord_ft", "twist_rad", "root_cutout", "tip_loss_B",
-                    "lock_number", "flap_frequency_per_rev", "flap_spring_ft_lb_rad",
-                    "flap_damper_ft_lb_s_rad", "lag", "omega_rad_s", "swashplate_phase_rad",
-                    "hub_ft", "segments"), "rotor")
+    ro = check_keys(ro, ("n_blades", "radius_ft", "chord_ft", "twist_rad", "root_cutout", "tip_loss_B",
+                         "lock_number", "flap_frequency_per_rev", "flap_spring_ft_lb_rad",
+                         "flap_damper_ft_lb_s_rad", "lag", "omega_rad_s", "swashplate_phase_rad",
+                         "hub_ft", "segments"), "rotor")
     P = "rotor"
     n_blades = get_int(ro, "n_blades", P, minimum=3, maximum=12)
     radius = get_number(ro, "radius_ft", P, minimum=1.0, maximum=100.0)
@@ -183,7 +183,7 @@ def _parse(d: Mapping, model_omega: float) -> BladeElementParams:
     kb = get_number(ro, "flap_spring_ft_lb_rad", P, minimum=0.0)
     cb = get_number(ro, "flap_damper_ft_lb_s_rad", P, minimum=0.0)
     lg = ro.get("lag")
-    check_keys(lg, ("enabled", "spring_ft_lb_rad", "damper_ft_lb_s_rad"), "rotor.lag")
+    lg = check_keys(lg, ("enabled", "spring_ft_lb_rad", "damper_ft_lb_s_rad"), "rotor.lag")
     lag_on = get_bool(lg, "enabled", "rotor.lag")
     lag_k = get_number(lg, "spring_ft_lb_rad", "rotor.lag", minimum=0.0)
     lag_c = get_number(lg, "damper_ft_lb_s_rad", "rotor.lag", minimum=0.0)
@@ -193,8 +193,8 @@ def _parse(d: Mapping, model_omega: float) -> BladeElementParams:
     hub = _xyz(ro, "hub_ft", P)
     nseg = get_int(ro, "segments", P, minimum=4, maximum=MAX_SEGMENTS)
     af = d.get("airfoil")
-    check_keys(af, ("lift_slope_per_rad", "stall_angle_rad", "post_stall_blend_rad", "cd0", "cd1",
-                    "cd2"), "airfoil")
+    af = check_keys(af, ("lift_slope_per_rad", "stall_angle_rad", "post_stall_blend_rad", "cd0", "cd1",
+                         "cd2"), "airfoil")
     a = get_number(af, "lift_slope_per_rad", "airfoil", minimum=1.0, maximum=7.0)
     a_st = get_number(af, "stall_angle_rad", "airfoil", minimum=0.05, maximum=0.5)
     blend = get_number(af, "post_stall_blend_rad", "airfoil", minimum=0.01, maximum=0.5)
@@ -202,26 +202,26 @@ def _parse(d: Mapping, model_omega: float) -> BladeElementParams:
     cd1 = get_number(af, "cd1", "airfoil", minimum=-0.1, maximum=0.1)
     cd2 = get_number(af, "cd2", "airfoil", minimum=0.0, maximum=5.0)
     at = d.get("atmosphere")
-    check_keys(at, ("density_slug_ft3", "gravity_ft_s2"), "atmosphere")
+    at = check_keys(at, ("density_slug_ft3", "gravity_ft_s2"), "atmosphere")
     rho = get_number(at, "density_slug_ft3", "atmosphere", minimum=0.0, exclusive_minimum=True,
                      maximum=0.01)
     g = get_number(at, "gravity_ft_s2", "atmosphere", minimum=0.0, maximum=40.0)
     fu = d.get("fuselage")
-    check_keys(fu, ("weight_lb", "inertia_slug_ft2", "drag_area_ft2"), "fuselage")
+    fu = check_keys(fu, ("weight_lb", "inertia_slug_ft2", "drag_area_ft2"), "fuselage")
     W = get_number(fu, "weight_lb", "fuselage", minimum=0.0, exclusive_minimum=True)
     inn = fu.get("inertia_slug_ft2")
-    check_keys(inn, ("xx", "yy", "zz", "xz"), "fuselage.inertia_slug_ft2")
+    inn = check_keys(inn, ("xx", "yy", "zz", "xz"), "fuselage.inertia_slug_ft2")
     ine = tuple(get_number(inn, k, "fuselage.inertia_slug_ft2",
                            minimum=None if k == "xz" else 0.0, exclusive_minimum=k != "xz")
                 for k in ("xx", "yy", "zz", "xz"))
     if ine[3] ** 2 >= ine[0] * ine[2]:
         raise ConfigError("fuselage.inertia_slug_ft2.xz", "makes the inertia tensor indefinite")
     dr = fu.get("drag_area_ft2")
-    check_keys(dr, ("x", "y", "z"), "fuselage.drag_area_ft2")
+    dr = check_keys(dr, ("x", "y", "z"), "fuselage.drag_area_ft2")
     drag = tuple(get_number(dr, k, "fuselage.drag_area_ft2", minimum=0.0) for k in ("x", "y", "z"))
     tr = d.get("tail_rotor")
-    check_keys(tr, ("radius_ft", "solidity", "omega_rad_s", "lift_slope_per_rad", "position_ft"),
-               "tail_rotor")
+    tr = check_keys(tr, ("radius_ft", "solidity", "omega_rad_s", "lift_slope_per_rad", "position_ft"),
+                    "tail_rotor")
     T = "tail_rotor"
     trR = get_number(tr, "radius_ft", T, minimum=0.0, exclusive_minimum=True, maximum=30.0)
     trs = get_number(tr, "solidity", T, minimum=0.0, exclusive_minimum=True, maximum=0.5)
@@ -229,7 +229,7 @@ def _parse(d: Mapping, model_omega: float) -> BladeElementParams:
     tra = get_number(tr, "lift_slope_per_rad", T, minimum=1.0, maximum=7.0)
     trp = _xyz(tr, "position_ft", T)
     fl = d.get("inflow")
-    check_keys(fl, ("dynamic", "harmonic_scale", "radial_exponent", "harmonics"), "inflow")
+    fl = check_keys(fl, ("dynamic", "harmonic_scale", "radial_exponent", "harmonics"), "inflow")
     dyn = get_bool(fl, "dynamic", "inflow")
     hs = get_number(fl, "harmonic_scale", "inflow", minimum=0.0, maximum=100.0)
     rx = get_number(fl, "radial_exponent", "inflow", minimum=0.0, maximum=20.0)
@@ -239,16 +239,16 @@ def _parse(d: Mapping, model_omega: float) -> BladeElementParams:
     harm = []
     for i, it in enumerate(items):
         pi = f"inflow.harmonics[{i}]"
-        check_keys(it, ("harmonic", "cos", "sin"), pi)
+        it = check_keys(it, ("harmonic", "cos", "sin"), pi)
         harm.append((get_int(it, "harmonic", pi, minimum=1, maximum=60),
                      get_number(it, "cos", pi, minimum=-0.1, maximum=0.1),
                      get_number(it, "sin", pi, minimum=-0.1, maximum=0.1)))
     ig = d.get("integration")
-    check_keys(ig, ("substeps",), "integration")
+    ig = check_keys(ig, ("substeps",), "integration")
     # the truth channel samples the derivative at the sub-step starts: M = substeps >= 8
     sub = get_int(ig, "substeps", "integration", minimum=8, maximum=64)
     tm = d.get("trim")
-    check_keys(tm, ("speed_kt", "tolerance", "max_iterations"), "trim")
+    tm = check_keys(tm, ("speed_kt", "tolerance", "max_iterations"), "trim")
     spd = get_number(tm, "speed_kt", "trim", minimum=0.0, maximum=180.0)
     tol = get_number(tm, "tolerance", "trim", minimum=0.0, exclusive_minimum=True, maximum=1e-2)
     mit = get_int(tm, "max_iterations", "trim", minimum=1, maximum=200)

@@ -193,7 +193,8 @@ class BladeElementPlant(Plant):
     def azimuth(self) -> float:
         return self.psi0 + self.omega * self._k * self.dt
 
-    def rotor_mbc(self, out_mbc: np.ndarray | None = None, out_rate: np.ndarray | None = None):
+    def rotor_mbc(self, out_mbc: np.ndarray | None = None,
+                  out_rate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """All N MBC coordinates (minus their trim means) and rates, from the blades."""
         N = self.n_blades
         mbc = np.empty(N) if out_mbc is None else out_mbc

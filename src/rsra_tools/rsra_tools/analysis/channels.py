@@ -71,7 +71,7 @@ def truth_series(run, warnings: list) -> Series | None:
         warnings.append(f'{TRUTH}: sample arrays missing or of varying length; '
                         'truth channel not used')
         return None
-    n, m = shapes['u_dot']
+    n, m = np.shape(f['u_dot'])
     if m < 1 or 'sample_period_s' not in f:
         warnings.append(f'{TRUTH}: no samples per step; truth channel not used')
         return None

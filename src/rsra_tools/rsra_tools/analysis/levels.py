@@ -46,8 +46,11 @@ def window_levels(t, y, window, w, phase0) -> dict | None:
     if int(m.sum()) < MIN_SAMPLES:
         return None
     f = harmonic_fit(t[m], y[m], w, (1, 2), phase0=phase0)
-    return {'n_rev': f.amplitude[0], 'n_rev_se': f.amplitude_se[0], 'phase': f.phase[0],
-            'two_n_rev': f.amplitude[1], 'two_n_rev_se': f.amplitude_se[1]}
+    # MIN_SAMPLES always leaves the fit enough samples for its standard errors; NaN (the
+    # fit's "cannot be estimated") if a caller ever asks for fewer
+    se = f.amplitude_se if f.amplitude_se is not None else np.full_like(f.amplitude, np.nan)
+    return {'n_rev': f.amplitude[0], 'n_rev_se': se[0], 'phase': f.phase[0],
+            'two_n_rev': f.amplitude[1], 'two_n_rev_se': se[1]}
 
 
 def _f(v):

@@ -134,7 +134,7 @@ def fixed_windows(t_first: float, t_end: float, t_on: float | None, omega: float
     na = _whole(after_s, rev)
     a0 = t_on + settle_s
     a1 = a0 + na * rev
-    after = (a0, a1)
+    after: tuple[float, float] | None = (a0, a1)
     if a1 > t_end + 1e-9:
         warnings.append(
             f'run too short for the "after" window: it needs data up to {a1:.3f} s '
