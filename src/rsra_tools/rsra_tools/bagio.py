@@ -209,26 +209,25 @@ def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
     Alignment is relative to the end of the 4-byte encapsulation header.
     """
     from rosbags.typesys.base import Nodetype
-    from rsra_common.cdr import CdrError, encoding
+    from rsra_common.cdr import HEADER_SIZE, CdrError, encoding
     try:
         enc = encoding(raw)
     except CdrError as err:
         raise _Unsupported(str(err)) from None
     fields: list = []
     prefixes: list = []
-    pos = 0
-    body = memoryview(raw)[4:]
+    pos = 0                     # offset in the body (after the encapsulation header)
+    body = memoryview(raw)[HEADER_SIZE:]
     u4 = enc.dtype('<u4')
 
     def align(n):
         nonlocal pos
-        n = min(n, enc.max_align)
-        pos = (pos + n - 1) // n * n
+        pos = enc.align(pos + HEADER_SIZE, n) - HEADER_SIZE   # the one alignment rule
 
     def u32():
         nonlocal pos
         align(4)
-        prefixes.append(pos + 4)
+        prefixes.append(pos + HEADER_SIZE)      # offset in the raw message
         if pos + 4 > len(body):
             raise _Unsupported('walked past end')
         (n,) = np.frombuffer(body, u4, 1, pos)
@@ -249,7 +248,7 @@ def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
                 elif tname in _PRIM:
                     dt, size = _PRIM[tname]
                     align(size)
-                    fields.append((full, pos + 4, enc.dtype(dt), None))
+                    fields.append((full, pos + HEADER_SIZE, enc.dtype(dt), None))
                     pos += size
                 else:
                     raise _Unsupported(tname)
@@ -267,7 +266,7 @@ def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
                 dt, size = _PRIM[edetail[0]]
                 if count:
                     align(size)
-                fields.append((full, pos + 4, enc.dtype(dt), count))
+                fields.append((full, pos + HEADER_SIZE, enc.dtype(dt), count))
                 pos += size * count
             else:
                 raise _Unsupported(str(ntype))

@@ -98,7 +98,7 @@ def plot_psds(run, result: dict, path: str | os.PathLike, psds: dict | None = No
     psds = compute_psds(run, result) if psds is None else psds
     judged = result.get('judged_on', 'sensed')
     sensed = compute_psds(run, result, 'sensed') if judged == 'truth' else None
-    order = ['q_dot', 'p_dot', 'w_dot', 'r_dot', 'u_dot', 'v_dot']
+    order = ['q_dot', 'p_dot', 'w_dot', 'r_dot', 'u_dot', 'v_dot']   # the panels, pitch first
     fig, axs = plt.subplots(3, 2, figsize=(10, 8))
     nrev = result['n_rev_hz']
     for a, name in zip(axs.ravel(), order):

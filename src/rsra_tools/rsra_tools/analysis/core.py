@@ -1,7 +1,9 @@
 """``analyze``: a recorded run -> the JSON-ready result of ``rsra analyze --json``.
 
-Orchestration only: channels (truth / sensed), windows, levels, time
-constants, run facts. See the package docstring for the measures.
+Orchestration only, in four steps: fit (:func:`time_constants` and the :func:`settle_time`
+they may set), windows (:func:`.windows.fixed_windows`), levels in the windows
+(:func:`axis_levels`, :func:`control_entries`) and the :func:`report` with the run facts.
+See the package docstring for the measures.
 """
 from __future__ import annotations
 
@@ -114,26 +116,42 @@ def analyze(run, *, before_s: float = 1.0, settle_s: float = 1.0, after_s: float
     t_on = switch_on_time(run)
     if CTRL_STATUS not in run.topics:
         warnings.append('no /rsra/controller/status: treated as open loop')
-    open_loop = t_on is None
-    if open_loop:
+    if t_on is None:
         warnings.append(f'controller never enabled (open loop): levels over the last '
                         f'{before_s:g} s of the run (whole revolutions), reported in the '
                         '*_before fields')
+    # fit: the N/rev time constants after switch-on, which may set the settle time
     taus = time_constants(run, judged, t_on, w, ph0, warnings)
-    rule = None
-    if settle_tau is not None and t_on is not None:
-        fitted = [taus[a] for a in SETTLE_TAU_AXES if taus[a] is not None]
-        if fitted:
-            settle_s = settle_tau * max(fitted)
-            rule = f'{settle_tau:g} tau (tau = {max(fitted):.3f} s)'
-        else:
-            warnings.append(f'settle = {settle_tau:g} tau asked but no time constant was '
-                            f'fitted: settle = {settle_s:g} s')
+    settle_s, rule = settle_time(taus, t_on, settle_s, settle_tau, warnings)
+    # windows
     t_first = max(float(judged.t[0]), float(sensed.t[0])) + skip_s
     t_end = min(judged.t_end, sensed.t_end)
     win = fixed_windows(t_first, t_end, t_on, omega, before_s=before_s, settle_s=settle_s,
                         after_s=after_s, settle_rule=rule, warnings=warnings)
+    # levels in the windows
+    axes = axis_levels(judged, sensed, win, w, ph0, warnings)
+    controls = control_entries(run, win, w, ph0, warnings)
+    # report
+    return report(run, judged, sensed, win, axes, controls, taus, t_on, omega, n_blades,
+                  warnings)
 
+
+def settle_time(taus: dict, t_on, settle_s: float, settle_tau: float | None,
+                warnings: list) -> tuple[float, str | None]:
+    """``(settle [s], rule)``: ``settle_tau`` times the longest fitted time constant of
+    :data:`SETTLE_TAU_AXES` when asked and fitted, else ``settle_s`` (rule None: plain)."""
+    if settle_tau is None or t_on is None:
+        return settle_s, None
+    fitted = [taus[a] for a in SETTLE_TAU_AXES if taus[a] is not None]
+    if not fitted:
+        warnings.append(f'settle = {settle_tau:g} tau asked but no time constant was '
+                        f'fitted: settle = {settle_s:g} s')
+        return settle_s, None
+    return settle_tau * max(fitted), f'{settle_tau:g} tau (tau = {max(fitted):.3f} s)'
+
+
+def axis_levels(judged, sensed, win, w: float, ph0: float, warnings: list) -> dict:
+    """``{axis: levels}`` on the judged channel, each with the sensed channel's beside it."""
     axes = channel_axes(judged, win, w, ph0, AXES)
     side = axes if judged is sensed else channel_axes(sensed, win, w, ph0, AXES)
     for ax in AXES:
@@ -142,7 +160,11 @@ def analyze(run, *, before_s: float = 1.0, settle_s: float = 1.0, after_s: float
         if e['before_floor_limited']:
             warnings.append(f'{ax}: N/rev before is below {FLOOR_SIGMAS:g}x its standard error '
                             '(noise floor): no attenuation')
+    return axes
 
+
+def control_entries(run, win, w: float, ph0: float, warnings: list) -> dict:
+    """``{control: levels}`` of the applied command, the vibration controller's beside them."""
     applied = control_levels(run.topics[APPLIED], win, w, ph0) if APPLIED in run.topics else None
     vib = control_levels(run.topics[VIBRATION], win, w, ph0) if VIBRATION in run.topics else None
     if applied is None:
@@ -154,12 +176,18 @@ def analyze(run, *, before_s: float = 1.0, settle_s: float = 1.0, after_s: float
              'two_n_rev_after_deg', 'phase_after_deg'))
         entry['vibration_controller'] = vib[name] if vib else None
         controls[name] = entry
+    return controls
 
+
+def report(run, judged, sensed, win, axes: dict, controls: dict, taus: dict, t_on,
+           omega: float, n_blades: int, warnings: list) -> dict:
+    """The JSON-ready result (see :func:`analyze`), with the run's facts."""
     sim = sim_facts(run, warnings)
     ctrl = controller_facts(run)
     if run.truncated:
         warnings.append('truncated bag: results cover the recorded part only')
     t = sensed.t
+    w = n_blades * omega
     result = {
         'axes': axes,
         'judged_on': judged.name,
@@ -175,7 +203,7 @@ def analyze(run, *, before_s: float = 1.0, settle_s: float = 1.0, after_s: float
         'omega_rad_s': omega,
         'n_blades': n_blades,
         'n_rev_hz': w / (2 * math.pi),
-        'open_loop': open_loop,
+        'open_loop': t_on is None,
         'sim': sim,
         'controller': ctrl,
         'segments_s': {'before': win.before, 'after': win.after},
