@@ -24,7 +24,9 @@ PIP_NAME = {"control": "control", "mcap": "mcap", "mcap_ros2": "mcap-ros2-suppor
 def test_rsra_is_on_path_after_sourcing_the_install():
     exe = shutil.which("rsra")
     assert exe is not None
-    assert Path(exe).resolve() == (INSTALL / "rsra_tools" / "bin" / "rsra").resolve()
+    # the console script, or the workspace's .venv link to the ros2-run entry point
+    assert Path(exe).resolve() in {(INSTALL / "rsra_tools" / "bin" / "rsra").resolve(),
+                                   (INSTALL / "rsra_tools" / "lib" / "rsra_tools" / "rsra").resolve()}
     p = subprocess.run([exe, "--help"], capture_output=True, text=True)
     assert p.returncode == 0 and "design" in p.stdout
     assert os.access(INSTALL / "rsra_tools" / "lib" / "rsra_tools" / "rsra", os.X_OK)  # ros2 run

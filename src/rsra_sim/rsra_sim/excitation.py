@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rsra_common.interfaces import CONTROL_NAMES
+
 __all__ = ["ExcitationSpec", "Excitation", "check_excitation"]
 
 
@@ -98,7 +100,7 @@ class Excitation:
         self.dt = float(dt)
         self.m = len(spec.low_rms_rad)
         self.freqs_hz, self.amps_rad, self.phases = [], [], []
-        bands = []
+        bands: list[tuple[np.ndarray, tuple]] = []
         for band, rms, key in ((spec.low_band_hz, spec.low_rms_rad, "low_band_hz"),
                                ((spec.rotor_band_per_rev[0] * omega / (2 * math.pi),
                                  spec.rotor_band_per_rev[1] * omega / (2 * math.pi)),
@@ -156,7 +158,7 @@ class Excitation:
 
 
 def check_excitation(spec: ExcitationSpec, dt: float, omega: float, authority_rad, rate_limit_rad_s,
-                     control_names=("B1s", "theta_C", "A1s", "theta_TR")) -> Excitation:
+                     control_names=CONTROL_NAMES) -> Excitation:
     """Build the excitation and check it against the actuation limits.
 
     The excitation may use at most half of each channel's authority and rate limit, so the SAS

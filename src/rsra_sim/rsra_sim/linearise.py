@@ -26,6 +26,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from rsra_common.interfaces import FUSELAGE_FIELDS
 from rsra_common.mbc import mbc_inverse_matrix, mbc_matrix, mbc_matrix_derivative, mbc_names
 
 __all__ = ["RotorLayout", "jacobians", "mbc_transform", "periodic_linearisation",
@@ -189,9 +190,9 @@ def periodic_linearisation(f: Callable, trajectory: Callable, u0, omega: float,
         Ti = _t_inverse(layout, T, psi)
         As.append(Ti @ (A @ T - Td))
         Bs.append(Ti @ B)
-    As, Bs = np.array(As), np.array(Bs)
-    A, B = As.mean(axis=0), Bs.mean(axis=0)
-    spread = float(np.abs(As - A).max() / max(np.abs(A).max(), 1e-300))
+    As_, Bs_ = np.array(As), np.array(Bs)
+    A, B = As_.mean(axis=0), Bs_.mean(axis=0)
+    spread = float(np.abs(As_ - A).max() / max(np.abs(A).max(), 1e-300))
     return LinearisationResult(A=A, B=B, names=state_names_mbc(A.shape[0], layout, names),
                                periodic_spread=spread, n_psi=n_psi)
 
@@ -314,7 +315,7 @@ def linearise_plant(plant, y0, u0, omega: float, n_blades: int, model_names, *, 
 
 def blade_element_state_names(n_blades: int, lag: bool = False) -> list:
     """Names of the blade-element kernel state y (rsra_sim.blade_element.kernel)."""
-    names = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi"]
+    names = list(FUSELAGE_FIELDS)   # the kernel's first 9 states are FuselageState's fields
     names += [f"beta_{i}" for i in range(1, n_blades + 1)]
     names += [f"beta_dot_{i}" for i in range(1, n_blades + 1)]
     if lag:

@@ -19,18 +19,18 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from rsra_common.interfaces import ROTOR_MODEL_FIELDS
 from rsra_common.mbc import mbc_names
-from rsra_common.model import RotorcraftModel
+from rsra_common.model import ACCEL_CHANNELS, RotorcraftModel
 
 from .airloads import AirloadSpec, build_exosystem, higher_mbc_dynamics, higher_mbc_names
-from .plant_kernels import linear_step
+from .plant_kernels import linear_step, warm_up
 
 __all__ = ["Plant", "LinearPlant", "RotorPerturbation", "OmegaRamp", "perturbed_model_matrices",
            "BODY_VELOCITY_NAMES"]
 
-_MODEL_ROTOR = ("beta_0", "beta_1c", "beta_1s")
-#: Velocity states whose derivatives are the six accelerations (ACCEL_NAMES order).
-BODY_VELOCITY_NAMES = ("u", "v", "w", "p", "q", "r")
+#: Velocity states whose derivatives are the six accelerations (ACCEL_FIELDS order).
+BODY_VELOCITY_NAMES = tuple(ACCEL_CHANNELS.values())
 
 
 class Plant(abc.ABC):
@@ -99,9 +99,18 @@ class Plant(abc.ABC):
     def yaw(self) -> float:
         """Heading psi [rad] = integral of r."""
 
+    @property
     @abc.abstractmethod
-    def rotor_mbc(self) -> tuple[np.ndarray, np.ndarray]:
-        """All N MBC coordinates and rates [rad, rad/s], shapes (N,), in MBC order."""
+    def full_state(self) -> np.ndarray:
+        """The plant's whole integration state (view; its layout is the plant's own)."""
+
+    @abc.abstractmethod
+    def rotor_mbc(self, out_mbc: np.ndarray | None = None,
+                  out_rate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """All N MBC coordinates and rates [rad, rad/s], shapes (N,), in MBC order.
+
+        Written into ``out_mbc`` / ``out_rate`` when given (no allocation), else new arrays.
+        """
 
     @property
     @abc.abstractmethod
@@ -192,8 +201,8 @@ def perturbed_model_matrices(model: RotorcraftModel, pert: RotorPerturbation):
     """
     F = model.F.copy()
     G = model.G.copy()
-    idx = [model.state_index(s) for s in _MODEL_ROTOR]
-    dd = [model.state_index(s + "_dot") for s in _MODEL_ROTOR]
+    idx = [model.state_index(s) for s in ROTOR_MODEL_FIELDS]
+    dd = [model.state_index(s + "_dot") for s in ROTOR_MODEL_FIELDS]
     F[dd] *= pert.F_scale
     G[dd] *= pert.G_scale
     W = model.omega
@@ -240,6 +249,8 @@ class LinearPlant(Plant):
         Its exact ZOH discretisation.
     """
 
+    _T: np.ndarray   # truth map on [X; u], (truth_points * 6, nX + m); built by _build
+
     def __init__(self, model: RotorcraftModel, airloads: AirloadSpec, dt: float = 1.0 / 500.0,
                  perturbation: RotorPerturbation | None = None, initial_state: str = "rest",
                  initial_offset: dict | None = None, truth_points: int = 8,
@@ -270,6 +281,7 @@ class LinearPlant(Plant):
         if int(truth_points) < 1:
             raise ValueError(f"truth_points must be >= 1, got {truth_points!r}")
         self.truth_points = int(truth_points)
+        warm_up()
         vel = [model.state_index(s) for s in BODY_VELOCITY_NAMES]
         self._vel_idx = np.array(vel)
         self._nX = nX
@@ -292,8 +304,8 @@ class LinearPlant(Plant):
         self._k = 0
         self._X0 = self._initial(initial_state, initial_offset or {})
         self.mbc_names = mbc_names(self.n_blades)
-        i_rot = [model.state_index(s) for s in _MODEL_ROTOR]
-        i_rate = [model.state_index(s + "_dot") for s in _MODEL_ROTOR]
+        i_rot = [model.state_index(s) for s in ROTOR_MODEL_FIELDS]
+        i_rate = [model.state_index(s + "_dot") for s in ROTOR_MODEL_FIELDS]
         # one take per vector: the MBC coordinates and their rates in X
         self._mbc_take = np.concatenate([i_rot, np.arange(self.i_qh, self.i_qh + nh)])
         self._mbc_rate_take = np.concatenate([i_rate, np.arange(self.i_qh + nh, self.i_w)])
@@ -316,7 +328,7 @@ class LinearPlant(Plant):
         A[self.i_qh:self.i_w, self.i_qh:self.i_w] = higher_mbc_dynamics(
             self.n_blades, omega, self.airloads.flap_damping * sc,
             self.airloads.flap_stiffness * sc * sc)
-        rows = [model.state_index(s + "_dot") for s in _MODEL_ROTOR]
+        rows = [model.state_index(s + "_dot") for s in ROTOR_MODEL_FIELDS]
         A[rows, self.i_w:] = self.exo.C_mbc[:3]
         A[model.state_index("w"), self.i_w:] += self.exo.C_w_dot
         A[self.i_qh + nh:self.i_w, self.i_w:] = self.exo.C_mbc[3:]
@@ -374,19 +386,20 @@ class LinearPlant(Plant):
             self._build(self._omega0)
         self._built_omega = self.omega
 
-    def _advance_speed(self) -> None:
+    def _advance_speed(self, ramp: OmegaRamp) -> None:
         # Ramp: discretise this step at its midpoint speed; omega becomes the speed at t_k+1.
         t = self._k * self.dt
-        om = self.omega_ramp.omega(t + 0.5 * self.dt, self._omega0)
+        om = ramp.omega(t + 0.5 * self.dt, self._omega0)
         if om != self._built_omega:
             self._build(om)
             self._built_omega = om
         self._psi += om * self.dt
-        self.omega = self.omega_ramp.omega(t + self.dt, self._omega0)
+        self.omega = ramp.omega(t + self.dt, self._omega0)
 
     def step(self, u: np.ndarray, evaluate_accelerations: bool = True) -> None:
-        if self.omega_ramp is not None:
-            self._advance_speed()
+        ramp = self.omega_ramp
+        if ramp is not None:
+            self._advance_speed(ramp)
         self._u[:] = u
         if evaluate_accelerations:
             np.dot(self._Mc, self._z, out=self._acc)
@@ -440,7 +453,8 @@ class LinearPlant(Plant):
             return self.airloads.azimuth0_rad + self.omega * self._k * self.dt
         return self._psi
 
-    def rotor_mbc(self, out_mbc: np.ndarray | None = None, out_rate: np.ndarray | None = None):
+    def rotor_mbc(self, out_mbc: np.ndarray | None = None,
+                  out_rate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         N = self.n_blades
         mbc = np.empty(N) if out_mbc is None else out_mbc
         rate = np.empty(N) if out_rate is None else out_rate

@@ -2,9 +2,10 @@
 in numpy and the divergence guard sees them)."""
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
-__all__ = ["linear_step", "scaled_abs_max_below_one"]
+__all__ = ["warm_up", "linear_step", "scaled_abs_max_below_one"]
 
 
 @njit(cache=True)
@@ -41,3 +42,19 @@ def scaled_abs_max_below_one(x, inv_bound):
         if not abs(x[i]) * inv_bound[i] < 1.0:
             return False
     return True
+
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) the kernels for the plant's argument types."""
+    global _warm
+    if _warm:
+        return
+    _warm = True
+    z = np.zeros(4)
+    i = np.zeros(1, dtype=np.int64)
+    linear_step(np.zeros((3, 4)), np.zeros((2, 4)), z, 3, i, 1.0, np.zeros(2), np.zeros(1),
+                np.zeros(3), np.zeros(1))
+    scaled_abs_max_below_one(z, np.zeros(3))

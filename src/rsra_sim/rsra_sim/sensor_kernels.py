@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["mbc_matrices", "fuselage_sensing", "blade_sensing", "accel_errors"]
+__all__ = ["warm_up", "mbc_matrices", "fuselage_sensing", "blade_sensing", "accel_errors"]
 
 
 @njit(cache=True)
@@ -113,3 +113,22 @@ def accel_errors(raw, bias, noise, lsb, ring, head):
             v = np.rint(v / lsb[i]) * lsb[i]
         ring[head, i] = v
     return (head + 1) % ring.shape[0]
+
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Compile (or load from the on-disk cache) every kernel for the argument types the
+    simulator passes, so that the first real step is not late by the compile time."""
+    global _warm
+    if _warm:
+        return
+    _warm = True
+    f = np.zeros
+    i = np.zeros(1, dtype=np.int64)
+    n = 3
+    fuselage_sensing(f(8), i, 0.0, f(9), -1, f(9))
+    blade_sensing(0.0, 1.0, f(n), f(n), f(2 * n), -1, -1, f(n), f((n, n)), f((n, n)), f(n),
+                  f(n), f(n), f(n), f(n))
+    accel_errors(f(6), f(6), f(6), f(6), f((1, 6)), 0)

@@ -13,23 +13,21 @@ from typing import Mapping
 
 from rsra_common.config import (ConfigError, check_keys, deep_merge, get_bool, get_choice,
                                 get_int, get_name_list, get_number, get_str, load_yaml)
+from rsra_common.interfaces import ACCEL_FIELDS, CONTROL_NAMES, FUSELAGE_FIELDS, MODEL_STATES
 
 from .accelerometer import SAMPLING_MODES, AccelerometerSpec
-
 from .actuation import ActuationSpec, ServoSpec
 from .airloads import AirloadSpec, Harmonic
 from .excitation import ExcitationSpec
 from .sas import SasGains
-from .sensors import ACCEL_NAMES, FUSELAGE_NAMES, SensorSpec
+from .sensors import SensorSpec
 
 __all__ = ["SimulatorSettings", "load_simulator_settings", "settings_from_dict",
            "DEFAULT_SETTINGS_PATH", "CONTROL_NAMES"]
 
-CONTROL_NAMES = ("B1s", "theta_C", "A1s", "theta_TR")
 DEFAULT_SETTINGS_PATH = Path(__file__).resolve().parents[3] / "config" / "simulator.yaml"
-_MODEL_STATES = ("u", "w", "theta", "q", "v", "phi", "p", "r", "beta_0", "beta_1c", "beta_1s",
-                 "beta_0_dot", "beta_1c_dot", "beta_1s_dot")
-_GUARD = ("u", "v", "w", "p", "q", "r", "phi", "theta", "beta")
+#: guard_bounds keys: the fuselage states but psi, and "beta" for every flap coordinate
+_GUARD = FUSELAGE_FIELDS[:8] + ("beta",)
 
 
 @dataclass(frozen=True)
@@ -56,7 +54,7 @@ class SimulatorSettings:
     blade_sensors: bool = True
     plant: str = "linear"
     blade_element_file: str = ""
-    blade_element_overrides: dict = None
+    blade_element_overrides: dict | None = None
 
     @property
     def dt(self) -> float:
@@ -68,7 +66,7 @@ def _channels(d, key, prefix, names, minimum=None, maximum=None):
     sub = d.get(key)
     if not isinstance(sub, Mapping):
         raise ConfigError(p, f"expected a mapping {{{', '.join(names)}}}")
-    check_keys(sub, names, p)
+    sub = check_keys(sub, names, p)
     return tuple(get_number(sub, n, p, minimum=minimum, maximum=maximum) for n in names)
 
 
@@ -80,7 +78,7 @@ def _harmonics(d, key, prefix):
     out = []
     for i, it in enumerate(items):
         pi = f"{p}[{i}]"
-        check_keys(it, ("harmonic", "cos", "sin"), pi)
+        it = check_keys(it, ("harmonic", "cos", "sin"), pi)
         out.append(Harmonic(get_int(it, "harmonic", pi, minimum=0, maximum=100),
                             get_number(it, "cos", pi), get_number(it, "sin", pi)))
     return tuple(out)
@@ -93,15 +91,15 @@ MAX_DELAY_STEPS = 1000
 
 def _sensors(d: Mapping, rate: float) -> SensorSpec:
     se = d.get("sensors")
-    check_keys(se, ("truth_points", "accelerometer", "fuselage_noise_std",
-                    "blade_flap_noise_std_rad", "blade_flap_rate_noise_std_rad_s",
-                    "blade_sensors"), "sensors")
+    se = check_keys(se, ("truth_points", "accelerometer", "fuselage_noise_std",
+                         "blade_flap_noise_std_rad", "blade_flap_rate_noise_std_rad_s",
+                         "blade_sensors"), "sensors")
     ac = se.get("accelerometer")
     p = "sensors.accelerometer"
-    check_keys(ac, ("sampling", "anti_alias", "noise_density", "bias", "quantisation",
-                    "delay_steps", "location_ft", "frame_id"), p)
+    ac = check_keys(ac, ("sampling", "anti_alias", "noise_density", "bias", "quantisation",
+                         "delay_steps", "location_ft", "frame_id"), p)
     aa = ac.get("anti_alias")
-    check_keys(aa, ("cutoff_hz", "damping"), p + ".anti_alias")
+    aa = check_keys(aa, ("cutoff_hz", "damping"), p + ".anti_alias")
     nyquist = 0.5 * rate
     cutoff = get_number(aa, "cutoff_hz", p + ".anti_alias", minimum=0.0, exclusive_minimum=True)
     if not cutoff < nyquist:
@@ -111,7 +109,7 @@ def _sensors(d: Mapping, rate: float) -> SensorSpec:
     loc = ac.get("location_ft")
     if not isinstance(loc, Mapping):
         raise ConfigError(p + ".location_ft", "expected a mapping {x, y, z} [ft]")
-    check_keys(loc, ("x", "y", "z"), p + ".location_ft")
+    loc = check_keys(loc, ("x", "y", "z"), p + ".location_ft")
     frame_id = get_str(ac, "frame_id", p)
     if not _FRAME_ID.match(frame_id):
         raise ConfigError(p + ".frame_id", f"expected a ROS frame name, got {frame_id!r}")
@@ -120,9 +118,9 @@ def _sensors(d: Mapping, rate: float) -> SensorSpec:
         anti_alias_cutoff_hz=cutoff,
         anti_alias_damping=get_number(aa, "damping", p + ".anti_alias", minimum=0.0,
                                       exclusive_minimum=True, maximum=5.0),
-        noise_density=_channels(ac, "noise_density", p, ACCEL_NAMES, minimum=0.0),
-        bias=_channels(ac, "bias", p, ACCEL_NAMES),
-        quantisation=_channels(ac, "quantisation", p, ACCEL_NAMES, minimum=0.0),
+        noise_density=_channels(ac, "noise_density", p, ACCEL_FIELDS, minimum=0.0),
+        bias=_channels(ac, "bias", p, ACCEL_FIELDS),
+        quantisation=_channels(ac, "quantisation", p, ACCEL_FIELDS, minimum=0.0),
         delay_steps=get_int(ac, "delay_steps", p, minimum=0, maximum=MAX_DELAY_STEPS),
         location_ft=tuple(get_number(loc, c, p + ".location_ft", minimum=-200.0, maximum=200.0)
                           for c in ("x", "y", "z")),
@@ -130,7 +128,7 @@ def _sensors(d: Mapping, rate: float) -> SensorSpec:
     return SensorSpec(
         truth_points=get_int(se, "truth_points", "sensors", minimum=8, maximum=64),
         accelerometer=acc,
-        fuselage_noise_std=_channels(se, "fuselage_noise_std", "sensors", FUSELAGE_NAMES,
+        fuselage_noise_std=_channels(se, "fuselage_noise_std", "sensors", FUSELAGE_FIELDS,
                                      minimum=0.0),
         blade_flap_noise_std_rad=get_number(se, "blade_flap_noise_std_rad", "sensors", minimum=0.0),
         blade_flap_rate_noise_std_rad_s=get_number(se, "blade_flap_rate_noise_std_rad_s", "sensors",
@@ -152,7 +150,7 @@ def _parse(d: Mapping) -> SimulatorSettings:
     rate = get_number(d, "step_rate_hz", minimum=50.0, maximum=20000.0)
     plant = get_choice(d, "plant", ("linear", "blade_element"), "")
     be = d.get("blade_element")
-    check_keys(be, ("file", "overrides"), "blade_element")
+    be = check_keys(be, ("file", "overrides"), "blade_element")
     be_file = str(be.get("file") or "")
     be_over = be.get("overrides") or {}
     if not isinstance(be_over, Mapping):
@@ -160,15 +158,15 @@ def _parse(d: Mapping) -> SimulatorSettings:
     if plant == "blade_element":
         _check_blade_element(be_file, be_over)
     ini = d.get("initial_state")
-    check_keys(ini, ("mode", "offset"), "initial_state")
+    ini = check_keys(ini, ("mode", "offset"), "initial_state")
     mode = get_choice(ini, "mode", ("rest", "forced_steady_state"), "initial_state")
     off_raw = ini.get("offset") or {}
-    check_keys(off_raw, _MODEL_STATES, "initial_state.offset")
+    off_raw = check_keys(off_raw, MODEL_STATES, "initial_state.offset")
     offset = {k: get_number(off_raw, k, "initial_state.offset") for k in off_raw}
 
     ro = d.get("rotor")
-    check_keys(ro, ("azimuth0_rad", "omega_scale", "kinematic_terms", "F_scale", "G_scale",
-                    "omega_ramp"), "rotor")
+    ro = check_keys(ro, ("azimuth0_rad", "omega_scale", "kinematic_terms", "F_scale", "G_scale",
+                         "omega_ramp"), "rotor")
     az0 = get_number(ro, "azimuth0_rad", "rotor")
     om_s = get_number(ro, "omega_scale", "rotor", minimum=0.5, maximum=1.5)
     kin = get_bool(ro, "kinematic_terms", "rotor")
@@ -177,13 +175,13 @@ def _parse(d: Mapping) -> SimulatorSettings:
     ramp = None
     rr = ro.get("omega_ramp")   # optional: a linear rotor-speed ramp from omega_scale
     if rr is not None:
-        check_keys(rr, ("start_s", "duration_s", "final_scale"), "rotor.omega_ramp")
+        rr = check_keys(rr, ("start_s", "duration_s", "final_scale"), "rotor.omega_ramp")
         ramp = (get_number(rr, "start_s", "rotor.omega_ramp", minimum=0.0),
                 get_number(rr, "duration_s", "rotor.omega_ramp", minimum=0.0),
                 get_number(rr, "final_scale", "rotor.omega_ramp", minimum=0.5, maximum=1.5))
 
     al = d.get("airloads")
-    check_keys(al, ("flap_damping_1_s", "flap_stiffness_1_s2", "flap", "hub_shear"), "airloads")
+    al = check_keys(al, ("flap_damping_1_s", "flap_stiffness_1_s2", "flap", "hub_shear"), "airloads")
     airloads = AirloadSpec(flap=_harmonics(al, "flap", "airloads"),
                            hub_shear=_harmonics(al, "hub_shear", "airloads"),
                            flap_damping=get_number(al, "flap_damping_1_s", "airloads", minimum=0.0),
@@ -192,17 +190,17 @@ def _parse(d: Mapping) -> SimulatorSettings:
                            azimuth0_rad=az0)
 
     sensors = _sensors(d, rate)
-    blade_sensors = get_bool(d.get("sensors"), "blade_sensors", "sensors", True)
+    blade_sensors = get_bool(d["sensors"], "blade_sensors", "sensors", True)  # checked: _sensors
 
     ac = d.get("actuation")
-    check_keys(ac, ("trim_rad", "authority_rad", "rate_limit_rad_s", "actuator_lag", "sources",
-                    "stale_after_steps", "stale_decay_time_s", "servo"), "actuation")
+    ac = check_keys(ac, ("trim_rad", "authority_rad", "rate_limit_rad_s", "actuator_lag", "sources",
+                         "stale_after_steps", "stale_decay_time_s", "servo"), "actuation")
     servo = None
     sv = ac.get("servo")     # optional: second-order servos (issue 13)
     if sv is not None:
         sp = "actuation.servo"
-        check_keys(sv, ("enabled", "natural_frequency_hz", "damping", "rate_limit_rad_s",
-                        "hysteresis_rad", "deadband_rad"), sp)
+        sv = check_keys(sv, ("enabled", "natural_frequency_hz", "damping", "rate_limit_rad_s",
+                             "hysteresis_rad", "deadband_rad"), sp)
         if get_bool(sv, "enabled", sp):
             wn = _channels(sv, "natural_frequency_hz", sp, CONTROL_NAMES, minimum=0.0)
             for name, f in zip(CONTROL_NAMES, wn):
@@ -220,7 +218,7 @@ def _parse(d: Mapping) -> SimulatorSettings:
                 deadband_rad=_channels(sv, "deadband_rad", sp, CONTROL_NAMES, minimum=0.0,
                                        maximum=0.1))
     lag = ac.get("actuator_lag")
-    check_keys(lag, ("enabled", "time_constant_s"), "actuation.actuator_lag")
+    lag = check_keys(lag, ("enabled", "time_constant_s"), "actuation.actuator_lag")
     actuation = ActuationSpec(
         trim_rad=_channels(ac, "trim_rad", "actuation", CONTROL_NAMES, minimum=-0.5, maximum=0.5),
         authority_rad=_channels(ac, "authority_rad", "actuation", CONTROL_NAMES, minimum=0.0,
@@ -236,15 +234,15 @@ def _parse(d: Mapping) -> SimulatorSettings:
         servo=servo)
 
     dg = d.get("divergence_guard")
-    check_keys(dg, _GUARD, "divergence_guard")
+    dg = check_keys(dg, _GUARD, "divergence_guard")
     bounds = {k: get_number(dg, k, "divergence_guard", minimum=0.0, exclusive_minimum=True)
               for k in _GUARD}
 
     sa = d.get("sas")
-    check_keys(sa, ("enabled", "roll_rate_lowpass_hz", "gains"), "sas")
+    sa = check_keys(sa, ("enabled", "roll_rate_lowpass_hz", "gains"), "sas")
     gd = sa.get("gains")
     gnames = ("k_p", "k_phi", "k_q", "k_theta", "k_r", "k_w")
-    check_keys(gd, gnames, "sas.gains")
+    gd = check_keys(gd, gnames, "sas.gains")
     gains = {g: get_number(gd, g, "sas.gains", minimum=-10.0, maximum=10.0) for g in gnames}
     sas = SasGains(enabled=get_bool(sa, "enabled", "sas"),
                    roll_rate_lowpass_hz=get_number(sa, "roll_rate_lowpass_hz", "sas", minimum=0.0,
@@ -270,8 +268,8 @@ def _excitation(ex, rate: float) -> ExcitationSpec:
     p = "excitation"
     if ex is None:
         raise ConfigError(p, "missing section (set enabled: false to switch it off)")
-    check_keys(ex, ("enabled", "start_s", "ramp_s", "period_s", "low_band_hz", "low_rms_rad",
-                    "rotor_band_per_rev", "rotor_rms_rad", "harmonic_guard_hz"), p)
+    ex = check_keys(ex, ("enabled", "start_s", "ramp_s", "period_s", "low_band_hz", "low_rms_rad",
+                         "rotor_band_per_rev", "rotor_rms_rad", "harmonic_guard_hz"), p)
 
     def band(key, hi):
         v = ex.get(key)

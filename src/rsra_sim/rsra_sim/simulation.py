@@ -22,10 +22,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from rsra_common.interfaces import ACCEL_FIELDS, FUSELAGE_FIELDS, ROTOR_MODEL_FIELDS
 from rsra_common.mbc import mbc_names
 from rsra_common.model import RotorcraftModel
 
@@ -35,7 +36,7 @@ from .excitation import check_excitation
 from .plant import BODY_VELOCITY_NAMES, LinearPlant, OmegaRamp, Plant, RotorPerturbation
 from .plant_kernels import scaled_abs_max_below_one
 from .sas import Sas
-from .sensors import ACCEL_NAMES, FUSELAGE_NAMES, SensorModel
+from .sensors import SensorModel
 from .settings import SimulatorSettings
 
 __all__ = ["SensorFrame", "TruthFrame", "Diverged", "SimulatorCore", "make_plant", "run_in_process"]
@@ -85,10 +86,10 @@ class SensorFrame:
     mbc_rate: np.ndarray
 
     def get(self, name: str) -> float:
-        """A channel by name: an ACCEL_NAMES or FUSELAGE_NAMES entry."""
-        if name in ACCEL_NAMES:
-            return float(self.accel[ACCEL_NAMES.index(name)])
-        return float(self.fuselage[FUSELAGE_NAMES.index(name)])
+        """A channel by name: an ACCEL_FIELDS or FUSELAGE_FIELDS entry."""
+        if name in ACCEL_FIELDS:
+            return float(self.accel[ACCEL_FIELDS.index(name)])
+        return float(self.fuselage[FUSELAGE_FIELDS.index(name)])
 
 
 @dataclass
@@ -182,17 +183,17 @@ class SimulatorCore:
         self.mbc_names = mbc_names(self.n_blades)
         b = settings.guard_bounds
         names = list(model.state_names)
-        guard = [(names.index(s), s, b[s]) for s in ("u", "v", "w", "p", "q", "r", "phi", "theta")]
-        guard += [(names.index(s), s, b["beta"]) for s in ("beta_0", "beta_1c", "beta_1s")]
+        guard = [(names.index(s), s, b[s]) for s in FUSELAGE_FIELDS[:8]]   # all but psi
+        guard += [(names.index(s), s, b["beta"]) for s in ROTOR_MODEL_FIELDS]
         self._g_idx = np.array([g[0] for g in guard])
         self._g_names = [g[1] for g in guard] + self.mbc_names[3:]
         self._g_bound = np.array([g[2] for g in guard] + [b["beta"]] * (self.n_blades - 3))
         self._g_vals = np.zeros(self._g_bound.size)
         # fast path (LinearPlant): one scaled-abs-max over the joint state, 1/bound per entry
         # (0 = unguarded; 0 * inf = NaN still trips the guard)
-        self._g_fast = isinstance(self.plant, LinearPlant)
-        if self._g_fast:
-            pl = self.plant
+        pl = self.plant
+        self._g_fast = isinstance(pl, LinearPlant)
+        if isinstance(pl, LinearPlant):
             inv = np.zeros(pl.i_w)
             inv[self._g_idx] = 1.0 / self._g_bound[:self._g_idx.size]
             inv[pl.i_qh:pl.i_qh + self.n_blades - 3] = 1.0 / b["beta"]
@@ -245,7 +246,9 @@ class SimulatorCore:
                            blade_flap=c(sm.blade_flap), blade_flap_rate=c(sm.blade_flap_rate),
                            mbc=c(sm.mbc), mbc_rate=c(sm.mbc_rate))
 
-    def apply(self, k: int, commands_by_source: Mapping[str, object]) -> np.ndarray:
+    def apply(self, k: int,
+              commands_by_source: Mapping[str, np.ndarray | Sequence[float] | None]
+              ) -> np.ndarray:
         """Mix the commands answering step k, hold them over [t_k, t_k+1), advance one step.
 
         Parameters

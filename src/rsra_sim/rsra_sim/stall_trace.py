@@ -65,7 +65,7 @@ class StallTrace:
         self.count = 0
         self.by_cause: dict[str, int] = {}
         self._heap: list[Stall] = []
-        self._fd = None
+        self._fd: int | None = None
         self._prev = (0, 0)
         self._t_prev = 0.0
 

@@ -37,14 +37,11 @@ from rsra_common.interfaces import ACCEL_FIELDS
 from .gains import Gains
 from .kernels import filter_step, law_output
 
-__all__ = ["FilterBank", "AzimuthFilterBank", "ControlLaw", "MODES", "ACCEL_ORDER", "mode_mask",
+__all__ = ["FilterBank", "AzimuthFilterBank", "ControlLaw", "MODES", "mode_mask",
            "filter_response_error", "FILTER_DOMAINS", "azimuth_filter_matrices", "phase_compensate"]
 
 #: Independent variable of the N/rev filters.
 FILTER_DOMAINS = ("time", "azimuth")
-
-#: Order of the acceleration vector the control law takes (the FuselageAccel fields).
-ACCEL_ORDER = ACCEL_FIELDS
 
 #: Feedback modes the controller runs: which state groups it feeds back
 #: (from the one table, :data:`rsra_common.feedback.FEEDBACK_MODES`).
@@ -90,12 +87,12 @@ class FilterBank:
     period_s : float
         Control period T [s].
 
-    :meth:`step` takes the full acceleration vector in :data:`ACCEL_ORDER`.
+    :meth:`step` takes the full acceleration vector in :data:`ACCEL_FIELDS`.
     """
 
     def __init__(self, gains: Gains, period_s: float):
         nf = len(gains.filters)
-        self._src = np.array([ACCEL_ORDER.index(f.channel) for f in gains.filters], dtype=int)
+        self._src = np.array([ACCEL_FIELDS.index(f.channel) for f in gains.filters], dtype=int)
         self.Phi = np.zeros((2 * nf, 2 * nf))
         self.Gamma = np.zeros((2 * nf, nf))
         for i, f in enumerate(gains.filters):
@@ -112,8 +109,12 @@ class FilterBank:
         self.z[:] = 0.0
         self.primed = False
 
-    def step(self, accel: np.ndarray) -> np.ndarray:
-        """Advance one period with the accelerations ``accel`` (shape (6,), :data:`ACCEL_ORDER`)."""
+    def step(self, accel: np.ndarray, dpsi: float | None = None) -> np.ndarray:
+        """Advance one period with the accelerations ``accel`` (shape (6,), :data:`ACCEL_FIELDS`).
+
+        ``dpsi`` is not used: the time-domain filters are discretised at the fixed period
+        (the parameter keeps one call for both banks).
+        """
         if not self.primed:
             # First sample after a reset: the filter starts at rest with a_{-1} = a_0,
             # which is the trapezoid of a signal switched on at t_0.
@@ -161,15 +162,15 @@ class AzimuthFilterBank:
     """
 
     def __init__(self, gains: Gains):
-        self._src = [ACCEL_ORDER.index(f.channel) for f in gains.filters]
+        self._src = [ACCEL_FIELDS.index(f.channel) for f in gains.filters]
         self._spec = [(f.harmonic, f.damping, f.input_gain) for f in gains.filters]
         self.omega0 = float(gains.omega_rad_s)
         nf = len(gains.filters)
         self.z = np.zeros(2 * nf)
         self._zl = [0.0] * (2 * nf)
         self._a_prev = [0.0] * nf
-        self._cache_dpsi = None
-        self._mats = [None] * nf
+        self._cache_dpsi: float | None = None
+        self._mats: list[tuple[float, ...]] = [()] * nf   # filled by the first matrices()
         self.primed = False
 
     def reset(self) -> None:
@@ -177,7 +178,7 @@ class AzimuthFilterBank:
         self._zl = [0.0] * len(self._zl)
         self.primed = False
 
-    def matrices(self, dpsi: float) -> list:
+    def matrices(self, dpsi: float) -> list[tuple[float, ...]]:
         """Per filter ``(p11, p12, p21, p22, g1, g2)`` for the step ``dpsi`` [rad] (cached)."""
         if dpsi != self._cache_dpsi:
             memo = {}
@@ -188,8 +189,10 @@ class AzimuthFilterBank:
             self._cache_dpsi = dpsi
         return self._mats
 
-    def step(self, accel: np.ndarray, dpsi: float) -> np.ndarray:
+    def step(self, accel: np.ndarray, dpsi: float | None = None) -> np.ndarray:
         """Advance over the azimuth increment ``dpsi`` [rad] (> 0, checked by the caller)."""
+        if dpsi is None:
+            raise ValueError("azimuth-domain filters need the azimuth increment dpsi")
         mats = self.matrices(dpsi)
         z = self._zl
         a_prev = self._a_prev
@@ -315,11 +318,11 @@ class ControlLaw:
              fuselage: np.ndarray | None = None, dpsi: float | None = None) -> np.ndarray:
         """One control period; returns ``u`` (an array reused on the next call) [rad].
 
-        ``accel`` shape (6,) in :data:`ACCEL_ORDER` [ft/s^2, rad/s^2]; ``rotor``
+        ``accel`` shape (6,) in :data:`ACCEL_FIELDS` [ft/s^2, rad/s^2]; ``rotor``
         the rotor states, ``fuselage`` the fuselage states (model order); ``dpsi`` the
         azimuth increment since the last step [rad] (azimuth-domain filters only).
         """
-        z = self.filters.step(accel) if dpsi is None else self.filters.step(accel, dpsi)
+        z = self.filters.step(accel, dpsi)
         use_fus = fuselage is not None
         law_output(self.K, self._x, rotor, self.rotor_idx,
                    fuselage if use_fus else self._no_fuselage, self.fuselage_idx, use_fus, z,

@@ -47,17 +47,18 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from rsra_common.model import RotorcraftModel
+from rsra_common.interfaces import ROTOR_MODEL_FIELDS
+from rsra_common.model import ACCEL_CHANNELS, RotorcraftModel
 
 __all__ = ["EstimatorError", "EstimatorNoise", "RotorEstimator", "doubling_dare",
            "MEASUREMENTS", "ACCEL_STATES", "GYRO_STATES"]
 
 MEASUREMENTS = ("instantaneous", "mean_over_step")
-#: Model states whose derivatives the accelerometers sense, in ACCEL_ORDER.
-ACCEL_STATES = ("u", "v", "w", "p", "q", "r")
+#: Model states whose derivatives the accelerometers sense, in ACCEL_FIELDS order (the body
+#: velocities: the fuselage process noise drives them).
+ACCEL_STATES = tuple(ACCEL_CHANNELS.values())
 GYRO_STATES = ("p", "q", "r")
-_ROTOR_RATES = ("beta_0_dot", "beta_1c_dot", "beta_1s_dot")
-_VELOCITIES = ("u", "v", "w", "p", "q", "r")
+_ROTOR_RATES = tuple(f"{s}_dot" for s in ROTOR_MODEL_FIELDS)
 
 
 class EstimatorError(ValueError):
@@ -97,7 +98,7 @@ class EstimatorNoise:
     rotor_process_density: float
     fuselage_process_density: float
     measurement: str = "instantaneous"
-    sources: dict = None
+    sources: dict | None = None
     lever_arm_ft: tuple = (0.0, 0.0, 0.0)
 
 
@@ -122,7 +123,7 @@ def doubling_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray,
         Ak = Ak @ WiA
         if not np.all(np.isfinite(H_new)):
             raise EstimatorError("estimator", "Riccati doubling diverged (no stabilising solution)")
-        done = np.linalg.norm(H_new - Hk) <= tol * max(1.0, np.linalg.norm(H_new))
+        done = np.linalg.norm(H_new - Hk) <= tol * max(1.0, float(np.linalg.norm(H_new)))
         Hk = H_new
         if done:
             return 0.5 * (Hk + Hk.T)
@@ -219,7 +220,7 @@ class RotorEstimator:
         for s in _ROTOR_RATES:
             i = model.state_index(s)
             Qc[i, i] = noise.rotor_process_density ** 2
-        for s in _VELOCITIES:
+        for s in ACCEL_STATES:
             i = model.state_index(s)
             Qc[i, i] = noise.fuselage_process_density ** 2
         Qd = _van_loan(F, Qc, T)
@@ -256,7 +257,7 @@ class RotorEstimator:
             if abs(lam) < 1.0 - 1e-9:
                 continue
             sv = np.linalg.svd(np.vstack([lam * np.eye(n) - Phi, C]), compute_uv=False)
-            if sv[-1] <= rtol * max(1.0, np.linalg.norm(Phi, 2)):
+            if sv[-1] <= rtol * max(1.0, float(np.linalg.norm(Phi, 2))):
                 order = np.argsort(-np.abs(vecs[:, i]))[:3]
                 raise EstimatorError("estimator", "not detectable: mode "
                                      f"{lam.real:+.6g}{lam.imag:+.6g}j (mostly "

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
-__all__ = ["filter_step", "law_output", "limit_output", "all_finite"]
+__all__ = ["warm_up", "filter_step", "law_output", "limit_output", "all_finite"]
 
 
 @njit(cache=True)
@@ -83,3 +84,21 @@ def all_finite(a):
         if not math.isfinite(a[i]):
             return False
     return True
+
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Compile (or load from the on-disk cache) every kernel for the argument types the
+    controller passes, so that the first control period is not late by the compile time."""
+    global _warm
+    if _warm:
+        return
+    _warm = True
+    f = np.zeros
+    i = np.zeros(1, dtype=np.int64)
+    filter_step(f(6), i, f(1), f((2, 2)), f((2, 1)), f(2), f(2))
+    law_output(f((1, 4)), f(4), f(1), i, f(1), i, False, f(2), 2, f(1))
+    limit_output(f(1), f(1), 0.0, f(1), f(1), f(1))
+    all_finite(f(1))

@@ -12,8 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-AXES = ('u_dot', 'v_dot', 'w_dot', 'p_dot', 'q_dot', 'r_dot')
-ACCEL, ROTOR, TRUTH = '/rsra/fuselage/accel', '/rsra/rotor/state', '/rsra/truth/accel'
+from rsra_common.interfaces import ACCEL, ACCEL_FIELDS as AXES, ROTOR_STATE as ROTOR, TRUTH
 
 
 @dataclass
@@ -72,7 +71,7 @@ def truth_series(run, warnings: list) -> Series | None:
         warnings.append(f'{TRUTH}: sample arrays missing or of varying length; '
                         'truth channel not used')
         return None
-    n, m = shapes['u_dot']
+    n, m = np.shape(f['u_dot'])
     if m < 1 or 'sample_period_s' not in f:
         warnings.append(f'{TRUTH}: no samples per step; truth channel not used')
         return None
