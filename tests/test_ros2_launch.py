@@ -1,0 +1,123 @@
+"""The real ROS 2 CLI against this tree: ``ros2 launch rsra_bringup`` and ``ros2 run``.
+
+Issue 15's acceptance item: the real ``ros2 launch rsra_bringup rsra_hover.launch.py``
+ends by itself after a finite run (the simulator's ``duration_s``), every node process is
+gone, and the bag is complete (every per-step topic holds duration x rate messages, steps
+0..N-1). The ROS 2 launch system and ros2cli are not on PyPI, so these tests skip, saying
+why, unless a ``ros2`` with the ``launch`` verb is on PATH (a real Kilted install, or the
+local prefix of docs/notes/launch.md); they never fail for its absence.
+"""
+import os
+import re
+import shutil
+import subprocess
+import time
+
+import pytest
+
+import rosproc
+from rsra_common import interfaces as I
+
+pytestmark = pytest.mark.ros
+
+DURATION_S = 3.0
+#: Bound on the whole launch (discovery ~3 s, run ~2 s, final acknowledgements up to
+#: 4 s, shutdown < 1 s; measured 8-12 s on the shared 2-core machine).
+LAUNCH_BOUND_S = 45.0
+#: Topics with one message per simulator step (SimulatorStatus: one per 50 steps + 1).
+PER_STEP = (I.CLOCK, I.ACCEL, I.FUSELAGE_STATE, I.ROTOR_STATE, I.CMD_SAS, I.CMD_VIBRATION,
+            I.CMD_APPLIED, I.CONTROLLER_STATUS, I.TRUTH)
+
+
+def _ros2_or_skip():
+    ros2 = shutil.which('ros2')
+    if ros2 is None:
+        pytest.skip('the real ROS 2 CLI is not installed (no `ros2` on PATH); source '
+                    '/opt/ros/kilted/setup.bash or the prefix of docs/notes/launch.md')
+    p = subprocess.run([ros2, 'launch', '--help'], capture_output=True, text=True, timeout=60)
+    if p.returncode != 0:
+        pytest.skip(f'`ros2` ({ros2}) has no working `launch` verb (ros2launch/launch_ros '
+                    f'not installed): {(p.stderr or p.stdout).strip()[-300:]}')
+    return ros2
+
+
+@pytest.fixture(scope='module')
+def ros2():
+    return _ros2_or_skip()
+
+
+def _launch(ros2, tmp_path, name, *launch_args):
+    """Run ``ros2 launch rsra_bringup rsra_hover.launch.py ARGS`` to its end, or fail.
+
+    Returns (exit code, wall seconds, output, pids of the node processes launch started).
+    The launch runs in its own process group; after it exits the group must be empty.
+    """
+    cmd = [ros2, 'launch', 'rsra_bringup', 'rsra_hover.launch.py', *launch_args]
+    with rosproc.running(cmd, tmp_path / f'{name}.log', env=rosproc.ros_env(),
+                         cwd=tmp_path) as proc:
+        t0 = time.monotonic()
+        try:
+            rc = proc.wait(timeout=LAUNCH_BOUND_S)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f'ros2 launch did not end by itself within {LAUNCH_BOUND_S:g} s:\n'
+                        + proc.output()[-4000:])
+        wall = time.monotonic() - t0
+        out = proc.output()
+        pids = [int(p) for p in re.findall(r'process started with pid \[(\d+)\]', out)]
+        with pytest.raises(ProcessLookupError):   # nothing left in launch's process group
+            os.killpg(proc.pid, 0)
+    return rc, wall, out, pids
+
+
+def _gone(pid):
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            return f.read().rsplit(')', 1)[1].split()[0] == 'Z'   # a zombie has exited
+    except FileNotFoundError:
+        return True
+
+
+def test_ros2_launch_ends_by_itself_with_a_complete_bag(ros2, tmp_path):
+    from rsra_tools import bagio
+    bag = tmp_path / 'launch-hover'
+    rc, wall, out, pids = _launch(ros2, tmp_path, 'launch', f'duration_s:={DURATION_S:g}',
+                                  f'bag_dir:={bag}')
+    print(f'ros2 launch ... duration_s:={DURATION_S:g}: exit {rc} after {wall:.1f} s')
+    assert rc == 0, out[-4000:]
+    assert len(pids) == 4, out[-4000:]               # recorder, controller, SAS, simulator
+    assert all(_gone(p) for p in pids), pids
+    assert 'bag finalized' in out
+    run = bagio.read_run(bag)
+    assert not run.truncated and not run.warnings, run.warnings
+    rate = float(run.topics[I.SIM_STATUS]['step_rate_hz'][-1])
+    n = round(DURATION_S * rate)
+    for topic in PER_STEP:
+        assert run.messages.get(topic) == n, (topic, run.messages)
+    assert run.messages[I.SIM_STATUS] == n // 50 + 1
+    assert list(run.topics[I.ACCEL]['step']) == list(range(n))
+    assert run.received == run.messages               # the recorder's own counts agree
+    res = subprocess.run(['rsra', 'analyze', str(bag), '--json'], capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:]
+
+
+def test_ros2_launch_without_recorder_ends_by_itself(ros2, tmp_path):
+    rc, wall, out, pids = _launch(ros2, tmp_path, 'norec', 'record:=false', 'duration_s:=1')
+    assert rc == 0, out[-4000:]
+    assert len(pids) == 3, out[-4000:]               # controller, SAS, simulator
+    assert all(_gone(p) for p in pids), pids
+    assert 'finished: 500 steps' in out
+    assert not list(tmp_path.glob('runs*')), 'record:=false must not create a bag'
+
+
+def test_ros2_run_finds_the_executables(ros2, tmp_path):
+    env = rosproc.ros_env()
+    p = subprocess.run([ros2, 'run', 'rsra_tools', 'rsra', '--help'], capture_output=True,
+                       text=True, timeout=60, env=env)
+    assert p.returncode == 0 and 'analyze' in p.stdout, p.stderr
+    # The simulator alone (no lockstep peers) runs its finite duration and exits 0.
+    p = subprocess.run([ros2, 'run', 'rsra_sim', 'sim_node', '--ros-args', '-p',
+                        'duration_s:=0.5', '-p', "lockstep_sources:=['']"],
+                       capture_output=True, text=True, timeout=60, env=env, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert 'finished: 250 steps' in p.stdout + p.stderr
