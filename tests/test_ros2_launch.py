@@ -101,6 +101,50 @@ def test_ros2_launch_ends_by_itself_with_a_complete_bag(ros2, tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
 
 
+def test_ctrl_c_stops_ros2_launch_with_a_complete_bag(ros2, tmp_path):
+    """Ctrl-C (SIGINT to launch's whole process group, as a terminal sends it) mid-run.
+
+    Every node gets SIGINT at once; the recorder records on until the simulator's last
+    step and final status are in (recorder ``stop_drain_s``), so the bag ends complete
+    at the step the simulator stopped at.
+    """
+    import signal
+
+    from rsra_tools import bagio
+    bag = tmp_path / 'ctrl-c'
+    cmd = [ros2, 'launch', 'rsra_bringup', 'rsra_hover.launch.py', 'duration_s:=0',
+           f'bag_dir:={bag}']
+    with rosproc.running(cmd, tmp_path / 'ctrl-c.log', env=rosproc.ros_env(),
+                         cwd=tmp_path) as proc:
+        assert proc.wait_for_output('running', timeout=LAUNCH_BOUND_S), proc.output()[-4000:]
+        time.sleep(1.0)
+        os.killpg(proc.pid, signal.SIGINT)
+        t0 = time.monotonic()
+        try:
+            rc = proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            pytest.fail('ros2 launch did not stop within 20 s of Ctrl-C:\n' + proc.output()[-4000:])
+        stop_s = time.monotonic() - t0
+        out = proc.output()
+        with pytest.raises(ProcessLookupError):
+            os.killpg(proc.pid, 0)
+    print(f'Ctrl-C: ros2 launch exit {rc} after {stop_s:.1f} s')
+    assert rc == 0, out[-4000:]
+    assert 'has died' not in out, out[-4000:]         # every node finished cleanly
+    run = bagio.read_run(bag)
+    assert not run.truncated and not run.warnings, run.warnings
+    status = run.topics[I.SIM_STATUS]
+    assert status.last.message.startswith('interrupted: '), status.last.message
+    k = int(status['step'][-1])                       # steps the simulator completed
+    assert k > 100
+    assert run.messages[I.SIM_STATUS] == k // 50 + 1  # the final status is in the bag
+    for topic in (I.CMD_APPLIED, I.TRUTH):            # one per completed step
+        assert run.messages[topic] == k, (topic, run.messages)
+    for topic in PER_STEP:      # sensors (and answers) of the step it stopped in: k + 1
+        assert run.messages[topic] in (k, k + 1), (topic, k, run.messages)
+    assert list(run.topics[I.ACCEL]['step']) == list(range(run.messages[I.ACCEL]))
+
+
 def test_ros2_launch_without_recorder_ends_by_itself(ros2, tmp_path):
     rc, wall, out, pids = _launch(ros2, tmp_path, 'norec', 'record:=false', 'duration_s:=1')
     assert rc == 0, out[-4000:]

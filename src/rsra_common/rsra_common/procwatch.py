@@ -17,10 +17,23 @@ import os
 import signal
 import threading
 
-__all__ = ["watch_parent", "STOP_SIGNALS"]
+__all__ = ["watch_parent", "STOP_SIGNALS", "ignore_stop_signals"]
 
 #: Signals every rsra node treats as "stop now, cleanly" (SIGHUP: the terminal went away).
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def ignore_stop_signals() -> None:
+    """Ignore further stop signals (main thread): call once the node is stopping.
+
+    A Ctrl-C under ``ros2 launch`` reaches every node twice (the terminal signals the whole
+    process group, then launch signals each node). A Python handler does not outlive the
+    interpreter's finalization (CPython resets it to SIG_DFL), so a second SIGINT arriving
+    while the node exits would kill it (exit code -2, "process has died"); SIG_IGN stays.
+    SIGKILL still ends a node whose bounded stop hangs.
+    """
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
 
 
 def watch_parent(period_s: float = 0.25, sig: int = signal.SIGTERM) -> threading.Thread | None:

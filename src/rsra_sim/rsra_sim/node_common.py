@@ -88,8 +88,10 @@ class StopFlag:
         self.signum = None
 
     def __call__(self, signum, frame):
+        from rsra_common.procwatch import ignore_stop_signals
         self.set = True
         self.signum = signum
+        ignore_stop_signals()   # the stop is bounded; a repeat must not kill the exit
 
 
 def install_stop_handlers() -> StopFlag:

@@ -26,9 +26,15 @@ Behaviour
   waits for the recorder's subscription counts before step 0).
 * Log time of each message = its header stamp (simulation time; see
   :mod:`rsra_tools.bagwriter`).
-* SIGINT/SIGTERM/SIGHUP, or the death of the parent process: stop, drain the queue, write the received counts into the
-  bag's ``custom_data`` (``rsra.received_counts``), finalize (MCAP summary and
-  index, ``metadata.yaml``), exit 0.
+* SIGINT/SIGTERM/SIGHUP, or the death of the parent process: go on recording until no
+  recorded topic has a publisher left, at most ``stop_drain_s`` (5 s; 0 = stop at once),
+  then drain the queue, write the received counts into the bag's ``custom_data``
+  (``rsra.received_counts``), finalize (MCAP summary and index, ``metadata.yaml``), exit 0.
+  The wait is for a stop that reaches every node at once (Ctrl-C in a terminal, ``ros2
+  launch``'s shutdown): the simulator then still publishes its last step and final status
+  and waits (at most 4 s; Fast DDS acknowledges on its heartbeat, up to 3 s) until the
+  readers acknowledged them, then exits. Stopped after its producers (``rsra run``), the
+  recorder finds no publisher and finalizes at once.
 """
 import importlib
 import queue
@@ -46,6 +52,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from rsra_common import interfaces
+from rsra_common.procwatch import STOP_SIGNALS, ignore_stop_signals, watch_parent
 
 from .bagwriter import BagDirError, RunBagWriter
 
@@ -70,6 +77,11 @@ class RecorderNode(Node):
         self.declare_parameter('topics', list(interfaces.TOPICS))
         self.declare_parameter('chunk_period_s', 0.1, _ANY_NUMBER)
         self.declare_parameter('chunk_kib', 256)
+        self.declare_parameter('stop_drain_s', 5.0, _ANY_NUMBER)
+        self.stop_drain_s = float(self.get_parameter('stop_drain_s').value)
+        if not 0.0 <= self.stop_drain_s <= 60.0:
+            raise BagDirError(f'parameter stop_drain_s: {self.stop_drain_s:g} s is not in '
+                              '[0, 60]')
         bag_dir = self.get_parameter('bag_dir').value or str(
             Path('runs') / time.strftime('%Y%m%d-%H%M%S'))
         topics = list(self.get_parameter('topics').value or interfaces.TOPICS)
@@ -124,6 +136,25 @@ class RecorderNode(Node):
         except Exception as err:  # noqa: BLE001 - reported at finalize
             self._error = err
 
+    def producers(self) -> int:
+        """Publishers (other than this node, which has none) of the recorded topics."""
+        return sum(sub.get_publisher_count() for sub in self._subs)
+
+    def drain(self, fast, bound_s: float) -> None:
+        """After a stop signal: record on until every producer has gone, at most ``bound_s``."""
+        if bound_s <= 0.0 or not self._subs:
+            return
+        t0 = time.monotonic()
+        if self.producers():
+            self.get_logger().info(f'stopping: recording on until the {self.producers()} '
+                                   f'publisher(s) of the recorded topics are gone (at most '
+                                   f'{bound_s:g} s)')
+        while self.producers() and time.monotonic() - t0 < bound_s:
+            fast.spin_once(0.02)
+        if self.producers():
+            self.get_logger().warning(f'stopping with {self.producers()} publisher(s) of the '
+                                      f'recorded topics still there after {bound_s:g} s')
+
     def finalize(self):
         """Stop the writer thread after the queue is drained; write summary and metadata."""
         for sub in self._subs:
@@ -144,19 +175,19 @@ _signalled = []
 
 
 def _sigterm(signum, frame):
-    # Once: a second signal (ros2 launch escalates SIGINT to SIGTERM after 5 s) must not
-    # abort the finalization of the bag that the first one started.
-    if not _signalled:
-        _signalled.append(signum)
-        raise KeyboardInterrupt
+    # A flag the loop polls, not an exception: a KeyboardInterrupt raised between taking a
+    # message and queueing it would lose that message. Repeats are ignored from now on
+    # (Ctrl-C reaches a node under ros2 launch twice, and launch escalates to SIGTERM
+    # after 5 s): the drain and finalization the first one started run to their end.
+    _signalled.append(signum)
+    ignore_stop_signals()
 
 
 def main(args=None):
-    from rsra_common.procwatch import STOP_SIGNALS, watch_parent
     for sig in STOP_SIGNALS:  # SIGINT even if started with it ignored (shell &)
         signal.signal(sig, _sigterm)
     watch_parent()  # the parent died (even SIGKILLed): finalize the bag and go
-    # Own SIGINT handling (KeyboardInterrupt) keeps the context valid while
+    # Own SIGINT handling (a flag) keeps the context valid while
     # the bag is finalized, so the final log line still reaches /rosout.
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
@@ -179,15 +210,17 @@ def main(args=None):
         from rsra_common.fastspin import SubscriptionSpinner
         fast = SubscriptionSpinner(node, node._subs, executor)
         n = 0
-        while True:  # bounded waits: the Python signal handlers run between them
+        while not _signalled:  # bounded waits: the stop flag is seen within 0.1 s
             got = fast.spin_once(0.1)
             n += got
             if not got or n >= 2000:
                 n = 0
                 executor.spin_once(timeout_sec=0)
+        node.drain(fast, node.stop_drain_s)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        ignore_stop_signals()   # also when stopping for another reason than a signal
         if node is not None:
             rc = 0 if node.finalize() else 1
             node.destroy_node()

@@ -52,7 +52,9 @@ class _StopFlag:
     set = False
 
     def __call__(self, signum, frame):
+        from rsra_common.procwatch import ignore_stop_signals
         self.set = True
+        ignore_stop_signals()   # a repeat (launch after the terminal) must not kill the exit
 
 
 def run_node(make_node, name: str, refuse_start: tuple, args=None,
