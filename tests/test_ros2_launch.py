@@ -145,6 +145,20 @@ def test_ctrl_c_stops_ros2_launch_with_a_complete_bag(ros2, tmp_path):
     assert list(run.topics[I.ACCEL]['step']) == list(range(run.messages[I.ACCEL]))
 
 
+def test_ros2_launch_fails_when_the_simulator_fails(ros2, tmp_path):
+    """A simulator that refuses its parameters ends the launch with exit code 1, not 0."""
+    from rsra_common.paths import config_path
+    params = tmp_path / 'bad.yaml'
+    text = config_path('params/rsra.yaml').read_text()
+    params.write_text(text.replace('clock_mode: lockstep', 'clock_mode: bogus', 1))
+    assert params.read_text() != text
+    rc, wall, out, pids = _launch(ros2, tmp_path, 'bad', f'params_file:={params}',
+                                  f'bag_dir:={tmp_path / "bag"}')
+    assert rc == 1, out[-4000:]
+    assert 'the simulator exited with code 2 (bad parameter)' in out, out[-4000:]
+    assert all(_gone(p) for p in pids), pids
+
+
 def test_ros2_launch_without_recorder_ends_by_itself(ros2, tmp_path):
     rc, wall, out, pids = _launch(ros2, tmp_path, 'norec', 'record:=false', 'duration_s:=1')
     assert rc == 0, out[-4000:]

@@ -17,7 +17,10 @@ The launch ends when the simulator exits (its ``duration_s`` reached, divergence
 an error): the other nodes then get SIGINT, and the recorder finalizes the bag. With
 ``record:=true`` the simulator does not start step 0 before the recorder is subscribed
 to every topic the simulator publishes (``wait_for_subscribers``), and before it exits
-it waits (bounded) until the recorder acknowledged everything.
+it waits (bounded) until the recorder acknowledged everything. ``ros2 launch`` exits 0
+when the simulator finished (or was interrupted) cleanly and 1 when it failed (bad
+parameter, divergence, peers not found, killed): launch itself ignores its processes'
+exit codes, so the handler raises, which launch logs and turns into exit code 1.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
@@ -28,6 +31,7 @@ from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
 from rsra_common import interfaces as io
+from rsra_sim.node_common import EXIT_DIVERGED, EXIT_PARAM, EXIT_STARTUP
 
 PEERS = (  # (package, executable, node name), started before the simulator
     ("rsra_tools", "recorder", "rsra_recorder"),
@@ -39,6 +43,24 @@ PEERS = (  # (package, executable, node name), started before the simulator
 #: A params_file's own wait_for_subscribers is replaced by this list when record:=true.
 WAIT_WITH_RECORDER = [f"{io.ACCEL}:2", f"{io.ROTOR_STATE}:2", f"{io.FUSELAGE_STATE}:2",
                       f"{io.CMD_APPLIED}:1", f"{io.SIM_STATUS}:1", f"{io.CLOCK}:1"]
+
+
+#: The simulator's exit codes, for the error ros2 launch reports.
+SIM_EXIT = {EXIT_PARAM: "bad parameter", EXIT_DIVERGED: "diverged",
+            EXIT_STARTUP: "peers not found within startup_timeout_s"}
+
+
+class SimulatorFailed(RuntimeError):
+    """The simulator exited non-zero: ros2 launch then exits 1 (and stops the others)."""
+
+
+def _on_sim_exit(event, context):
+    """Shut the launch down with the simulator; fail it if the simulator failed."""
+    rc = event.returncode
+    if rc != 0:
+        why = SIM_EXIT.get(rc, f"killed by signal {-rc}" if rc < 0 else "error")
+        raise SimulatorFailed(f"the simulator exited with code {rc} ({why})")
+    return [EmitEvent(event=Shutdown(reason="the simulator exited"))]
 
 
 def _graph(context):
@@ -64,8 +86,7 @@ def _graph(context):
     actions.append(sim)
     # The launch ends with the simulator; Shutdown sends SIGINT to the others (the recorder
     # then finalizes the bag).
-    actions.append(RegisterEventHandler(OnProcessExit(
-        target_action=sim, on_exit=[EmitEvent(event=Shutdown(reason="the simulator exited"))])))
+    actions.append(RegisterEventHandler(OnProcessExit(target_action=sim, on_exit=_on_sim_exit)))
     return actions
 
 
