@@ -189,7 +189,11 @@ def graph(tmp_path, duration_s, sim_extra=None):
     env = isolated_env(rosproc.next_domain_id())
     args = ["--ros-args", "--params-file", str(tmp_path / "params.yaml")]
     logs = tmp_path / "logs"
-    nodes = {name: NodeProcess(name, pkg, exe, args, logs) for name, pkg, exe in (
+    # Stopped last, after the producers (as rsra run does): no drain for lingering publishers
+    # of a killed node.
+    rec_args = [*args, "-p", "stop_drain_s:=0.0"]
+    nodes = {name: NodeProcess(name, pkg, exe, rec_args if exe == "recorder" else args, logs)
+             for name, pkg, exe in (
         ("recorder", "rsra_tools", "recorder"),
         ("controller", "vibration_controller", "controller_node"),
         ("sas", "rsra_sim", "sas_node"),

@@ -142,7 +142,11 @@ def _run_graph(args, sc, out: Path) -> int:
     env = isolated_env(domain)
     ros_args = ["--ros-args", "--params-file", str(out / "params.yaml")]
     logs = out / "logs"
-    peers = [NodeProcess("recorder", "rsra_tools", "recorder", ros_args, logs)]
+    # The recorder is stopped after the producers (stop_all below), so it need not record
+    # on until they are gone: a SIGKILLed node's publishers linger in DDS discovery and
+    # would hold it for the whole drain. Not in params.yaml, which ros2 launch reuses.
+    peers = [NodeProcess("recorder", "rsra_tools", "recorder",
+                         [*ros_args, "-p", "stop_drain_s:=0.0"], logs)]
     if sc.vibration_controller:
         exe = "hhc_node" if getattr(sc, "controller_type", "fs_lqr") == "hhc" else "controller_node"
         peers.append(NodeProcess("controller", "vibration_controller", exe, ros_args, logs))
