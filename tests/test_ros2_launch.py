@@ -4,8 +4,8 @@ Issue 15's acceptance item: the real ``ros2 launch rsra_bringup rsra_hover.launc
 ends by itself after a finite run (the simulator's ``duration_s``), every node process is
 gone, and the bag is complete (every per-step topic holds duration x rate messages, steps
 0..N-1). The ROS 2 launch system and ros2cli are not on PyPI, so these tests skip, saying
-why, unless a ``ros2`` with the ``launch`` verb is on PATH (a real Kilted install, or the
-local prefix of docs/notes/launch.md); they never fail for its absence.
+why, unless a ``ros2`` with the ``launch`` verb is on PATH (a real Kilted install, or a
+local prefix as in docs/notes/launch.md); they never fail for its absence.
 """
 import os
 import re
@@ -22,7 +22,7 @@ pytestmark = pytest.mark.ros
 
 DURATION_S = 3.0
 #: Bound on the whole launch (discovery ~3 s, run ~2 s, final acknowledgements up to
-#: 4 s, shutdown < 1 s; measured 8-12 s on the shared 2-core machine).
+#: 4 s, shutdown < 1 s; measured 5-12 s on the shared 2-core machine).
 LAUNCH_BOUND_S = 45.0
 #: Topics with one message per simulator step (SimulatorStatus: one per 50 steps + 1).
 PER_STEP = (I.CLOCK, I.ACCEL, I.FUSELAGE_STATE, I.ROTOR_STATE, I.CMD_SAS, I.CMD_VIBRATION,
@@ -32,8 +32,8 @@ PER_STEP = (I.CLOCK, I.ACCEL, I.FUSELAGE_STATE, I.ROTOR_STATE, I.CMD_SAS, I.CMD_
 def _ros2_or_skip():
     ros2 = shutil.which('ros2')
     if ros2 is None:
-        pytest.skip('the real ROS 2 CLI is not installed (no `ros2` on PATH); source '
-                    '/opt/ros/kilted/setup.bash or the prefix of docs/notes/launch.md')
+        pytest.skip('the real ROS 2 CLI is not installed (no `ros2` on PATH: it comes with a '
+                    'ROS 2 install such as /opt/ros/kilted, not with the PyPI wheels)')
     p = subprocess.run([ros2, 'launch', '--help'], capture_output=True, text=True, timeout=60)
     if p.returncode != 0:
         pytest.skip(f'`ros2` ({ros2}) has no working `launch` verb (ros2launch/launch_ros '
