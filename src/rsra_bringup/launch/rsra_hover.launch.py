@@ -43,6 +43,9 @@ PEERS = (  # (package, executable, node name), started before the simulator
 #: A params_file's own wait_for_subscribers is replaced by this list when record:=true.
 WAIT_WITH_RECORDER = [f"{io.ACCEL}:2", f"{io.ROTOR_STATE}:2", f"{io.FUSELAGE_STATE}:2",
                       f"{io.CMD_APPLIED}:1", f"{io.SIM_STATUS}:1", f"{io.CLOCK}:1"]
+#: The recorder in turn subscribes to those topics only once it has matched the SAS's and
+#: the controller's publishers (else a slow discovery could leave their topics out).
+RECORDER_WAITS_FOR = [f"{io.CMD_SAS}:1", f"{io.CMD_VIBRATION}:1", f"{io.CONTROLLER_STATUS}:1"]
 
 
 #: The simulator's exit codes, for the error ros2 launch reports.
@@ -78,7 +81,10 @@ def _graph(context):
     for pkg, exe, name in PEERS:
         if exe == "recorder" and not record:
             continue
-        extra = [{"bag_dir": bag_dir}] if exe == "recorder" and bag_dir else []
+        extra = []
+        if exe == "recorder":
+            extra = [{"wait_for_publishers": RECORDER_WAITS_FOR,
+                      **({"bag_dir": bag_dir} if bag_dir else {})}]
         actions.append(Node(package=pkg, executable=exe, name=name, output="screen",
                             parameters=[params, *extra]))
     sim = Node(package="rsra_sim", executable="sim_node", name="rsra_simulator",

@@ -90,6 +90,9 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
     wait = [f"{io.ACCEL}:{1 + n_ctrl}", f"{io.ROTOR_STATE}:{1 + n_ctrl}",
             f"{io.FUSELAGE_STATE}:{1 + n_ctrl_fus + n_sas}", f"{io.CMD_APPLIED}:{1 + n_ctrl_app}", f"{io.SIM_STATUS}:1",
             f"{io.CLOCK}:{1 + n_ctrl + n_sas}"]
+    # ... and the recorder (before it subscribes to the simulator's topics) on the peers'.
+    rec_wait = ([f"{io.CMD_SAS}:1"] if sc.sas else []) + (
+        [f"{io.CMD_VIBRATION}:1", f"{io.CONTROLLER_STATUS}:1"] if sc.vibration_controller else [])
     sim_over = {k: v for k, v in sc.simulator_overrides.items() if k != "step_rate_hz"}
     params = {
         "rsra_simulator": {"ros__parameters": {
@@ -103,7 +106,8 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
             "simulator_file": sc.simulator_file, "step_rate_hz": float(sc.step_rate_hz),
             "overrides_yaml": yaml.safe_dump(sim_over) if sim_over else "",
         }},
-        "rsra_recorder": {"ros__parameters": {"bag_dir": str(out / "bag")}},
+        "rsra_recorder": {"ros__parameters": {"bag_dir": str(out / "bag"),
+                                              "wait_for_publishers": rec_wait or [""]}},
     }
     if sc.vibration_controller and hhc:
         from vibration_controller.hhc import hhc_settings_to_dict

@@ -14,6 +14,16 @@ chunk_period_s, chunk_kib : float, int
     MCAP chunk policy: a chunk is closed and flushed every ``chunk_period_s``
     (0.1 s) or ``chunk_kib`` (256 KiB), whichever first; a SIGKILLed recording
     loses at most that much.
+wait_for_publishers : string[]
+    ``"<topic>:<count>"`` entries (recorded topics): before ``ready`` (and before
+    subscribing to the other topics) wait until this recorder has matched that many
+    publishers of each, at most ``wait_for_publishers_timeout_s`` (60 s; then a warning
+    and on). ``rsra run`` and the launch file list the controller's and the SAS's
+    topics: the simulator waits for the recorder's subscriptions to *its* topics, so
+    without this a slow discovery between recorder and controller could leave the
+    controller's topics out of the bag.
+stop_drain_s : float
+    See SIGINT below (5 s).
 
 Behaviour
 ---------
@@ -22,8 +32,9 @@ Behaviour
   callbacks only count and enqueue; a writer thread writes the bag
   (:class:`rsra_tools.bagwriter.RunBagWriter`), so disk I/O never stalls the
   executor.
-* ``ready`` is logged once every subscription exists (a lockstep simulator
-  waits for the recorder's subscription counts before step 0).
+* ``ready`` is logged once every subscription exists and the ``wait_for_publishers``
+  are matched (a lockstep simulator waits for the recorder's subscription counts before
+  step 0, and those subscriptions are made last).
 * Log time of each message = its header stamp (simulation time; see
   :mod:`rsra_tools.bagwriter`).
 * SIGINT/SIGTERM/SIGHUP, or the death of the parent process: go on recording until no
@@ -89,6 +100,14 @@ class RecorderNode(Node):
         if unknown:
             raise BagDirError('parameter topics: not run topics: ' + ', '.join(unknown)
                               + ' (known: ' + ', '.join(interfaces.TOPICS) + ')')
+        self.declare_parameter('wait_for_publishers', [''])
+        self.declare_parameter('wait_for_publishers_timeout_s', 60.0, _ANY_NUMBER)
+        self.wait_for = _parse_wait_for(self.get_parameter('wait_for_publishers').value,
+                                        topics)
+        self.wait_timeout_s = float(self.get_parameter('wait_for_publishers_timeout_s').value)
+        if not self.wait_timeout_s > 0.0:
+            raise BagDirError('parameter wait_for_publishers_timeout_s: must be > 0, got '
+                              f'{self.wait_timeout_s:g}')
         try:
             self.writer = RunBagWriter(
                 bag_dir, topics, chunk_bytes=int(self.get_parameter('chunk_kib').value) * 1024,
@@ -104,11 +123,40 @@ class RecorderNode(Node):
         self._error = None
         self._thread = threading.Thread(target=self._write_loop, name='bag-writer', daemon=True)
         self._thread.start()
-        qos = interfaces.qos('record')
-        self._subs = [self.create_subscription(msg_type_class(interfaces.TOPICS[t]), t,
-                                               self._callback(t), qos, raw=True)
-                      for t in topics]
-        self.get_logger().info(f'ready: recording {len(topics)} topics to {bag_dir}')
+        # The waited-for topics first; the rest (which the simulator watches) once matched.
+        self._subs = []
+        self._later = [t for t in topics if t not in self.wait_for]
+        for t in topics:
+            if t in self.wait_for:
+                self._subscribe(t)
+
+    def _subscribe(self, topic):
+        self._subs.append(self.create_subscription(
+            msg_type_class(interfaces.TOPICS[topic]), topic, self._callback(topic),
+            interfaces.qos('record'), raw=True))
+
+    def wait_and_subscribe(self, stopped) -> bool:
+        """Wait for ``wait_for_publishers`` (bounded), subscribe the rest, log ``ready``.
+
+        ``stopped()`` true (a stop signal) ends the wait early; returns False then.
+        """
+        by_topic = {sub.topic_name: sub for sub in self._subs}
+        deadline = time.monotonic() + self.wait_timeout_s
+
+        def missing():
+            return [f'{n} publisher(s) of {t} (have {by_topic[t].get_publisher_count()})'
+                    for t, n in self.wait_for.items() if by_topic[t].get_publisher_count() < n]
+        while missing() and time.monotonic() < deadline:
+            if stopped():
+                return False
+            time.sleep(0.02)
+        if missing():
+            self.get_logger().warning(f'not matched within {self.wait_timeout_s:g} s: '
+                                      + '; '.join(missing()) + '; recording anyway')
+        for t in self._later:
+            self._subscribe(t)
+        self.get_logger().info(f'ready: recording {len(self._subs)} topics to {self.bag_dir}')
+        return True
 
     def _callback(self, topic):
         put = self._queue.put
@@ -171,6 +219,24 @@ class RecorderNode(Node):
         return self._error is None
 
 
+def _parse_wait_for(entries, topics) -> dict[str, int]:
+    """``["<topic>:<count>", ...]`` (empty strings ignored) -> {topic: count}."""
+    wait = {}
+    for entry in entries:
+        if not entry:
+            continue
+        topic, sep, count = entry.rpartition(':')
+        try:
+            n = int(count)
+        except ValueError:
+            n = -1
+        if not sep or topic not in topics or n < 0:
+            raise BagDirError(f'parameter wait_for_publishers: entry {entry!r}: expected '
+                              "'<topic>:<count>' with a recorded topic and count >= 0")
+        wait[topic] = max(wait.get(topic, 0), n)
+    return wait
+
+
 _signalled = []
 
 
@@ -201,6 +267,8 @@ def main(args=None):
             return 2
         # SingleThreadedExecutor: rclpy 9.1's experimental EventsExecutor was
         # seen to spin at 100 % CPU without delivering raw subscriptions.
+        if not node.wait_and_subscribe(lambda: bool(_signalled)):
+            return rc   # stopped before ready (finally: an empty, finalized bag)
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
         # Hot path: one preallocated wait set on the recorded topics that drains every ready
