@@ -135,6 +135,25 @@ def test_refuses_existing_nonempty_bag_dir(tmp_path):
     assert sorted(p.name for p in bag.iterdir()) == ['metadata.yaml']
 
 
+def test_ready_waits_for_the_listed_publishers(tmp_path):
+    """wait_for_publishers: no ``ready`` (nor the other subscriptions) before the match."""
+    env = rosproc.ros_env()
+    (tmp_path / 'cmd.json').write_text(json.dumps({'source': 'sas', 'step': 1}))
+    cmd = [RECORDER, '--ros-args', '-p', f'bag_dir:={tmp_path / "bag"}',
+           '-p', f"wait_for_publishers:=['{I.CMD_SAS}:1']"]
+    with rosproc.running(cmd, tmp_path / 'rec.log', env=env) as rec:
+        assert not rec.wait_for_output('ready', timeout=2.0), rec.output()
+        with rosproc.running(rosproc.python_helper('pub', I.TOPICS[I.CMD_SAS], I.CMD_SAS,
+                                                   tmp_path / 'cmd.json'),
+                             tmp_path / 'pub.log', env=env):
+            assert rec.wait_for_output('ready', timeout=30), rec.output()
+            assert rec.interrupt(timeout=15) == 0, rec.output()
+    bad = subprocess.run([RECORDER, '--ros-args', '-p', f'bag_dir:={tmp_path / "bag2"}', '-p',
+                          "wait_for_publishers:=['/not/a/topic:1']"], env=env,
+                         capture_output=True, text=True, timeout=30)
+    assert bad.returncode == 2 and 'wait_for_publishers' in bad.stdout + bad.stderr
+
+
 def test_replay_publishes_what_was_recorded(recorded, tmp_path):
     from rsra_tools import bagio
     bag, published, _, _ = recorded
