@@ -29,6 +29,26 @@ PER_STEP = (I.CLOCK, I.ACCEL, I.FUSELAGE_STATE, I.ROTOR_STATE, I.CMD_SAS, I.CMD_
             I.CMD_APPLIED, I.CONTROLLER_STATUS, I.TRUTH)
 
 
+def test_launch_file_imports_of_this_project_resolve():
+    """Runs everywhere (no ROS 2 CLI needed): the launch file's own ``from rsra_* import``
+    names exist, so a moved module breaks CI here, not only the skipped tests below
+    (tests/test_packaging.py only compiles the file)."""
+    import ast
+    import importlib
+
+    from conftest import REPO
+    launch = REPO / 'src' / 'rsra_bringup' / 'launch' / 'rsra_hover.launch.py'
+    tree = ast.parse(launch.read_text(), str(launch))
+    found = 0
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module.split('.')[0].startswith('rsra'):
+            mod = importlib.import_module(node.module)
+            for alias in node.names:
+                assert hasattr(mod, alias.name), f'{node.module}.{alias.name}'
+                found += 1
+    assert found >= 4
+
+
 def _ros2_or_skip():
     ros2 = shutil.which('ros2')
     if ros2 is None:
