@@ -160,9 +160,18 @@ def test_ctrl_c_stops_ros2_launch_with_a_complete_bag(ros2, tmp_path):
     assert run.messages[I.SIM_STATUS] == k // 50 + 1  # the final status is in the bag
     for topic in (I.CMD_APPLIED, I.TRUTH):            # one per completed step
         assert run.messages[topic] == k, (topic, run.messages)
-    for topic in PER_STEP:      # sensors (and answers) of the step it stopped in: k + 1
-        assert run.messages[topic] in (k, k + 1), (topic, k, run.messages)
-    assert list(run.topics[I.ACCEL]['step']) == list(range(run.messages[I.ACCEL]))
+    n = run.messages[I.ACCEL]       # + the sensors of the step it stopped in (seen: always)
+    assert n in (k, k + 1), (k, run.messages)
+    for topic in (I.CLOCK, I.FUSELAGE_STATE, I.ROTOR_STATE):
+        assert run.messages[topic] == n, (topic, k, run.messages)
+    assert list(run.topics[I.ACCEL]['step']) == list(range(n))
+    # The controller and the SAS got the same SIGINT and may stop answering a few steps
+    # before the simulator notices its own (it then goes on without them): their topics
+    # hold every step from 0 up to where they stopped, no gap.
+    for topic in (I.CMD_SAS, I.CMD_VIBRATION, I.CONTROLLER_STATUS):
+        steps = list(run.topics[topic]['step'])
+        assert steps == list(range(len(steps))), topic
+        assert k - 100 <= len(steps) <= k + 1, (topic, k, len(steps))
 
 
 def test_ros2_launch_fails_when_the_simulator_fails(ros2, tmp_path):
