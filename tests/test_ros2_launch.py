@@ -35,6 +35,7 @@ def test_launch_file_imports_of_this_project_resolve():
     (tests/test_packaging.py only compiles the file)."""
     import ast
     import importlib
+    import importlib.util
 
     from conftest import REPO
     launch = REPO / 'src' / 'rsra_bringup' / 'launch' / 'rsra_hover.launch.py'
@@ -43,8 +44,9 @@ def test_launch_file_imports_of_this_project_resolve():
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and node.module.split('.')[0].startswith('rsra'):
             mod = importlib.import_module(node.module)
-            for alias in node.names:
-                assert hasattr(mod, alias.name), f'{node.module}.{alias.name}'
+            for alias in node.names:   # an attribute, or a submodule (`from pkg import mod`)
+                assert (hasattr(mod, alias.name) or importlib.util.find_spec(
+                    f'{node.module}.{alias.name}') is not None), f'{node.module}.{alias.name}'
                 found += 1
     assert found >= 4
 
