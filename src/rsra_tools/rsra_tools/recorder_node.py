@@ -14,6 +14,16 @@ chunk_period_s, chunk_kib : float, int
     MCAP chunk policy: a chunk is closed and flushed every ``chunk_period_s``
     (0.1 s) or ``chunk_kib`` (256 KiB), whichever first; a SIGKILLed recording
     loses at most that much.
+wait_for_publishers : string[]
+    ``"<topic>:<count>"`` entries (recorded topics): before ``ready`` (and before
+    subscribing to the other topics) wait until this recorder has matched that many
+    publishers of each, at most ``wait_for_publishers_timeout_s`` (60 s; then a warning
+    and on). ``rsra run`` and the launch file list the controller's and the SAS's
+    topics: the simulator waits for the recorder's subscriptions to *its* topics, so
+    without this a slow discovery between recorder and controller could leave the
+    controller's topics out of the bag.
+stop_drain_s : float
+    See SIGINT below (5 s).
 
 Behaviour
 ---------
@@ -22,13 +32,20 @@ Behaviour
   callbacks only count and enqueue; a writer thread writes the bag
   (:class:`rsra_tools.bagwriter.RunBagWriter`), so disk I/O never stalls the
   executor.
-* ``ready`` is logged once every subscription exists (a lockstep simulator
-  waits for the recorder's subscription counts before step 0).
+* ``ready`` is logged once every subscription exists and the ``wait_for_publishers``
+  are matched (a lockstep simulator waits for the recorder's subscription counts before
+  step 0, and those subscriptions are made last).
 * Log time of each message = its header stamp (simulation time; see
   :mod:`rsra_tools.bagwriter`).
-* SIGINT/SIGTERM/SIGHUP, or the death of the parent process: stop, drain the queue, write the received counts into the
-  bag's ``custom_data`` (``rsra.received_counts``), finalize (MCAP summary and
-  index, ``metadata.yaml``), exit 0.
+* SIGINT/SIGTERM/SIGHUP, or the death of the parent process: go on recording until no
+  recorded topic has a publisher left, at most ``stop_drain_s`` (5 s; 0 = stop at once),
+  then drain the queue, write the received counts into the bag's ``custom_data``
+  (``rsra.received_counts``), finalize (MCAP summary and index, ``metadata.yaml``), exit 0.
+  The wait is for a stop that reaches every node at once (Ctrl-C in a terminal, ``ros2
+  launch``'s shutdown): the simulator then still publishes its last step and final status
+  and waits (at most 4 s; Fast DDS acknowledges on its heartbeat, up to 3 s) until the
+  readers acknowledged them, then exits. Stopped after its producers (``rsra run``), the
+  recorder finds no publisher and finalizes at once.
 """
 import importlib
 import queue
@@ -46,6 +63,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from rsra_common import interfaces
+from rsra_common.procwatch import STOP_SIGNALS, ignore_stop_signals, watch_parent
 
 from .bagwriter import BagDirError, RunBagWriter
 
@@ -70,6 +88,11 @@ class RecorderNode(Node):
         self.declare_parameter('topics', list(interfaces.TOPICS))
         self.declare_parameter('chunk_period_s', 0.1, _ANY_NUMBER)
         self.declare_parameter('chunk_kib', 256)
+        self.declare_parameter('stop_drain_s', 5.0, _ANY_NUMBER)
+        self.stop_drain_s = float(self.get_parameter('stop_drain_s').value)
+        if not 0.0 <= self.stop_drain_s <= 60.0:
+            raise BagDirError(f'parameter stop_drain_s: {self.stop_drain_s:g} s is not in '
+                              '[0, 60]')
         bag_dir = self.get_parameter('bag_dir').value or str(
             Path('runs') / time.strftime('%Y%m%d-%H%M%S'))
         topics = list(self.get_parameter('topics').value or interfaces.TOPICS)
@@ -77,6 +100,14 @@ class RecorderNode(Node):
         if unknown:
             raise BagDirError('parameter topics: not run topics: ' + ', '.join(unknown)
                               + ' (known: ' + ', '.join(interfaces.TOPICS) + ')')
+        self.declare_parameter('wait_for_publishers', [''])
+        self.declare_parameter('wait_for_publishers_timeout_s', 60.0, _ANY_NUMBER)
+        self.wait_for = _parse_wait_for(self.get_parameter('wait_for_publishers').value,
+                                        topics)
+        self.wait_timeout_s = float(self.get_parameter('wait_for_publishers_timeout_s').value)
+        if not self.wait_timeout_s > 0.0:
+            raise BagDirError('parameter wait_for_publishers_timeout_s: must be > 0, got '
+                              f'{self.wait_timeout_s:g}')
         try:
             self.writer = RunBagWriter(
                 bag_dir, topics, chunk_bytes=int(self.get_parameter('chunk_kib').value) * 1024,
@@ -92,11 +123,40 @@ class RecorderNode(Node):
         self._error = None
         self._thread = threading.Thread(target=self._write_loop, name='bag-writer', daemon=True)
         self._thread.start()
-        qos = interfaces.qos('record')
-        self._subs = [self.create_subscription(msg_type_class(interfaces.TOPICS[t]), t,
-                                               self._callback(t), qos, raw=True)
-                      for t in topics]
-        self.get_logger().info(f'ready: recording {len(topics)} topics to {bag_dir}')
+        # The waited-for topics first; the rest (which the simulator watches) once matched.
+        self._subs = []
+        self._later = [t for t in topics if t not in self.wait_for]
+        for t in topics:
+            if t in self.wait_for:
+                self._subscribe(t)
+
+    def _subscribe(self, topic):
+        self._subs.append(self.create_subscription(
+            msg_type_class(interfaces.TOPICS[topic]), topic, self._callback(topic),
+            interfaces.qos('record'), raw=True))
+
+    def wait_and_subscribe(self, stopped) -> bool:
+        """Wait for ``wait_for_publishers`` (bounded), subscribe the rest, log ``ready``.
+
+        ``stopped()`` true (a stop signal) ends the wait early; returns False then.
+        """
+        by_topic = {sub.topic_name: sub for sub in self._subs}
+        deadline = time.monotonic() + self.wait_timeout_s
+
+        def missing():
+            return [f'{n} publisher(s) of {t} (have {by_topic[t].get_publisher_count()})'
+                    for t, n in self.wait_for.items() if by_topic[t].get_publisher_count() < n]
+        while missing() and time.monotonic() < deadline:
+            if stopped():
+                return False
+            time.sleep(0.02)
+        if missing():
+            self.get_logger().warning(f'not matched within {self.wait_timeout_s:g} s: '
+                                      + '; '.join(missing()) + '; recording anyway')
+        for t in self._later:
+            self._subscribe(t)
+        self.get_logger().info(f'ready: recording {len(self._subs)} topics to {self.bag_dir}')
+        return True
 
     def _callback(self, topic):
         put = self._queue.put
@@ -124,6 +184,25 @@ class RecorderNode(Node):
         except Exception as err:  # noqa: BLE001 - reported at finalize
             self._error = err
 
+    def producers(self) -> int:
+        """Publishers (other than this node, which has none) of the recorded topics."""
+        return sum(sub.get_publisher_count() for sub in self._subs)
+
+    def drain(self, fast, bound_s: float) -> None:
+        """After a stop signal: record on until every producer has gone, at most ``bound_s``."""
+        if bound_s <= 0.0 or not self._subs:
+            return
+        t0 = time.monotonic()
+        if self.producers():
+            self.get_logger().info(f'stopping: recording on until the {self.producers()} '
+                                   f'publisher(s) of the recorded topics are gone (at most '
+                                   f'{bound_s:g} s)')
+        while self.producers() and time.monotonic() - t0 < bound_s:
+            fast.spin_once(0.02)
+        if self.producers():
+            self.get_logger().warning(f'stopping with {self.producers()} publisher(s) of the '
+                                      f'recorded topics still there after {bound_s:g} s')
+
     def finalize(self):
         """Stop the writer thread after the queue is drained; write summary and metadata."""
         for sub in self._subs:
@@ -140,23 +219,41 @@ class RecorderNode(Node):
         return self._error is None
 
 
+def _parse_wait_for(entries, topics) -> dict[str, int]:
+    """``["<topic>:<count>", ...]`` (empty strings ignored) -> {topic: count}."""
+    wait = {}
+    for entry in entries:
+        if not entry:
+            continue
+        topic, sep, count = entry.rpartition(':')
+        try:
+            n = int(count)
+        except ValueError:
+            n = -1
+        if not sep or topic not in topics or n < 0:
+            raise BagDirError(f'parameter wait_for_publishers: entry {entry!r}: expected '
+                              "'<topic>:<count>' with a recorded topic and count >= 0")
+        wait[topic] = max(wait.get(topic, 0), n)
+    return wait
+
+
 _signalled = []
 
 
 def _sigterm(signum, frame):
-    # Once: a second signal (ros2 launch escalates SIGINT to SIGTERM after 5 s) must not
-    # abort the finalization of the bag that the first one started.
-    if not _signalled:
-        _signalled.append(signum)
-        raise KeyboardInterrupt
+    # A flag the loop polls, not an exception: a KeyboardInterrupt raised between taking a
+    # message and queueing it would lose that message. Repeats are ignored from now on
+    # (Ctrl-C reaches a node under ros2 launch twice, and launch escalates to SIGTERM
+    # after 5 s): the drain and finalization the first one started run to their end.
+    _signalled.append(signum)
+    ignore_stop_signals()
 
 
 def main(args=None):
-    from rsra_common.procwatch import STOP_SIGNALS, watch_parent
     for sig in STOP_SIGNALS:  # SIGINT even if started with it ignored (shell &)
         signal.signal(sig, _sigterm)
     watch_parent()  # the parent died (even SIGKILLed): finalize the bag and go
-    # Own SIGINT handling (KeyboardInterrupt) keeps the context valid while
+    # Own SIGINT handling (a flag) keeps the context valid while
     # the bag is finalized, so the final log line still reaches /rosout.
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
@@ -170,6 +267,8 @@ def main(args=None):
             return 2
         # SingleThreadedExecutor: rclpy 9.1's experimental EventsExecutor was
         # seen to spin at 100 % CPU without delivering raw subscriptions.
+        if not node.wait_and_subscribe(lambda: bool(_signalled)):
+            return rc   # stopped before ready (finally: an empty, finalized bag)
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
         # Hot path: one preallocated wait set on the recorded topics that drains every ready
@@ -179,15 +278,17 @@ def main(args=None):
         from rsra_common.fastspin import SubscriptionSpinner
         fast = SubscriptionSpinner(node, node._subs, executor)
         n = 0
-        while True:  # bounded waits: the Python signal handlers run between them
+        while not _signalled:  # bounded waits: the stop flag is seen within 0.1 s
             got = fast.spin_once(0.1)
             n += got
             if not got or n >= 2000:
                 n = 0
                 executor.spin_once(timeout_sec=0)
+        node.drain(fast, node.stop_drain_s)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        ignore_stop_signals()   # also when stopping for another reason than a signal
         if node is not None:
             rc = 0 if node.finalize() else 1
             node.destroy_node()
