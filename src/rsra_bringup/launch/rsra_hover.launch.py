@@ -81,10 +81,13 @@ def _graph(context):
     for pkg, exe, name in PEERS:
         if exe == "recorder" and not record:
             continue
-        extra = []
         if exe == "recorder":
             extra = [{"wait_for_publishers": RECORDER_WAITS_FOR,
                       **({"bag_dir": bag_dir} if bag_dir else {})}]
+        else:
+            # the peers answer no step before their command topic has matched the simulator
+            # and the recorder (DDS matches each side on its own); without a recorder, none
+            extra = [{"command_subscribers": 2 if record else 0}]
         actions.append(Node(package=pkg, executable=exe, name=name, output="screen",
                             parameters=[params, *extra]))
     sim = Node(package="rsra_sim", executable="sim_node", name="rsra_simulator",

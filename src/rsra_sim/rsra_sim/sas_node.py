@@ -9,7 +9,9 @@ command again without advancing the filter; older steps are ignored.
 
 Parameters: ``simulator_file`` (default: installed config/simulator.yaml), ``step_rate_hz``
 (0 = the file's), ``overrides_yaml`` (YAML mapping merged into the file, as the simulator's),
-``use_sim_time`` (default true). Exit 2 on a bad parameter, 0 on SIGINT/SIGTERM.
+``command_subscribers`` (default 0: the matched subscribers the command topic needs before
+the first answer; ``rsra run`` and the launch file set 2 when recording), ``use_sim_time``
+(default true). Exit 2 on a bad parameter, 0 on SIGINT/SIGTERM.
 """
 from __future__ import annotations
 
@@ -36,6 +38,9 @@ class SasNode:
         sim_file = declare(n, "simulator_file", "") or config_path("simulator.yaml")
         rate = declare(n, "step_rate_hz", 0.0, minimum=0.0, maximum=20000.0)
         ov_text = declare(n, "overrides_yaml", "")
+        # subscribers the command topic needs before the first answer (see the controller's
+        # node_shell.declare_command_subscribers: 2 when a recorder records the run)
+        self.cmd_subscribers = declare(n, "command_subscribers", 0, minimum=0, maximum=16)
         settings = load_settings_param(sim_file, ov_text, rate)
         self.sas = Sas(settings.sas, settings.dt)
         # "stream": a recorder that stalls up to 1000 steps loses none of the commands
@@ -53,6 +58,9 @@ class SasNode:
     def _on_state(self, m):
         step = m.step
         out = self.out
+        if self.last_step < 0 and self.cmd_subscribers and \
+                self.pub.get_subscription_count() < self.cmd_subscribers:
+            return                         # the simulator repeats step 0 until answered
         if step <= self.last_step:
             if step == self.last_step:
                 self.pub.publish(out)      # a repeat: same answer, filter not advanced

@@ -28,6 +28,9 @@ from rsra_common.config import ConfigError
 EXIT_BAD_INPUT = 2
 EXIT_NODE_FAILED = 1
 EXIT_DIVERGED = 3
+#: A peer answers no step before its command topic has matched the simulator and the
+#: recorder (DDS matches each side separately: the recorder seeing the peer is not enough).
+COMMAND_SUBSCRIBERS = 2
 
 
 def add_arguments(parser) -> None:
@@ -105,6 +108,7 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
         "rsra_sas": {"ros__parameters": {
             "simulator_file": sc.simulator_file, "step_rate_hz": float(sc.step_rate_hz),
             "overrides_yaml": yaml.safe_dump(sim_over) if sim_over else "",
+            "command_subscribers": COMMAND_SUBSCRIBERS,
         }},
         "rsra_recorder": {"ros__parameters": {"bag_dir": str(out / "bag"),
                                               "wait_for_publishers": rec_wait or [""]}},
@@ -120,7 +124,8 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
             overrides_yaml=yaml.safe_dump(resolved),
             t_file=str(sc.hhc_settings.t_file), step_rate_hz=float(sc.step_rate_hz),
             clock_mode=sc.clock_mode, enabled=sc.hhc_settings.enabled,
-            switch_on_time_s=float(sc.hhc_settings.switch_on_time_s))}
+            switch_on_time_s=float(sc.hhc_settings.switch_on_time_s),
+            command_subscribers=COMMAND_SUBSCRIBERS)}
     elif sc.vibration_controller:
         ctl = settings_to_dict(sc.controller_settings)
         ctl["gains_file"] = str(gains_file)
@@ -135,7 +140,8 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
         params["vibration_controller"] = {"ros__parameters": dict(
             estimator_sensor_file=str(out / "sensors.yaml"),
             model_file=sc.model_file, controller_file=sc.controller_file,
-            step_rate_hz=float(sc.step_rate_hz), clock_mode=sc.clock_mode, **ctl)}
+            step_rate_hz=float(sc.step_rate_hz), clock_mode=sc.clock_mode,
+            command_subscribers=COMMAND_SUBSCRIBERS, **ctl)}
     return params
 
 

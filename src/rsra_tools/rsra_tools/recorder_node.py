@@ -35,6 +35,10 @@ Behaviour
 * ``ready`` is logged once every subscription exists and the ``wait_for_publishers``
   are matched (a lockstep simulator waits for the recorder's subscription counts before
   step 0, and those subscriptions are made last).
+* A message byte-identical to the previous one on its topic is a protocol repeat (the
+  simulator repeats step 0 until every peer answered; a peer answers a repeat with the same
+  command): it is counted (logged at the end) but not recorded, so the bag holds one message
+  per step and the received counts are the recorded ones.
 * Log time of each message = its header stamp (simulation time; see
   :mod:`rsra_tools.bagwriter`).
 * SIGINT/SIGTERM/SIGHUP, or the death of the parent process: go on recording until no
@@ -119,6 +123,7 @@ class RecorderNode(Node):
                                       'chunks (a killed recording loses more)')
         self.bag_dir = bag_dir
         self.received = {t: 0 for t in topics}
+        self.repeats = {t: 0 for t in topics}     # byte-identical repeats, not recorded
         self._queue = queue.SimpleQueue()
         self._error = None
         self._thread = threading.Thread(target=self._write_loop, name='bag-writer', daemon=True)
@@ -161,8 +166,17 @@ class RecorderNode(Node):
     def _callback(self, topic):
         put = self._queue.put
         received = self.received
+        repeats = self.repeats
+        last = [b""]
 
         def cb(raw):
+            if raw == last[0]:
+                # The same bytes again on one topic: a repeat by protocol (the simulator
+                # repeats step 0 until every peer answered; a peer answers a repeat with the
+                # same command). Recorded once, so the bag holds one message per step.
+                repeats[topic] += 1
+                return
+            last[0] = raw
             received[topic] += 1
             put((topic, raw))
         return cb
@@ -214,8 +228,10 @@ class RecorderNode(Node):
             self.get_logger().error(f'bag writer failed: {self._error}')
         self.writer.close(self.received)
         total = sum(self.received.values())
+        rep = {t: n for t, n in self.repeats.items() if n}
         self.get_logger().info(f'bag finalized: {self.bag_dir} ({total} messages: '
-                               + ', '.join(f'{t} {n}' for t, n in self.received.items()) + ')')
+                               + ', '.join(f'{t} {n}' for t, n in self.received.items()) + ')'
+                               + (f'; repeats not recorded: {rep}' if rep else ''))
         return self._error is None
 
 

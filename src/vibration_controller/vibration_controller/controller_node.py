@@ -40,7 +40,8 @@ from rsra_msgs.msg import (ControllerStatus, FuselageAccel, FuselageState, Rotor
 from .controller import (build_controller, load_controller_settings, parse_controller_settings,
                          settings_to_dict)
 from .gains import GainsError
-from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock, declare_dynamic,
+from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock,
+                         declare_command_subscribers, declare_dynamic,
                          fill_status, parameter_changes, run_node)
 
 #: Settings that may change while running (validated, previous value kept on error).
@@ -48,7 +49,8 @@ RUNTIME_KEYS = ("mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_po
                 "authority_rad", "rate_limit_rad_s", "stale_after_periods")
 #: Start-up only parameters.
 STARTUP_KEYS = ("model_file", "controller_file", "gains_file", "step_rate_hz", "clock_mode",
-                "lockstep_grace_s", "status_every_steps", "filter_domain", "loop_delay_steps",
+                "lockstep_grace_s", "command_subscribers", "status_every_steps", "filter_domain",
+                "loop_delay_steps",
                 "estimator_sensor_file")
 
 
@@ -120,6 +122,7 @@ class ControllerNode(StepTriggered, Node):
                 default = [float(v) for v in default] if key != "outputs" else list(default)
             values[key] = declare(key, default)
         self._clock_mode, self._grace_s, self._period_ns = declare_clock(self)
+        self._cmd_subscribers = declare_command_subscribers(self)
         self._status_every = declare("status_every_steps", 1)
         self._last_switched_on = None
         if not (isinstance(self._status_every, int) and self._status_every >= 1):

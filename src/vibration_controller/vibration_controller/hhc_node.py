@@ -36,12 +36,14 @@ from rsra_msgs.msg import ControllerStatus, FuselageAccel, RotorState, Swashplat
 
 from .hhc import (TMatrixError, build_hhc_controller, hhc_settings_to_dict, load_hhc_settings,
                   parse_hhc_settings)
-from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock, declare_dynamic,
+from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock,
+                         declare_command_subscribers, declare_dynamic,
                          fill_status, parameter_changes, run_node)
 
 RUNTIME_KEYS = ("enabled", "switch_on_time_s", "fade_time_s")
 STARTUP_KEYS = ("model_file", "hhc_file", "overrides_yaml", "t_file", "step_rate_hz",
-                "clock_mode", "lockstep_grace_s")
+                "clock_mode", "lockstep_grace_s",
+                "command_subscribers")
 
 
 class HhcNode(StepTriggered, Node):
@@ -86,6 +88,7 @@ class HhcNode(StepTriggered, Node):
         over_text = declare("overrides_yaml", "")
         t_file = declare("t_file", "")
         self._clock_mode, self._grace_s, self._period_ns = declare_clock(self)
+        self._cmd_subscribers = declare_command_subscribers(self)
         try:
             over = yaml.safe_load(over_text) if over_text else {}
         except yaml.YAMLError as exc:

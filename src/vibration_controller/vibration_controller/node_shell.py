@@ -61,6 +61,19 @@ def declare_clock(node) -> tuple[str, float, int]:
     return clock_mode, grace_s, period_ns
 
 
+def declare_command_subscribers(node) -> int:
+    """``command_subscribers``: the matched subscribers the node's command topic needs before
+    it answers its first step (0 = none). ``rsra run`` and the launch file set 2 when
+    recording (the simulator and the recorder): DDS matches each side on its own, so a
+    recorder that has matched this node can still miss its first commands until this node's
+    publisher has matched the recorder. The simulator repeats step 0 until answered; in real
+    time the steps before the match are simply not answered."""
+    n = declare_dynamic(node, "command_subscribers", 0)
+    if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 16:
+        raise StartupError(f"command_subscribers: must be an integer in [0, 16], got {n!r}")
+    return n
+
+
 def parameter_changes(params, startup_keys, runtime_keys):
     """``{name: value}`` of the run-time parameters in a set-parameters request, or the
     refusal (``SetParametersResult``) if it touches a start-up one."""
@@ -96,6 +109,8 @@ class StepTriggered:
     _pending: tuple[int, int] | None = None   # (step, stamp_ns) waiting for its other inputs
     _last_step = -1                            # the last step run
     _grace_deadline: float | None = None       # monotonic [s] until which _pending waits
+    _cmd_subscribers = 0                       # subscribers needed before the first answer
+    _held_logged = False
 
     @property
     def refused_messages(self) -> int:
@@ -119,6 +134,15 @@ class StepTriggered:
                 # The simulator repeats a step (step 0 during discovery) until every source
                 # answered it: give the same answer again, computed once.
                 self.pub_cmd.publish(self._cmd)
+            return False
+        if self._last_step < 0 and p is None and self._cmd_subscribers and \
+                self.pub_cmd.get_subscription_count() < self._cmd_subscribers:
+            if not self._held_logged:
+                self._held_logged = True
+                self.get_logger().info(  # type: ignore[attr-defined]  # the rclpy Node
+                    f"holding step {k}: the command topic has "
+                    f"{self.pub_cmd.get_subscription_count()} of {self._cmd_subscribers} "
+                    f"subscribers")
             return False
         if p is not None:
             # A newer step overtook the one still waiting: run that one on its own data.
