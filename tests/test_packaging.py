@@ -16,9 +16,9 @@ INSTALL = REPO / "install"
 # third-party module -> rosdep key, or None for the pip-only ones (named in a package.xml comment)
 THIRD_PARTY = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
                "matplotlib": "python3-matplotlib", "control": None, "mcap": None,
-               "mcap_ros2": None, "rosbags": None}
+               "mcap_ros2": None, "rosbags": None, "numba": None}
 PIP_NAME = {"control": "control", "mcap": "mcap", "mcap_ros2": "mcap-ros2-support",
-            "rosbags": "rosbags"}
+            "rosbags": "rosbags", "numba": "numba"}
 
 
 def test_rsra_is_on_path_after_sourcing_the_install():

@@ -14,7 +14,9 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>  <!-- compiled per-step kernels -->
+  <!-- pip-only on Kilted (rosdep's python3-numba key resolves on Ubuntu bionic/focal only, not noble):
+       numba, for the compiled per-step kernels. Install with python3 -m pip install numba
+       (version: requirements.lock) -->
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>  <!-- rsra design plots -->
   <!-- pip-only (no rosdep key): control (python-control: LQR, discretisation). Install with
