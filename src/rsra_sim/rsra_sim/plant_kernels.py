@@ -2,6 +2,8 @@
 in numpy and the divergence guard sees them)."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numba import njit
 
@@ -44,15 +46,9 @@ def scaled_abs_max_below_one(x, inv_bound):
     return True
 
 
-_warm = False
-
-
+@functools.cache   # once per process
 def warm_up() -> None:
     """Compile (or load from the cache) the kernels for the plant's argument types."""
-    global _warm
-    if _warm:
-        return
-    _warm = True
     z = np.zeros(4)
     i = np.zeros(1, dtype=np.int64)
     linear_step(np.zeros((3, 4)), np.zeros((2, 4)), z, 3, i, 1.0, np.zeros(2), np.zeros(1),

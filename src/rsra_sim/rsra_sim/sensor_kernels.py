@@ -8,6 +8,7 @@ would take it, so a seed still fixes every stream.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -115,16 +116,10 @@ def accel_errors(raw, bias, noise, lsb, ring, head):
     return (head + 1) % ring.shape[0]
 
 
-_warm = False
-
-
+@functools.cache   # once per process
 def warm_up() -> None:
     """Compile (or load from the on-disk cache) every kernel for the argument types the
     simulator passes, so that the first real step is not late by the compile time."""
-    global _warm
-    if _warm:
-        return
-    _warm = True
     f = np.zeros
     i = np.zeros(1, dtype=np.int64)
     n = 3

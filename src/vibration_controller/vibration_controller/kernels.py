@@ -6,6 +6,7 @@ per stage replaces the many small numpy calls whose overhead dominated the step.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -86,16 +87,10 @@ def all_finite(a):
     return True
 
 
-_warm = False
-
-
+@functools.cache   # once per process
 def warm_up() -> None:
     """Compile (or load from the on-disk cache) every kernel for the argument types the
     controller passes, so that the first control period is not late by the compile time."""
-    global _warm
-    if _warm:
-        return
-    _warm = True
     f = np.zeros
     i = np.zeros(1, dtype=np.int64)
     filter_step(f(6), i, f(1), f((2, 2)), f((2, 1)), f(2), f(2))
