@@ -191,3 +191,21 @@ def test_closed_loop_in_process_meets_paper_figures():
         assert abs(two) <= 3.0
     auth = np.array(sc.controller_settings.authority_rad)
     assert np.all(np.abs(cl.vibration) <= auth + 1e-15)
+
+
+def test_output_limiter_kernel_by_hand():
+    """u <- clip(u + clip(fade*mask*u_raw - u, +-rate), +-authority) with its two flags."""
+    from vibration_controller.kernels import limit_output
+    rate = np.array([0.1, 0.1, 0.1])
+    auth = np.array([1.0, 1.0, 0.15])
+    u = np.array([0.0, 0.95, 0.1])
+    rl, sat = limit_output(np.array([0.5, 1.0, 1.0]), np.array([1.0, 1.0, 1.0]), 0.2, rate,
+                           auth, u)
+    # targets 0.1, 0.2, 0.2: steps 0.1, -0.75 -> -0.1 (rate), 0.1 -> 0.2 -> 0.15 (authority)
+    np.testing.assert_allclose(u, [0.1, 0.85, 0.15], atol=1e-15)
+    assert rl and sat
+    u = np.array([0.0, 0.0, 0.0])
+    rl, sat = limit_output(np.array([0.5, -0.5, 9.0]), np.array([1.0, 1.0, 0.0]), 0.1, rate,
+                           auth, u)
+    np.testing.assert_allclose(u, [0.05, -0.05, 0.0], atol=1e-15)   # masked channel held at 0
+    assert not rl and not sat

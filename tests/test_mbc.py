@@ -75,3 +75,48 @@ def test_names_and_bad_n():
     assert mbc.mbc_names(2) == ["beta_0", "beta_1"]
     with pytest.raises(ValueError):
         mbc.mbc_matrix(1, 0.0)
+
+
+def _series_blades(m, psi1, n):
+    """Blade angles from MBC coordinates by the series definition (paper Eq. 1)."""
+    out = np.empty(n)
+    for i in range(n):
+        psi = psi1 + 2 * np.pi * i / n
+        s = m[0]
+        for h in range(1, (n - 1) // 2 + 1):
+            s += m[2 * h - 1] * np.cos(h * psi) + m[2 * h] * np.sin(h * psi)
+        if n % 2 == 0:
+            s += m[-1] * (-1) ** (i + 1)
+        out[i] = s
+    return out
+
+
+@pytest.mark.parametrize("n", NS)
+def test_the_simulators_blade_sensing_kernel(n):
+    """The compiled sensing path against the series definition, the finite-difference blade
+    rates, and the noise: blade noise maps to the MBC coordinates through the exact inverse."""
+    from rsra_sim.sensor_kernels import blade_sensing
+    rng = np.random.default_rng(30 + n)
+    om = 22.0
+    m0, mr = rng.normal(size=n), rng.normal(size=n)
+    psi1 = rng.uniform(0, 2 * np.pi)
+    w = np.full(n, 2.0 / n)
+    w[0] = 1.0 / n
+    if n % 2 == 0:
+        w[-1] = 1.0 / n
+    z = np.zeros
+    bf, br, mm, mmr = z(n), z(n), z(n), z(n)
+    noise = rng.normal(size=2 * n) * 1e-3
+    blade_sensing(psi1, om, m0, mr, z(2 * n), -1, -1, w, z((n, n)), z((n, n)), z(n),
+                  bf, br, mm, mmr)
+    np.testing.assert_allclose(bf, _series_blades(m0, psi1, n), atol=1e-12)
+    h = 1e-6
+    fd = (_series_blades(m0 + mr * h, psi1 + om * h, n)
+          - _series_blades(m0 - mr * h, psi1 - om * h, n)) / (2 * h)
+    np.testing.assert_allclose(br, fd, atol=1e-7)
+    np.testing.assert_allclose(mm, m0, atol=1e-12)
+    np.testing.assert_allclose(mmr, mr, atol=1e-11)
+    blade_sensing(psi1, om, m0, mr, noise, 0, n, w, z((n, n)), z((n, n)), z(n),
+                  bf, br, mm, mmr)
+    np.testing.assert_allclose(bf, _series_blades(m0, psi1, n) + noise[:n], atol=1e-12)
+    np.testing.assert_allclose(mm, mbc.blades_to_mbc(bf, psi1), atol=1e-12)

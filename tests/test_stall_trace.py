@@ -17,25 +17,39 @@ def _busy(s):
         pass
 
 
-def _tick_after(trace, work):
+def _tick(trace, work, wait):
+    """One tick: ``work()`` (the tick's work), then ``wait()``; late by their whole length."""
     t0 = time.perf_counter()
     work()
+    trace.work_done(time.perf_counter())
+    wait()
     now = time.perf_counter()
     trace.tick(now, now - t0, 1, gc_ran=False)
+    trace.tick(time.perf_counter(), 0.0, 2, gc_ran=False)   # on time again (no backlog)
 
 
-def test_own_work_and_blocked_are_told_apart():
-    tr = StallTrace(threshold_s=0.010, keep=3)
+def _nothing():
+    pass
+
+
+def test_work_callbacks_blocked_and_backlog_are_told_apart():
+    tr = StallTrace(threshold_s=0.010, keep=10)
     tr.start(time.perf_counter())
-    _tick_after(tr, lambda: _busy(0.03))           # on a CPU all the time
-    _tick_after(tr, lambda: time.sleep(0.03))      # asleep all the time
-    _tick_after(tr, lambda: _busy(0.001))          # not a stall
+    _tick(tr, lambda: _busy(0.03), _nothing)             # on a CPU in the work
+    _tick(tr, _nothing, lambda: _busy(0.03))             # on a CPU in the wait (callbacks)
+    _tick(tr, _nothing, lambda: time.sleep(0.03))        # asleep
+    _tick(tr, _nothing, _nothing)                        # not a stall
     tr.close()
-    causes = sorted(s.cause for s in tr.longest())
-    assert tr.count == 2
-    assert causes == ["blocked", "own work"]
-    busy = [s for s in tr.longest() if s.cause == "own work"][0]
-    assert busy.on_cpu_s == pytest.approx(0.03, abs=0.01)
+    assert tr.count == 3
+    assert tr.by_cause == {"work": 1, "callbacks": 1, "blocked": 1}, tr.summary()
+    work = [s for s in tr.longest() if s.cause == "work"][0]
+    assert work.work_cpu_s == pytest.approx(0.03, abs=0.01)
+    # a tick late only because the one before was: backlog
+    tr = StallTrace(threshold_s=0.010)
+    tr.start(0.0)
+    tr.tick(0.050, 0.048, 1, gc_ran=False)
+    tr.tick(0.0501, 0.0461, 2, gc_ran=False)             # 0.1 ms after the last: caught up
+    assert [s.cause for s in sorted(tr.longest(), key=lambda s: s.step)][1] == "backlog"
 
 
 def _hog(seconds):
@@ -57,6 +71,7 @@ def test_a_hog_on_the_same_cpu_shows_as_preempted():
             t0 = time.perf_counter()
             time.sleep(0.001)
             _busy(0.002)
+            tr.work_done(time.perf_counter())
             now = time.perf_counter()
             tr.tick(now, now - t0 - 0.003, 1, gc_ran=False)
         tr.close()

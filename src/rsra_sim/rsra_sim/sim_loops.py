@@ -289,6 +289,7 @@ class RealtimeLoop(ClockLoop):
             intake.k = k
             fr = core.sensors(k, copy=False)
             publish_sensors(k, fr)
+            stalls.work_done(time.perf_counter())
             k += 1
 
     def p99_us(self, recent: bool = True) -> float:

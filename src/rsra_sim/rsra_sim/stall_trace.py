@@ -1,15 +1,21 @@
 """Why a real-time tick was late: a bounded trace of the longest stalls (no rclpy).
 
-Each tick reads the loop thread's scheduler statistics (``/proc/thread-self/schedstat``:
-nanoseconds on a CPU, nanoseconds runnable but waiting for one) — about 1 µs. A tick later
-than ``threshold_s`` is a stall; the deltas since the previous tick tell its cause:
+The loop thread reads its own scheduler statistics (``/proc/thread-self/schedstat``:
+nanoseconds on a CPU, nanoseconds runnable but waiting for one; about 1 µs) and page-fault
+counts (``/proc/thread-self/stat``) twice a tick: when it wakes for the tick and when the
+tick's work (apply, sensors, publish) is done. A tick later than ``threshold_s`` is a stall;
+the interval since the previous wake splits into that tick's *work* and the *wait* (GC in
+slack, the executor's callbacks, sleeping). The cause:
 
-* ``preempted``: the thread was runnable but waited for a CPU (another process or thread
-  held it: on 2 cores, the peers, the recorder's writer, DDS threads) for most of the stall;
-* ``own work``: the thread itself was on a CPU for most of the interval (Python, numerics,
-  publishing, or ``gc`` when a collection ran in that tick);
-* ``blocked``: neither (the thread slept past its deadline: a wait that returned late, a
-  lock held by a DDS thread, a page fault served from disk).
+* ``backlog``: this tick added less than ``threshold_s`` itself (late because an earlier one
+  was: the loop catches up without sleeping);
+* ``preempted``: the thread was runnable but waited for a CPU (another process or thread held
+  it) for most of the stall;
+* ``gc``: a collection ran in the tick's slack and the thread was on a CPU;
+* ``work`` / ``callbacks``: the thread itself was on a CPU for most of the interval, in the
+  tick's work (numerics and publishing) or in the wait (the executor's callbacks);
+* ``blocked``: neither (asleep past its deadline: a wait that returned late, a lock held by
+  another thread, a page fault served from disk).
 
 Only the ``keep`` longest stalls are kept, so memory is bounded over any run length.
 """
@@ -22,31 +28,46 @@ from dataclasses import dataclass
 __all__ = ["Stall", "StallTrace"]
 
 _SCHEDSTAT = "/proc/thread-self/schedstat"
+_STAT = "/proc/thread-self/stat"
 
 
 @dataclass(frozen=True, order=True)
 class Stall:
-    """One late tick. Times in seconds; ``interval_s`` is the wall time since the last tick."""
+    """One late tick. Times in seconds since the previous tick's wake: ``work_s`` / ``work_cpu_s``
+    the previous tick's work (wall / on a CPU), ``wait_s`` / ``wait_cpu_s`` the wait after it,
+    ``runqueue_s`` the time runnable but not running, ``faults`` the minor + major page faults."""
 
     late_s: float
     step: int
-    interval_s: float
-    on_cpu_s: float
+    added_s: float
+    work_s: float
+    work_cpu_s: float
+    wait_s: float
+    wait_cpu_s: float
     runqueue_s: float
+    faults: int
     gc: bool
+    threshold_hint: float = 0.010   # the trace's threshold: below it a tick only inherited
 
     @property
     def cause(self) -> str:
-        if self.runqueue_s >= 0.5 * self.late_s:
+        interval = self.work_s + self.wait_s
+        if self.added_s < self.threshold_hint:
+            return "backlog"
+        if self.runqueue_s >= 0.5 * self.added_s:
             return "preempted"
-        if self.on_cpu_s >= 0.5 * self.interval_s:
-            return "gc" if self.gc else "own work"
+        if self.work_cpu_s + self.wait_cpu_s >= 0.5 * interval:
+            if self.gc:
+                return "gc"
+            return "work" if self.work_cpu_s >= self.wait_cpu_s else "callbacks"
         return "blocked"
 
     def describe(self) -> str:
-        return (f"step {self.step}: {1e3 * self.late_s:.1f} ms late, {self.cause} "
-                f"(on CPU {1e3 * self.on_cpu_s:.1f} ms, waiting for a CPU "
-                f"{1e3 * self.runqueue_s:.1f} ms of {1e3 * self.interval_s:.1f} ms"
+        ms = 1e3
+        return (f"step {self.step}: {ms * self.late_s:.1f} ms late (+{ms * self.added_s:.1f}), "
+                f"{self.cause} (work {ms * self.work_s:.1f} ms wall / {ms * self.work_cpu_s:.1f} "
+                f"on CPU, wait {ms * self.wait_s:.1f} / {ms * self.wait_cpu_s:.1f}, waiting for "
+                f"a CPU {ms * self.runqueue_s:.1f} ms, {self.faults} page faults"
                 f"{', gc pass' if self.gc else ''})")
 
 
@@ -66,42 +87,58 @@ class StallTrace:
         self.by_cause: dict[str, int] = {}
         self._heap: list[Stall] = []
         self._fd: int | None = None
-        self._prev = (0, 0)
+        self._fd_stat: int | None = None
+        self._prev = (0, 0, 0)          # at the previous wake: on CPU, runqueue [ns], faults
+        self._mid = (0, 0, 0)           # when the previous tick's work was done
         self._t_prev = 0.0
+        self._t_mid = 0.0
+        self._late_prev = 0.0
 
     def start(self, now_s: float) -> None:
         try:
             self._fd = os.open(_SCHEDSTAT, os.O_RDONLY)
+            self._fd_stat = os.open(_STAT, os.O_RDONLY)
         except OSError:
-            self._fd = None
-        self._prev = self._read()
-        self._t_prev = now_s
+            self.close()
+        self._prev = self._mid = self._read()
+        self._t_prev = self._t_mid = now_s
 
     def close(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+        for fd in (self._fd, self._fd_stat):
+            if fd is not None:
+                os.close(fd)
+        self._fd = self._fd_stat = None
 
-    def _read(self) -> tuple[int, int]:
-        if self._fd is None:
-            return 0, 0
+    def _read(self) -> tuple[int, int, int]:
+        if self._fd is None or self._fd_stat is None:
+            return 0, 0, 0
         f = os.pread(self._fd, 64, 0).split()
-        return int(f[0]), int(f[1])
+        st = os.pread(self._fd_stat, 512, 0).rsplit(b")", 1)[1].split()
+        return int(f[0]), int(f[1]), int(st[7]) + int(st[9])     # minflt + majflt
+
+    def work_done(self, now_s: float) -> None:
+        """The tick's work (apply, sensors, publish) ended at ``now_s`` [s, perf_counter]."""
+        self._mid = self._read()
+        self._t_mid = now_s
 
     def tick(self, now_s: float, late_s: float, step: int, gc_ran: bool) -> None:
         """The tick at ``now_s`` [s, perf_counter] was ``late_s`` [s] after its deadline."""
         cur = self._read()
         if late_s > self.threshold_s:
-            st = Stall(late_s, step, now_s - self._t_prev, 1e-9 * (cur[0] - self._prev[0]),
-                       1e-9 * (cur[1] - self._prev[1]), gc_ran)
+            p, m = self._prev, self._mid
+            st = Stall(late_s, step, late_s - max(self._late_prev, 0.0),
+                       self._t_mid - self._t_prev, 1e-9 * (m[0] - p[0]),
+                       now_s - self._t_mid, 1e-9 * (cur[0] - m[0]), 1e-9 * (cur[1] - p[1]),
+                       cur[2] - p[2], gc_ran, self.threshold_s)
             self.count += 1
             self.by_cause[st.cause] = self.by_cause.get(st.cause, 0) + 1
             if len(self._heap) < self.keep:
                 heapq.heappush(self._heap, st)
             else:
                 heapq.heappushpop(self._heap, st)
-        self._prev = cur
-        self._t_prev = now_s
+        self._prev = self._mid = cur
+        self._t_prev = self._t_mid = now_s
+        self._late_prev = late_s
 
     def longest(self) -> list[Stall]:
         """The kept stalls, longest first."""
@@ -111,6 +148,8 @@ class StallTrace:
         if not self.count:
             return f"no stall over {1e3 * self.threshold_s:g} ms"
         causes = ", ".join(f"{c} {n}" for c, n in sorted(self.by_cause.items()))
-        worst = "; ".join(s.describe() for s in self.longest()[:show])
+        # the longest stalls that started a delay (a backlog tick only inherits one)
+        own = [s for s in self.longest() if s.cause != "backlog"] or self.longest()
+        worst = "; ".join(s.describe() for s in own[:show])
         return (f"{self.count} stalls over {1e3 * self.threshold_s:g} ms ({causes}); "
                 f"longest: {worst}")
