@@ -49,7 +49,8 @@ def test_work_callbacks_blocked_and_backlog_are_told_apart():
     tr.start(0.0)
     tr.tick(0.050, 0.048, 1, gc_ran=False)
     tr.tick(0.0501, 0.0461, 2, gc_ran=False)             # 0.1 ms after the last: caught up
-    assert [s.cause for s in sorted(tr.longest(), key=lambda s: s.step)][1] == "backlog"
+    assert tr.by_cause == {"blocked": 1, "backlog": 1}
+    assert [s.step for s in tr.longest()] == [1]          # backlog ticks are counted, not kept
 
 
 def _hog(seconds):
@@ -74,6 +75,7 @@ def test_a_hog_on_the_same_cpu_shows_as_preempted():
             tr.work_done(time.perf_counter())
             now = time.perf_counter()
             tr.tick(now, now - t0 - 0.003, 1, gc_ran=False)
+            tr.tick(time.perf_counter(), 0.0, 2, gc_ran=False)    # on time again
         tr.close()
     finally:
         os.sched_setaffinity(0, old)

@@ -287,9 +287,12 @@ class RealtimeLoop(ClockLoop):
             if n_steps is not None and k >= n_steps:
                 break
             intake.k = k
+            t_a = time.perf_counter()
             fr = core.sensors(k, copy=False)
+            t_s = time.perf_counter()
             publish_sensors(k, fr)
-            stalls.work_done(time.perf_counter())
+            t_p = time.perf_counter()
+            stalls.work_done(t_p, (t_a - now, t_s - t_a, t_p - t_s))
             k += 1
 
     def p99_us(self, recent: bool = True) -> float:

@@ -17,7 +17,8 @@ slack, the executor's callbacks, sleeping). The cause:
 * ``blocked``: neither (asleep past its deadline: a wait that returned late, a lock held by
   another thread, a page fault served from disk).
 
-Only the ``keep`` longest stalls are kept, so memory is bounded over any run length.
+Only the ``keep`` longest stalls that started a delay are kept (backlog ticks are counted),
+so memory is bounded over any run length.
 """
 from __future__ import annotations
 
@@ -47,6 +48,9 @@ class Stall:
     runqueue_s: float
     faults: int
     gc: bool
+    apply_s: float = 0.0            # the work's parts (wall): apply, sensors, publish
+    sense_s: float = 0.0
+    publish_s: float = 0.0
     threshold_hint: float = 0.010   # the trace's threshold: below it a tick only inherited
 
     @property
@@ -67,7 +71,9 @@ class Stall:
         return (f"step {self.step}: {ms * self.late_s:.1f} ms late (+{ms * self.added_s:.1f}), "
                 f"{self.cause} (work {ms * self.work_s:.1f} ms wall / {ms * self.work_cpu_s:.1f} "
                 f"on CPU, wait {ms * self.wait_s:.1f} / {ms * self.wait_cpu_s:.1f}, waiting for "
-                f"a CPU {ms * self.runqueue_s:.1f} ms, {self.faults} page faults"
+                f"a CPU {ms * self.runqueue_s:.1f} ms, {self.faults} page faults; work parts: "
+                f"apply {ms * self.apply_s:.1f}, sensors {ms * self.sense_s:.1f}, publish "
+                f"{ms * self.publish_s:.1f} ms"
                 f"{', gc pass' if self.gc else ''})")
 
 
@@ -93,6 +99,7 @@ class StallTrace:
         self._t_prev = 0.0
         self._t_mid = 0.0
         self._late_prev = 0.0
+        self._parts: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def start(self, now_s: float) -> None:
         try:
@@ -116,10 +123,13 @@ class StallTrace:
         st = os.pread(self._fd_stat, 512, 0).rsplit(b")", 1)[1].split()
         return int(f[0]), int(f[1]), int(st[7]) + int(st[9])     # minflt + majflt
 
-    def work_done(self, now_s: float) -> None:
-        """The tick's work (apply, sensors, publish) ended at ``now_s`` [s, perf_counter]."""
+    def work_done(self, now_s: float,
+                  parts_s: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """The tick's work ended at ``now_s`` [s, perf_counter]; ``parts_s`` its wall times
+        (apply, sensors, publish) [s]."""
         self._mid = self._read()
         self._t_mid = now_s
+        self._parts = parts_s
 
     def tick(self, now_s: float, late_s: float, step: int, gc_ran: bool) -> None:
         """The tick at ``now_s`` [s, perf_counter] was ``late_s`` [s] after its deadline."""
@@ -129,10 +139,12 @@ class StallTrace:
             st = Stall(late_s, step, late_s - max(self._late_prev, 0.0),
                        self._t_mid - self._t_prev, 1e-9 * (m[0] - p[0]),
                        now_s - self._t_mid, 1e-9 * (cur[0] - m[0]), 1e-9 * (cur[1] - p[1]),
-                       cur[2] - p[2], gc_ran, self.threshold_s)
+                       cur[2] - p[2], gc_ran, *self._parts, self.threshold_s)
             self.count += 1
             self.by_cause[st.cause] = self.by_cause.get(st.cause, 0) + 1
-            if len(self._heap) < self.keep:
+            if st.cause == "backlog":
+                pass                # counted; the kept ones are the stalls that started a delay
+            elif len(self._heap) < self.keep:
                 heapq.heappush(self._heap, st)
             else:
                 heapq.heappushpop(self._heap, st)
@@ -148,8 +160,6 @@ class StallTrace:
         if not self.count:
             return f"no stall over {1e3 * self.threshold_s:g} ms"
         causes = ", ".join(f"{c} {n}" for c, n in sorted(self.by_cause.items()))
-        # the longest stalls that started a delay (a backlog tick only inherits one)
-        own = [s for s in self.longest() if s.cause != "backlog"] or self.longest()
-        worst = "; ".join(s.describe() for s in own[:show])
+        worst = "; ".join(s.describe() for s in self.longest()[:show])
         return (f"{self.count} stalls over {1e3 * self.threshold_s:g} ms ({causes}); "
                 f"longest: {worst}")
