@@ -41,8 +41,8 @@ from .controller import (build_controller, load_controller_settings, parse_contr
                          settings_to_dict)
 from .gains import GainsError
 from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock,
-                         declare_command_subscribers, declare_dynamic,
-                         fill_status, parameter_changes, run_node)
+                         changed_settings, declare_command_subscribers, declare_dynamic,
+                         fill_status, run_node)
 
 #: Settings that may change while running (validated, previous value kept on error).
 RUNTIME_KEYS = ("mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_policy", "outputs",
@@ -139,17 +139,11 @@ class ControllerNode(StepTriggered, Node):
         return build_controller(model_file, settings, self._period_ns * 1e-9)
 
     def _on_set_parameters(self, params):
-        changes = parameter_changes(params, STARTUP_KEYS, RUNTIME_KEYS)
-        if isinstance(changes, SetParametersResult):
-            return changes
-        if not changes:
-            return SetParametersResult(successful=True)
-        current = settings_to_dict(self.ctrl.settings)
-        current.update(changes)
-        try:
-            new = parse_controller_settings(current, self.model.control_names, prefix="parameter")
-        except ConfigError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+        new, changes = changed_settings(
+            params, STARTUP_KEYS, RUNTIME_KEYS, settings_to_dict(self.ctrl.settings),
+            lambda v: parse_controller_settings(v, self.model.control_names, prefix="parameter"))
+        if isinstance(new, SetParametersResult):
+            return new
         try:
             self.ctrl.update_settings(new)
         except ValueError as exc:   # e.g. an estimator that cannot be designed

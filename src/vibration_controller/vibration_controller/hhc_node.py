@@ -37,8 +37,8 @@ from rsra_msgs.msg import ControllerStatus, FuselageAccel, RotorState, Swashplat
 from .hhc import (TMatrixError, build_hhc_controller, hhc_settings_to_dict, load_hhc_settings,
                   parse_hhc_settings)
 from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock,
-                         declare_command_subscribers, declare_dynamic,
-                         fill_status, parameter_changes, run_node)
+                         changed_settings, declare_command_subscribers, declare_dynamic,
+                         fill_status, run_node)
 
 RUNTIME_KEYS = ("enabled", "switch_on_time_s", "fade_time_s")
 STARTUP_KEYS = ("model_file", "hhc_file", "overrides_yaml", "t_file", "step_rate_hz",
@@ -105,17 +105,11 @@ class HhcNode(StepTriggered, Node):
                                     t_file=t_file or None)
 
     def _on_set_parameters(self, params):
-        changes = parameter_changes(params, STARTUP_KEYS, RUNTIME_KEYS)
-        if isinstance(changes, SetParametersResult):
-            return changes
-        if not changes:
-            return SetParametersResult(successful=True)
-        current = hhc_settings_to_dict(self.ctrl.settings)
-        current.update(changes)
-        try:
-            new = parse_hhc_settings(current, self.model.control_names, prefix="parameter")
-        except ConfigError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+        new, _ = changed_settings(
+            params, STARTUP_KEYS, RUNTIME_KEYS, hhc_settings_to_dict(self.ctrl.settings),
+            lambda v: parse_hhc_settings(v, self.model.control_names, prefix="parameter"))
+        if isinstance(new, SetParametersResult):
+            return new
         self.ctrl.update_settings(replace(new, t_file=self.ctrl.settings.t_file))
         return SetParametersResult(successful=True)
 

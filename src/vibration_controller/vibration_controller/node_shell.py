@@ -89,6 +89,24 @@ def parameter_changes(params, startup_keys, runtime_keys):
     return changes
 
 
+def changed_settings(params, startup_keys, runtime_keys, current: dict, parse):
+    """A set-parameters request applied to ``current`` (the settings as a dict) and parsed by
+    ``parse(dict) -> settings``: ``(settings, changes)``, or ``(result, {})`` with the
+    ``SetParametersResult`` to return at once (a start-up key, nothing run-time to change,
+    or a ``ConfigError`` from ``parse``, whose message is the reason)."""
+    from rcl_interfaces.msg import SetParametersResult
+    from rsra_common.config import ConfigError
+    changes = parameter_changes(params, startup_keys, runtime_keys)
+    if isinstance(changes, SetParametersResult):
+        return changes, {}
+    if not changes:
+        return SetParametersResult(successful=True), {}
+    try:
+        return parse({**current, **changes}), changes
+    except ConfigError as exc:
+        return SetParametersResult(successful=False, reason=str(exc)), {}
+
+
 class StepTriggered:
     """Mixin of an rclpy Node: the step trigger (see module docstring).
 
