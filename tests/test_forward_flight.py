@@ -155,3 +155,26 @@ def test_airspeed_sweep_reports_a_failed_trim_and_goes_on():
     assert [r["ok"] for r in rows] == [False, False]
     for r in rows:
         assert r["error"].startswith("trim failed") and "did not converge" in r["error"]
+
+
+def test_airspeed_sweep_names_a_speed_that_rsra_run_would_refuse():
+    """At 120 kt the sweep's loop check on its own trim gives `rsra run`'s verdicts (refused:
+    `forward_120kt`; warns and runs: `forward_120kt_linearised_gains`, asserted on a cold trim
+    in test_closed_loop.py): the paper's hover gains destabilise the slow airframe mode, the
+    plant's own hover gains leave it as the SAS-only airframe has it."""
+    from rsra_sim.linearise import blade_element_plant
+    from rsra_sim.simulation import make_plant
+    from rsra_tools.runs.scenario import load_scenario
+    from rsra_tools.studies.airspeed_sweep import loop_check
+    _, tr = blade_element_plant(120.0)
+    verdicts = {}
+    for name in ("forward_120kt", "forward_120kt_linearised_gains"):
+        sc = load_scenario(name)
+        verdicts[name] = loop_check(sc, make_plant(sc.model, sc.simulator_settings,
+                                                   trim_result=tr))
+    paper, own = verdicts["forward_120kt"], verdicts["forward_120kt_linearised_gains"]
+    assert paper["verdict"] == "REFUSED", paper
+    assert own["verdict"] == "airframe mode, runs", own
+    assert paper["unstable_sas_only"] and own["unstable_sas_only"]   # the airframe's own mode
+    # the paper's gains make it faster than the SAS-only airframe's by more than the tolerance
+    assert max(r for r, _ in paper["unstable"]) > max(r for r, _ in paper["unstable_sas_only"]) + 0.02

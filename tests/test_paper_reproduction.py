@@ -31,6 +31,14 @@ EXPECTED = {
     # rsra run --scenario forward_120kt_linearised_gains --inproc (calibrated plant)
     "exp4_120kt_own_gains": {"p_dot": ("point", 40.5), "q_dot": ("point", 45.8),
                              "w_dot": ("point", 42.7)},
+    # rsra airspeed-sweep --speeds 0:140:20 --scenario forward_120kt_linearised_gains
+    # (section 5, calibrated plant): the rows at 0, 60 and 120 kt
+    "exp5_own_gains_0kt": {"w_dot": ("point", 49.7), "p_dot": ("bound", 44.1),
+                           "q_dot": ("point", 48.5)},
+    "exp5_own_gains_60kt": {"w_dot": ("point", 47.9), "p_dot": ("point", 47.7),
+                            "q_dot": ("point", 49.5)},
+    "exp5_own_gains_120kt": {"w_dot": ("point", 42.6), "p_dot": ("point", 40.6),
+                             "q_dot": ("point", 45.7)},
 }
 TOLERANCE_DB = 3.0
 
@@ -166,9 +174,13 @@ def test_exp4_hover_controller_at_120_kt():
 
 @pytest.mark.slow
 def test_exp5_attenuation_against_airspeed_stays_positive_to_120_kt():
+    """Experiment 5: the plant's own hover gains through the airspeed sweep (continued trims)
+    keep the doc's 0, 60 and 120-kt figures within 3 dB on w_dot, p_dot and q_dot, judged by
+    the statistic the sweep prints (:data:`EXPECTED`)."""
     from rsra_tools.studies.airspeed_sweep import sweep_airspeed
     rows = sweep_airspeed([0.0, 60.0, 120.0], "forward_120kt_linearised_gains", 4.0)
     for r in rows:
         assert r["ok"], r["error"]
-        assert r["axes"]["q_dot"]["attenuation_db"] > 10.0, r["speed_kt"]
+        assert r["judged_on"] == "truth"
+        _check_expected(r, f"exp5_own_gains_{r['speed_kt']:.0f}kt")
     assert not math.isnan(rows[-1]["axes"]["w_dot"]["n_rev_before"])

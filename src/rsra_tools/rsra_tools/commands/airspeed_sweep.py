@@ -4,7 +4,9 @@
 Trims at each speed (continuing from the previous speed's trim), runs the base scenario in
 process (default ``forward_120kt_open_loop``: SAS only; ``forward_120kt`` flies the hover
 controller too and adds the attenuation) with the plant on that trim, judges it on the truth
-channel with the ``rsra analyze`` core, prints one line per speed and writes
+channel with the ``rsra analyze`` core (with a vibration controller also ``rsra run``'s discrete
+closed-loop check at that speed; a speed it would refuse is still flown and named), prints one
+line per speed and writes
 ``DIR/airspeed_sweep.json`` and ``DIR/airspeed_sweep.png``. A speed whose trim fails is
 reported and the sweep goes on. Exit 0 when at least one speed ran, 1 when none did, 2 bad input.
 """
@@ -66,5 +68,11 @@ def run(args) -> int:
         for r in rows:
             if r.get("note"):
                 print(f"at {r['speed_kt']:g} kt: {r['note']}")
+            if (r.get("loop") or {}).get("verdict") == "REFUSED":
+                roots = ", ".join(f"{a:+.3f} +- {b:.3f}j" for a, b in r["loop"]["unstable"])
+                print(f"at {r['speed_kt']:g} kt: `rsra run` would refuse this scenario: the "
+                      f"vibration controller makes the discrete closed loop unstable "
+                      f"(spectral radius {r['loop']['spectral_radius']:.5f}; s = {roots}; SAS "
+                      f"only: {len(r['loop']['unstable_sas_only'])} unstable pair(s))")
         print(f"wrote {out / 'airspeed_sweep.json'} and {png}")
     return 0 if len(failed) < len(rows) else 1

@@ -75,7 +75,9 @@ def _prepare_out(path: str | None, scenario_name: str) -> Path:
     return out
 
 
-from rsra_tools.runs.closed_loop import format_closed_loop  # noqa: E402  (cheap; numpy only)
+from rsra_tools.runs.closed_loop import (  # noqa: E402  (cheap; numpy only)
+    airframe_only_instability, format_closed_loop)
+_airframe_only_instability = airframe_only_instability   # the name docs/notes use
 
 
 def node_parameters(sc, out: Path, gains_file: Path) -> dict:
@@ -386,7 +388,7 @@ def _check_closed_loop(sc):
         print(f"rsra run: discrete closed loop not checked: {exc}", file=sys.stderr)
         return None
     if not loop.stable:
-        airframe = _airframe_only_instability(sc, loop)
+        airframe = airframe_only_instability(sc, loop)
         if airframe is None:
             raise ConfigError("scenario", f"{sc.name}: the discrete closed loop is unstable "
                               f"({format_closed_loop(loop)}); with an accelerometer delay, set "
@@ -394,36 +396,6 @@ def _check_closed_loop(sc):
                               f"delay")
         print(f"rsra run: {airframe}", file=sys.stderr)
     return loop
-
-
-#: An unstable root of the loop counts as the airframe's own (not the vibration controller's)
-#: when the loop without the controller has it too: no more unstable roots, none faster than
-#: the SAS-only loop's fastest by more than this [1/s], and all below 1 Hz.
-AIRFRAME_ROOT_TOLERANCE = 0.02
-
-
-def _airframe_only_instability(sc, loop):
-    """A warning when every unstable root of ``loop`` is a slow airframe mode that the plant +
-    SAS loop has without the vibration controller (e.g. a phugoid at 120 kt), else None."""
-    import dataclasses
-    import math
-    from rsra_tools.runs.closed_loop import closed_loop
-    if not sc.vibration_controller:
-        return None
-    base = closed_loop(dataclasses.replace(sc, vibration_controller=False))
-    full_u = [z for z in loop.s_plane if z.real > 0]
-    base_u = [z for z in base.s_plane if z.real > 0]
-    if not base_u or len(full_u) > len(base_u):
-        return None
-    if max(z.real for z in full_u) > max(z.real for z in base_u) + AIRFRAME_ROOT_TOLERANCE:
-        return None
-    if any(abs(z) > 2.0 * math.pi for z in full_u):
-        return None
-    worst = max(full_u, key=lambda z: z.real)
-    return (f"{sc.name}: the airframe with the SAS alone has a slow unstable mode "
-            f"(s = {worst.real:+.3f} {'+-' if worst.imag else ''} {abs(worst.imag):.3f}j, "
-            f"doubling time {math.log(2.0) / worst.real:.1f} s); the vibration controller adds "
-            f"no unstable root, so the run goes ahead")
 
 
 def _prepare_hhc(args, sc, out: Path):

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ClosedLoop", "NotModelled", "closed_loop", "format_closed_loop"]
+__all__ = ["ClosedLoop", "NotModelled", "closed_loop", "format_closed_loop",
+           "airframe_only_instability", "AIRFRAME_ROOT_TOLERANCE"]
 
 
 class NotModelled(ValueError):
@@ -239,3 +240,39 @@ def format_closed_loop(cl: ClosedLoop, n: int = 4) -> str:
     if cl.notes:
         txt += "; " + "; ".join(cl.notes)
     return txt
+
+
+#: An unstable root of the loop counts as the airframe's own (not the vibration controller's)
+#: when the loop without the controller has it too: no more unstable roots, none faster than
+#: the SAS-only loop's fastest by more than this [1/s], and all below 1 Hz.
+AIRFRAME_ROOT_TOLERANCE = 0.02
+
+
+def airframe_only_instability(sc, loop: ClosedLoop, base: ClosedLoop | None = None):
+    """A warning when every unstable root of ``loop`` is a slow airframe mode that the plant +
+    SAS loop has without the vibration controller (e.g. a phugoid at 120 kt), else None.
+
+    ``base``: that SAS-only loop when already built (e.g. on the same plant linearisation,
+    ``closed_loop(..., loop_model=...)``); by default it is built from ``sc``."""
+    import dataclasses
+    import math
+    if not sc.vibration_controller:
+        return None
+    if base is None:
+        base = closed_loop(dataclasses.replace(sc, vibration_controller=False))
+    full_u = [z for z in loop.s_plane if z.real > 0]
+    base_u = [z for z in base.s_plane if z.real > 0]
+    if not base_u or len(full_u) > len(base_u):
+        return None
+    if max(z.real for z in full_u) > max(z.real for z in base_u) + AIRFRAME_ROOT_TOLERANCE:
+        return None
+    if any(abs(z) > 2.0 * math.pi for z in full_u):
+        return None
+    own = max(base_u, key=lambda z: z.real)
+    worst = max(full_u, key=lambda z: z.real)
+    return (f"{sc.name}: the airframe with the SAS alone has a slow unstable mode "
+            f"(s = {own.real:+.3f} {'+-' if own.imag else ''} {abs(own.imag):.3f}j, "
+            f"doubling time {math.log(2.0) / own.real:.1f} s); with the vibration controller "
+            f"the loop's least stable root is s = {worst.real:+.3f} "
+            f"{'+-' if worst.imag else ''} {abs(worst.imag):.3f}j: the controller adds no "
+            f"unstable root, so the run goes ahead")

@@ -9,7 +9,11 @@ sweep goes on with the next speed, starting again from the last converged trim.
 
 Rows: ``speed_kt``, ``ok``, ``error``, the trim (controls, attitudes, power, residual) and, per
 axis, the truth N/rev level before (open loop: the last ``before`` window of the run) and, for
-a closed-loop base, after switch-on and the attenuation [dB].
+a closed-loop base, after switch-on and the attenuation [dB] with the analysis's statistic
+(``attenuation_ci95_db``, ``bound``: "two_sided" or "lower_95", a one-sided bound at the
+noise floor). With a vibration controller, ``loop``: ``rsra run``'s discrete closed-loop check
+at that speed (:func:`loop_check`); the sweep flies a speed that ``rsra run`` would refuse
+and says so.
 """
 from __future__ import annotations
 
@@ -25,7 +29,7 @@ from rsra_common.interfaces import ACCEL_FIELDS
 
 from rsra_tools.studies.judge import AXES as JUDGED_AXES
 
-__all__ = ["parse_speeds", "sweep_airspeed", "plot_sweep", "AXES"]
+__all__ = ["parse_speeds", "sweep_airspeed", "plot_sweep", "loop_check", "AXES"]
 
 #: power jump against the previous speed that flags a trim as a suspect stalled solution
 STALL_POWER_RATIO = 1.8
@@ -107,14 +111,18 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
             sc = load_scenario(str(p))
         # the plant trims itself cold at V; hand it the continued trim instead
         from rsra_sim.simulation import make_plant
-        r = run_inproc(sc, plant=make_plant(sc.model, sc.simulator_settings, trim_result=tr))
+        plant = make_plant(sc.model, sc.simulator_settings, trim_result=tr)
+        if sc.vibration_controller:
+            row["loop"] = loop_check(sc, plant)
+        r = run_inproc(sc, plant=plant)
         if r.diverged:
             row["error"] = f"diverged: {r.diverged}"
         res = analyze(run_data(r))
         row["open_loop"] = bool(res["open_loop"])
         row["judged_on"] = res.get("judged_on")
         row["axes"] = {ax: {k: res["axes"][ax][k] for k in
-                            ("n_rev_before", "n_rev_before_se", "n_rev_after", "attenuation_db")}
+                            ("n_rev_before", "n_rev_before_se", "n_rev_after", "attenuation_db",
+                             "attenuation_ci95_db", "bound")}
                        for ax in AXES}
         row["ok"] = not r.diverged
         row["wall_s"] = time.perf_counter() - t0
@@ -129,10 +137,52 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
                    " deg/s^2")
             if not row["open_loop"]:
                 msg += ("; attenuation [dB] " + ", ".join(
-                    f"{ax} {a[ax]['attenuation_db']:.1f}" if a[ax]['attenuation_db'] is not None
-                    else f"{ax} -" for ax in ("w_dot", "p_dot", "q_dot")))
+                    f"{ax} {_att_text(a[ax])}" for ax in ("w_dot", "p_dot", "q_dot")))
+            if row.get("loop"):
+                msg += f"; closed loop {row['loop']['verdict']}"
             log(msg + f" ({row['wall_s']:.0f} s)" + (f"  ** {row['note']}" if row["note"] else ""))
     return rows
+
+
+def loop_check(sc, plant) -> dict:
+    """``rsra run``'s discrete closed-loop check on this speed's plant (its trim): ``verdict``
+    "stable", "airframe mode, runs" (only the SAS-only airframe's slow mode is unstable:
+    ``rsra run`` warns and runs) or "REFUSED" (the vibration controller adds an unstable root:
+    ``rsra run`` refuses the scenario at this speed); ``spectral_radius`` and the unstable
+    roots s [1/s] (Im >= 0, as [re, im]) with the controller (``unstable``) and SAS only
+    (``unstable_sas_only``). The sweep itself runs the speed either way."""
+    import dataclasses
+    from rsra_common.interfaces import period_ns
+    from rsra_sim.linearise import blade_element_loop_model
+    from rsra_tools.runs.closed_loop import airframe_only_instability, closed_loop
+    Ad, Bd, _, _ = blade_element_loop_model(plant, period_ns(sc.step_rate_hz) * 1e-9)
+    lm = (Ad, Bd, plant.omega)
+    full = closed_loop(sc, loop_model=lm)
+    base = closed_loop(dataclasses.replace(sc, vibration_controller=False), loop_model=lm)
+    if full.stable:
+        verdict = "stable"
+    elif airframe_only_instability(sc, full, base) is not None:
+        verdict = "airframe mode, runs"
+    else:
+        verdict = "REFUSED"
+
+    def unstable(cl):
+        return [[float(z.real), float(z.imag)] for z in cl.s_plane if z.real > 0 and z.imag >= 0]
+    return {"verdict": verdict, "spectral_radius": full.spectral_radius,
+            "unstable": unstable(full), "unstable_sas_only": unstable(base)}
+
+
+def _att_text(e: dict) -> str:
+    """The analysis's statistic: point [95 % interval], or the one-sided 95 % bound where the
+    after level is not resolved (as ``rsra analyze`` prints it)."""
+    if e.get("attenuation_db") is None:
+        return "-"
+    ci = e.get("attenuation_ci95_db")
+    if ci is None:
+        return f"{e['attenuation_db']:.1f}"
+    if e.get("bound") == "lower_95" or ci[1] is None:
+        return f">= {ci[0]:.1f} at 95 %"
+    return f"{e['attenuation_db']:.1f} [{ci[0]:.1f}, {ci[1]:.1f}]"
 
 
 def plot_sweep(rows: list[dict], path, title: str = "") -> Path:
