@@ -109,6 +109,10 @@ def test_tables_print_the_bound_where_it_is_the_bound():
     assert attenuation_cell(one, "p_dot") == "≥ 41.2"
     assert attenuation_cell(two, "p_dot") == "44.0"
     assert attenuation_cell({}, "p_dot") == "-"
+    from rsra_tools.commands.compare import interval_cell
+    assert interval_cell(one, "p_dot") == "≥ 41.2 (one-sided)"
+    assert interval_cell(two, "p_dot") == "[43.1, 45.0]"
+    assert interval_cell({"att_db.p_dot": 44.0}, "p_dot") == "-"   # a sweep's median row
     w = worst_case([one, two])["fs_lqr"]
     assert w["worst"]["p_dot"] == 41.2 and w["worst_case"]["p_dot"] == "a"
     assert w["worst_is_bound"]["p_dot"] is True
@@ -127,3 +131,24 @@ def test_an_after_fit_below_the_noise_median_does_not_bound_by_hundreds_of_db():
         assert bound == "lower_95" and hi is None
         assert lo <= 20 * math.log10(b / (0.3 * sa)), (frac, lo)   # not past a 0.3-se null
         assert lo <= att, (frac, lo, att)
+
+
+def test_compare_of_a_sweep_directory_claims_the_one_sided_bound_of_its_worst_case(tmp_path):
+    """`rsra compare SWEEP_DIR` reads the cases back from results.csv (strings): a one-sided
+    case must still count by its 95 % lower bound in the worst case, as in the sweep itself."""
+    import csv
+    from rsra_tools.commands.compare import sweep_columns, worst_by_controller
+    fields = ["case", "controller", "status", "att_db.p_dot", "att_ci95_lo_db.p_dot",
+              "att_ci95_hi_db.p_dot", "att_bound.p_dot"]
+    with open(tmp_path / "results.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields)
+        w.writeheader()
+        w.writerow({"case": "floor", "controller": "hhc", "status": "ok", "att_db.p_dot": 44.4,
+                    "att_ci95_lo_db.p_dot": 39.7, "att_ci95_hi_db.p_dot": "",
+                    "att_bound.p_dot": "lower_95"})
+        w.writerow({"case": "resolved", "controller": "hhc", "status": "ok",
+                    "att_db.p_dot": 42.3, "att_ci95_lo_db.p_dot": 41.0,
+                    "att_ci95_hi_db.p_dot": 43.5, "att_bound.p_dot": "two_sided"})
+    wc = worst_by_controller(sweep_columns(tmp_path))["hhc"]
+    assert wc["worst"]["p_dot"] == 39.7 and wc["worst_case"]["p_dot"] == "floor"
+    assert wc["worst_is_bound"]["p_dot"] is True

@@ -60,5 +60,6 @@ def model_yaml_text(model: RotorcraftModel, design: Mapping, header: str = "") -
 def write_model(path: str | Path, model: RotorcraftModel, design: Mapping, header: str = "") -> Path:
     """Write ``model`` to ``path`` (see :func:`model_yaml_text`)."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)   # `--out runs/new/x.yaml` just works
     path.write_text(model_yaml_text(model, design, header))
     return path

@@ -87,6 +87,9 @@ def sweep_columns(path: Path) -> list[dict]:
         for r in rs:
             for key, _ in METRICS:
                 r[key] = _num(r.get(key))
+            for key in list(r):   # the bounds too: the worst case claims a one-sided lower bound
+                if key.startswith(("att_ci95_lo_db.", "att_ci95_hi_db.")):
+                    r[key] = _num(r[key])
             r["controller"] = g
         cols.append({"label": f"{path.name}:{g} (median of {len(ok)}/{len(rs)})",
                      "source": str(path), "kind": "sweep", "controller": g, "n": len(rs),
@@ -109,6 +112,17 @@ def _fmt(v):
     return "-" if v is None else (f"{v:.3g}" if abs(v) < 100 else f"{v:.0f}")
 
 
+def interval_cell(row: dict, ax: str) -> str:
+    """The 95 % interval of a run's attenuation as the analysis states it: "[lo, hi]", or
+    "≥ lo (one-sided)" at the noise floor; "-" where the row has none (a sweep's median)."""
+    lo, hi = _num(row.get(f"att_ci95_lo_db.{ax}")), _num(row.get(f"att_ci95_hi_db.{ax}"))
+    if lo is None:
+        return "-"
+    if row.get(f"att_bound.{ax}") == "lower_95" or hi is None:
+        return f"≥ {lo:.1f} (one-sided)"
+    return f"[{lo:.1f}, {hi:.1f}]"
+
+
 def table(cols: list[dict], wc: dict) -> str:
     head = "| figure | " + " | ".join(c["label"] for c in cols) + " |"
     lines = [head, "|" + "---|" * (len(cols) + 1)]
@@ -118,6 +132,8 @@ def table(cols: list[dict], wc: dict) -> str:
             ax = key.split(".", 1)[1]
             lines.append(f"| {name} | " + " | ".join(attenuation_cell(c["row"], ax, _fmt)
                                                      for c in cols) + " |")
+            lines.append(f"| N/rev {ax} 95 % interval [dB] | "
+                         + " | ".join(interval_cell(c["row"], ax) for c in cols) + " |")
             continue
         lines.append(f"| {name} | " + " | ".join(_fmt(c["row"].get(key)) for c in cols) + " |")
     lines += ["", "Worst case per controller over the set (lowest N/rev attenuation):", "",
