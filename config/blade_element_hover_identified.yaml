@@ -11,7 +11,7 @@
 #   beta_1s_dot_dot: 0.99865776
 
 name: identified
-description: identified by rsra identify (auto) from /tmp/fitdev/ident_be/bag
+description: identified by rsra identify (auto) from runs/ident_be/bag
 n_blades: 5
 omega_rad_s: 22   # rotor speed Omega [rad/s]
 
