@@ -198,11 +198,16 @@ def live_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("live")
     port = free_port_pair()
     out = tmp / "run"
+    domain = rosproc.next_domain_id()
     cmd = ["rsra", "run", "--live", "--live-port", str(port), "--duration", "3", "--no-analyze",
-           "--out", str(out)]
+           "--out", str(out), "--domain-id", str(domain)]
     res = {"out": out, "dom": [], "browser": None, "port": port}
     with rosproc.running(cmd, tmp / "run.log") as proc:
         assert proc.wait_for_output("dashboard http://", 120), proc.output()
+        # who reads the run's topics, seen from DDS itself (another participant)
+        probe = subprocess.Popen([sys.executable, str(rosproc.HELPERS / "graph_probe.py"),
+                                  *PROBED], stdout=subprocess.PIPE, text=True,
+                                 env=rosproc.ros_env(domain))
         col = FoxgloveCollector(f"ws://127.0.0.1:{port}")
         col.start()
         browser = None
@@ -228,6 +233,7 @@ def live_run(tmp_path_factory):
         res["rc"] = proc.popen.wait(30)
         res["log"] = proc.output()
         col.join(15)
+        res["readers"] = json.loads(probe.communicate(timeout=30)[0] or "null")
     res["col"] = col
     return res
 
@@ -281,6 +287,23 @@ def test_live_run_streams_ros_topics_with_schemas_and_the_derived_channels(live_
     assert status[-1]["finished"] and status[-1]["progress"] == pytest.approx(1.0)
     assert "frames_dropped" in status[-1]
     assert "live: " in live_run["log"] and " dropped" in live_run["log"]
+
+
+#: Topics whose DDS readers the live run's probe lists.
+PROBED = ("/rsra/fuselage/accel", "/rsra/truth/accel", "/rsra/rotor/state",
+          "/rsra/swashplate/vibration")
+
+
+def test_live_view_adds_no_dds_reader_to_the_graph(live_run):
+    # the recorder hosts the view and feeds it what it records: DDS sees the same readers
+    # as without --live (a separate viewer node would be one more on every topic)
+    readers = live_run["readers"]
+    assert readers is not None
+    assert readers["/rsra/truth/accel"] == ["rsra_recorder"], readers
+    for topic in PROBED:
+        assert "rsra_live" not in readers[topic] and readers[topic].count("rsra_recorder") == 1, \
+            (topic, readers)
+    assert "live: feed closed:" in (live_run["out"] / "logs" / "recorder.log").read_text()
 
 
 def test_live_nrev_matches_rsra_analyze_on_the_bag_to_1pct(live_run):

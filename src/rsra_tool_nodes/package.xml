@@ -10,6 +10,7 @@
   <exec_depend>rsra_common</exec_depend>
   <exec_depend>rsra_msgs</exec_depend>
   <exec_depend>rsra_tools</exec_depend>
+  <exec_depend>rsra_live</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

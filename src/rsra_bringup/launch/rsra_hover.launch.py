@@ -13,9 +13,11 @@ On a real ROS 2 install (launch is not installable from the PyPI wheels, so
 ``params_file`` defaults to the shipped ``share/rsra_bringup/config/params/rsra.yaml``
 (the paper's hover case, run until stopped: ``duration_s:=S`` gives a finite run);
 ``rsra run`` writes a complete one per run (``<run>/params.yaml``). ``record:=false``
-leaves the recorder out. ``live:=true`` adds the live view node (``rsra_live live_node``:
-Foxglove WebSocket on ``live_host:live_port``, default 127.0.0.1:8765, dashboard page on
-the next port); it subscribes best-effort, so the simulator never waits for it. The simulator owns time (/clock) and every node runs on sim time.
+leaves the recorder out. ``live:=true`` adds the live view (Foxglove WebSocket on
+``live_host:live_port``, default 127.0.0.1:8765, dashboard page on the next port): hosted by
+the recorder, which feeds it the messages it records (no extra DDS reader), or with
+``record:=false`` the ``rsra_live live_node``, which subscribes best-effort; the simulator
+never waits for it. The simulator owns time (/clock) and every node runs on sim time.
 
 The launch ends when the simulator exits (its ``duration_s`` reached, divergence, or
 an error): the other nodes then get SIGINT, and the recorder finalizes the bag. With
@@ -56,9 +58,6 @@ WAIT_WITH_RECORDER = [f"{io.ACCEL}:2", f"{io.ROTOR_STATE}:2", f"{io.FUSELAGE_STA
 #: the controller's publishers (else a slow discovery could leave their topics out).
 RECORDER_WAITS_FOR = [f"{io.CMD_SAS}:1", f"{io.CMD_VIBRATION}:1", f"{io.CONTROLLER_STATUS}:1"]
 
-
-#: Topics of WAIT_WITH_RECORDER the live node (live:=true) subscribes to from the start.
-LIVE_ALWAYS = (io.ACCEL, io.ROTOR_STATE)
 
 #: The simulator's exit codes, for the error ros2 launch reports.
 SIM_EXIT = {EXIT_PARAM: "bad parameter", EXIT_DIVERGED: "diverged",
@@ -128,30 +127,30 @@ def _graph(context):
     if duration:
         sim_over["duration_s"] = float(duration)
     if record:
-        # the live node always takes these (rsra_tools.live.server.DERIVED_INPUTS): counted,
-        # so that it never stands in for the recorder
-        sim_over["wait_for_subscribers"] = [
-            f"{t}:{int(n) + 1}" if live_on and t in LIVE_ALWAYS else f"{t}:{n}"
-            for t, _, n in (e.rpartition(":") for e in WAIT_WITH_RECORDER)]
+        sim_over["wait_for_subscribers"] = list(WAIT_WITH_RECORDER)
+    live = {}
     if live_on:     # on the rig's side under hil:=netns (it watches the rig's topics)
         live = {"host": LaunchConfiguration("live_host").perform(context),
                 "port": int(LaunchConfiguration("live_port").perform(context))}
         if duration:
             live["duration_s"] = float(duration)
-        actions.append(Node(package="rsra_live", executable="live_node", name="rsra_live",
-                            output="screen", parameters=[params, live],
-                            **_placed(place, "rsra_live")))
+        if not record:      # no recorder to host it: the live node subscribes on its own
+            actions.append(Node(package="rsra_live", executable="live_node", name="rsra_live",
+                                output="screen", parameters=[params, live],
+                                **_placed(place, "rsra_live")))
     for pkg, exe, name in PEERS:
         if exe == "recorder" and not record:
             continue
         if exe == "recorder":
+            # live:=true: the recorder hosts the live view (rsra_live.attach.PipedLive), fed
+            # the messages it records, so the view adds no DDS reader to the graph
             extra = [{"wait_for_publishers": RECORDER_WAITS_FOR,
-                      **({"bag_dir": bag_dir} if bag_dir else {})}]
+                      **({"bag_dir": bag_dir} if bag_dir else {}),
+                      **{f"live.{k}": v for k, v in live.items()}}]
         else:
             # the peers answer no step before their command topic has matched the simulator
             # and the recorder (DDS matches each side on its own); without a recorder, none
-            live_cmd = live_on and exe == "controller_node"    # its command: a live input
-            extra = [{"command_subscribers": (2 + live_cmd) if record else 0}]
+            extra = [{"command_subscribers": 2 if record else 0}]
         actions.append(Node(package=pkg, executable=exe, name=name, output="screen",
                             parameters=[params, *extra], **_placed(place, name)))
     sim = Node(package="rsra_sim", executable="sim_node", name="rsra_simulator",

@@ -24,6 +24,11 @@ wait_for_publishers : string[]
     controller's topics out of the bag.
 stop_drain_s : float
     See SIGINT below (5 s).
+live.port, live.host, live.http_port, live.duration_s, live.step_rate_hz, live.authority_rad, live.link_topic, live.nice
+    The live view (``rsra run --live``, ``live:=true``; :mod:`rsra_live.attach`): a
+    Foxglove WebSocket server in a child process, fed through a pipe with the messages
+    recorded here, so it adds no DDS reader to the graph. Off unless ``live.port`` is
+    set; a port in use is refused before the bag is created (exit 2).
 
 Behaviour
 ---------
@@ -112,11 +117,14 @@ class RecorderNode(Node):
         if not self.wait_timeout_s > 0.0:
             raise BagDirError('parameter wait_for_publishers_timeout_s: must be > 0, got '
                               f'{self.wait_timeout_s:g}')
+        self.live = _attach_live(self)       # before the bag: a port in use leaves no bag
         try:
             self.writer = RunBagWriter(
                 bag_dir, topics, chunk_bytes=int(self.get_parameter('chunk_kib').value) * 1024,
                 chunk_period_s=float(self.get_parameter('chunk_period_s').value))
         except BagDirError as err:
+            if self.live is not None:
+                self.live.close()
             raise BagDirError(f'parameter {err}') from None
         if not self.writer.small_chunks:
             self.get_logger().warning('this rosbags version has no close_chunk(): 1 MiB '
@@ -168,6 +176,7 @@ class RecorderNode(Node):
         received = self.received
         repeats = self.repeats
         last = [b""]
+        live = self.live.offer if self.live is not None else None
 
         def cb(raw):
             if raw == last[0]:
@@ -179,6 +188,8 @@ class RecorderNode(Node):
             last[0] = raw
             received[topic] += 1
             put((topic, raw))
+            if live is not None:
+                live(topic, raw)
         return cb
 
     def _write_loop(self):
@@ -227,12 +238,34 @@ class RecorderNode(Node):
         if self._error is not None:
             self.get_logger().error(f'bag writer failed: {self._error}')
         self.writer.close(self.received)
+        if self.live is not None:       # after the bag is safe
+            self.live.close()
         total = sum(self.received.values())
         rep = {t: n for t, n in self.repeats.items() if n}
         self.get_logger().info(f'bag finalized: {self.bag_dir} ({total} messages: '
                                + ', '.join(f'{t} {n}' for t, n in self.received.items()) + ')'
                                + (f'; repeats not recorded: {rep}' if rep else ''))
         return self._error is None
+
+
+def _attach_live(node):
+    """The live view (parameters ``live.*``, off unless ``live.port``): a server process
+    fed the recorder's own messages, so it adds no DDS reader to the graph."""
+    from rsra_common.node_common import ParamError
+    from rsra_live.attach import PipedLive, declare_live
+    try:
+        cfg = declare_live(node, 'live.', default_port=0)
+    except ParamError as err:
+        raise BagDirError(str(err)) from None
+    if cfg is None:
+        return None
+    from rsra_tools.live.server import PortInUse     # the server's imports only when on
+    try:
+        return PipedLive(node, cfg)
+    except ParamError as err:
+        raise BagDirError(str(err)) from None
+    except (PortInUse, RuntimeError) as err:
+        raise BagDirError(f'live view: {err}') from None
 
 
 def _wait_for_publishers(entries, topics) -> dict[str, int]:

@@ -28,7 +28,8 @@ ROWS = (("lockstep_run_rtf_500hz", "rsra run lockstep 500 Hz [x real time]", "{:
          "{:.2f}"),
         ("live_rtf_ratio_500hz", "--live / without (same repeat)", "{:.3f}"),
         ("run_cpu_s", "rsra run lockstep: CPU of all its processes [s]", "{:.1f}"),
-        ("live_cpu_overhead_pct", "--live: extra CPU of the run (node, DDS fan-out) [%]", "{:.1f}"))
+        ("live_cpu_overhead_pct", "--live: extra CPU of the run (its server process, start-up included) [%]",
+         "{:.1f}"))
 
 
 def _free_port() -> int:

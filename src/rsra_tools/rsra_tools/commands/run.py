@@ -164,9 +164,7 @@ def _run_graph(args, sc, out: Path, hil=None) -> int:
     # would hold it for the whole drain. Not in params.yaml, which ros2 launch reuses.
     peers = [NodeProcess("recorder", "rsra_tool_nodes", "recorder",
                          [*ros_args, "-p", "stop_drain_s:=0.0"], logs)]
-    if args.live:
-        from rsra_tools.live import run_live
-        peers.append(run_live.node(ros_args, logs))
+    # --live: the recorder hosts the live view (its live.* parameters in params.yaml)
     if sc.vibration_controller:
         exe = "hhc_node" if getattr(sc, "controller_type", "fs_lqr") == "hhc" else "controller_node"
         peers.append(NodeProcess("controller", "vibration_controller", exe, ros_args, logs))

@@ -2,8 +2,8 @@
 
 Kept here so the run command gains a handful of lines: :func:`add_arguments`,
 :func:`check` (before anything starts: a port in use is a ConfigError naming it, exit 2),
-:func:`node_parameters` (the ``rsra_live`` section of params.yaml), :func:`node` (the
-graph's live node), :func:`start_inproc` / :func:`stop_inproc` (an in-process run feeds the
+:func:`node_parameters` (the recorder's ``live.*`` parameters: the recorder hosts the
+view), :func:`start_inproc` / :func:`stop_inproc` (an in-process run feeds the
 server from its loop) and :func:`report` (the node's counters, from its log).
 """
 from __future__ import annotations
@@ -12,7 +12,7 @@ from pathlib import Path
 
 from rsra_common.config import ConfigError
 
-__all__ = ["add_arguments", "check", "node_parameters", "node", "start_inproc", "stop_inproc",
+__all__ = ["add_arguments", "check", "node_parameters", "start_inproc", "stop_inproc",
            "report", "DEFAULT_PORT", "LOOPBACK"]
 
 DEFAULT_PORT = 8765
@@ -74,38 +74,19 @@ def authority(sc):
 
 
 def node_parameters(args, sc, params: dict, link_topic: str = "") -> dict:
-    """The ``rsra_live`` section of params.yaml; also counts the live node in the others'
-    matched-subscriber waits on the topics it always takes (``params`` changed in place), so
-    that it can never stand in for the recorder (the simulator starts step 0, and a peer
-    answers, only once the recorder too has matched)."""
-    from rsra_common import interfaces as io
-    from .server import DERIVED_INPUTS
-    for name, p in params.items():
-        rp = p["ros__parameters"]
-        if "wait_for_subscribers" in rp:
-            rp["wait_for_subscribers"] = [_plus_one(e, DERIVED_INPUTS)
-                                          for e in rp["wait_for_subscribers"]]
-        # the controllers' command topic is a derived input; the SAS's is shown on demand
-        if "command_subscribers" in rp and name != "rsra_sas" and io.CMD_VIBRATION in DERIVED_INPUTS:
-            rp["command_subscribers"] = int(rp["command_subscribers"]) + 1
+    """The live view's parameters, in the recorder's section of params.yaml (``live.*``):
+    the recorder hosts the server and feeds it the messages it records, so the view adds
+    no DDS reader (and no subscriber to wait for) to the graph. Returns the updated
+    ``rsra_recorder`` section."""
     lim = authority(sc)
-    return {"rsra_live": {"ros__parameters": {
+    rec = dict(params["rsra_recorder"]["ros__parameters"])
+    rec["live"] = {
         "host": args.live_host, "port": int(args.live_port), "http_port": int(args.live_port) + 1,
         "duration_s": float(sc.duration_s), "step_rate_hz": float(sc.step_rate_hz),
         "authority_rad": "" if lim is None else " ".join(f"{v:.17g}" for v in lim),
         # --hil: the link emulator's JSON state topic (std_msgs/String), shown on /rsra/live/link
-        "link_topic": link_topic}}}
-
-
-def _plus_one(entry: str, topics) -> str:
-    topic, _, n = entry.rpartition(":")
-    return f"{topic}:{int(n) + 1}" if topic in topics else entry
-
-
-def node(ros_args, logs):
-    """The live node of the graph (a peer: started before the simulator, never waited on)."""
-    from rsra_tools.runs.orchestrate import NodeProcess
-    return NodeProcess("live", "rsra_live", "live_node", ros_args, logs)
+        "link_topic": link_topic}
+    return {"rsra_recorder": {"ros__parameters": rec}}
 
 
 def start_inproc(args, sc):
@@ -126,10 +107,12 @@ def stop_inproc(server) -> str:
 
 
 def report(out: Path) -> str:
-    """The live node's closing counters line (from logs/live.log), or a note."""
-    try:
-        lines = [ln for ln in (Path(out) / "logs" / "live.log").read_text(errors="replace")
-                 .splitlines() if "live: stopped" in ln]
-    except OSError:
-        return "live: no log"
+    """The live view's closing counters line (from the recorder's log), or a note."""
+    lines: list = []
+    for name in ("recorder.log", "live.log"):
+        try:
+            lines += [ln for ln in (Path(out) / "logs" / name).read_text(errors="replace")
+                      .splitlines() if "live: stopped" in ln]
+        except OSError:
+            continue
     return "live: " + lines[-1].split("live: stopped: ", 1)[-1] if lines else "live: no counters logged"

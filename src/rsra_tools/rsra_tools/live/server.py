@@ -138,7 +138,31 @@ class LiveServer:
         self._finished = False
 
     # -- lifecycle ------------------------------------------------------------------------
-    def start(self) -> "LiveServer":
+    def start(self, nice: int = 0) -> "LiveServer":
+        """Start the servers. ``nice`` > 0: from a thread at that niceness, so that every
+        thread the server makes (the SDK's runtime, the queue's, the page's) inherits it
+        while the caller's own threads keep theirs (Linux niceness is per thread)."""
+        if nice <= 0:
+            return self._start()
+        err: list = []
+
+        def niced():
+            try:
+                os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), int(nice))
+            except (OSError, AttributeError):
+                pass
+            try:
+                self._start()
+            except BaseException as exc:  # noqa: BLE001 - re-raised in the caller
+                err.append(exc)
+        th = threading.Thread(target=niced, name="rsra-live-start")
+        th.start()
+        th.join()
+        if err:
+            raise err[0]
+        return self
+
+    def _start(self) -> "LiveServer":
         import foxglove
         from foxglove.websocket import Capability  # noqa: F401  (none advertised: read-only view)
         foxglove.set_log_level("INFO")

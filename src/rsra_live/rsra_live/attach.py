@@ -1,0 +1,187 @@
+"""The live view attached to a node (ROS shell): parameters, server, feed, counters.
+
+Two hosts use it. The ``rsra_live`` node (``ros2 run rsra_live live_node``) makes its own
+best-effort subscriptions and feeds an in-process server (:class:`LiveAttachment`). The
+recorder (``rsra run --live``, ``live:=true``) hands the messages it already receives for
+the bag to a server process of its own through a pipe (:class:`PipedLive`,
+:mod:`rsra_tools.live.feed`), so the live view adds no DDS reader at all (every extra
+matched reader costs each publisher a delivery per message on the lockstep loop's critical
+path, which a separate viewer node paid in full: docs/notes/live.md) and shares no
+interpreter lock with the bag.
+
+Parameters (``prefix`` + name; the recorder uses the prefix ``live.``)
+------------------------------------------------------------------------
+port : int
+    WebSocket port; 0 (the recorder's default) leaves the live view off.
+host : str
+    Bind address (default 127.0.0.1; anything else is logged as a deliberate opening).
+http_port : int
+    Dashboard page port (0: ``port + 1``; -1: no page).
+duration_s, step_rate_hz : float
+    The run's length and step rate (the progress figure).
+authority_rad : str
+    The controller's authority per channel, four numbers [rad] (blank: not shown).
+link_topic : str
+    The HIL link's state as JSON text on a ``std_msgs/msg/String`` topic, republished on
+    ``/rsra/live/link``; blank: none.
+nice : int
+    Niceness of the server's threads (default 10; Linux niceness is per thread, so the
+    host node's own DDS thread keeps its priority): on a busy machine the run gets the CPU
+    first and the viewer loses frames (counted) instead.
+"""
+from __future__ import annotations
+
+import json
+
+__all__ = ["LiveAttachment", "PipedLive", "declare_live"]
+
+
+def _limits(name: str, text: str):
+    from rsra_common.node_common import ParamError
+    if not text.strip():
+        return None
+    try:
+        vals = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        raise ParamError(name, f"expected four numbers, got {text!r}") from None
+    if len(vals) != 4 or not all(v > 0 for v in vals):
+        raise ParamError(name, f"expected four positive numbers [rad], got {text!r}")
+    return vals
+
+
+def declare_live(node, prefix: str = "", default_port: int = 8765) -> dict | None:
+    """Declare and check the live parameters on ``node``; None when ``port`` is 0 (off).
+
+    Raises :class:`rsra_common.node_common.ParamError` naming the parameter."""
+    from rsra_common.node_common import declare
+    p = prefix
+    port = declare(node, p + "port", default_port, minimum=0, maximum=65535)
+    cfg = {
+        "host": declare(node, p + "host", "127.0.0.1"),
+        "http_port": declare(node, p + "http_port", 0, minimum=-1, maximum=65535),
+        "duration_s": declare(node, p + "duration_s", 0.0, minimum=0.0),
+        "step_rate_hz": declare(node, p + "step_rate_hz", 500.0, minimum=0.0,
+                                exclusive_minimum=True),
+        "limits": _limits(p + "authority_rad", declare(node, p + "authority_rad", "")),
+        "link_topic": declare(node, p + "link_topic", ""),
+        "nice": declare(node, p + "nice", 10, minimum=0, maximum=19),
+    }
+    if port == 0:
+        return None
+    cfg["port"] = port
+    return cfg
+
+
+class LiveAttachment:
+    """A started :class:`rsra_tools.live.server.LiveServer` fed by ``node``'s messages.
+
+    ``offer(topic, raw)`` is the hot path (call it from the node's subscription callbacks):
+    it forwards the derived channels' inputs always and a display-only topic only while a
+    WebSocket client is subscribed to it; :meth:`poll` refreshes that set (call it when the
+    node is idle, or every few hundred messages). Raises ``PortInUse`` naming the port.
+    """
+
+    def __init__(self, node, cfg: dict):
+        from rsra_tools.live.server import DERIVED_INPUTS, ON_DEMAND, LiveServer, check_ports
+        self._lg = node.get_logger()
+        self._on_demand = ON_DEMAND
+        host, port = cfg["host"], cfg["port"]
+        http = port + 1 if cfg["http_port"] == 0 else (None if cfg["http_port"] < 0
+                                                      else cfg["http_port"])
+        check_ports(host, {"live": port, **({"dashboard": http} if http else {})})
+        self.server = LiveServer(host, port, http, duration_s=cfg["duration_s"],
+                                 step_rate_hz=cfg["step_rate_hz"],
+                                 limits=cfg["limits"]).start(nice=cfg["nice"])
+        self._always = frozenset(DERIVED_INPUTS)
+        self.taken = set(self._always)      # the topics offer() forwards now
+        if host not in ("127.0.0.1", "localhost", "::1"):
+            self._lg.warn(f"live: bound to {host}, not the loopback: the run's data is open "
+                          f"to every host that can reach port {port}"
+                          + (f" and {http}" if http else ""))
+        self._lg.info(f"live: Foxglove WebSocket {self.server.ws_url} "
+                      "(subprotocol foxglove.sdk.v1)")
+        if http:
+            self._lg.info(f"live: dashboard {self.server.dashboard_url}")
+        self._link_sub = None
+        if cfg["link_topic"]:
+            from std_msgs.msg import String
+            from rsra_common import interfaces as io
+            self._link_sub = node.create_subscription(String, cfg["link_topic"], self._on_link,
+                                                      io.qos("view"))
+
+    def offer(self, topic: str, raw) -> None:
+        if topic in self.taken:
+            self.server.offer(topic, raw)
+
+    def poll(self) -> set:
+        """Refresh the display-only topics a client wants; returns them."""
+        want = {t for t in self._on_demand if self.server.wanted(t)}
+        self.taken = set(self._always) | want
+        return want
+
+    def _on_link(self, msg) -> None:
+        try:
+            state = json.loads(msg.data)
+        except ValueError as exc:
+            self._lg.warn(f"live: link state is not JSON: {exc}")
+            return
+        self.server.link(state if isinstance(state, dict) else {"state": state})
+
+    def close(self, cpu_note: str = "") -> dict:
+        """Stop the server and log its closing counters line (``live: stopped: ...``)."""
+        c = self.server.close()
+        self._lg.info(f"live: stopped: {c['frames_in']} frames in, {c['frames_forwarded']} "
+                      f"forwarded, {c['frames_dropped']} dropped (queue full), "
+                      f"{c['steps_missed']} steps never received{cpu_note}")
+        return c
+
+
+class PipedLive:
+    """The live view in a child process fed through a pipe (the recorder's host).
+
+    Same interface as :class:`LiveAttachment`; ``offer`` costs one non-blocking write (a
+    full pipe drops the frame and counts it). Raises ``PortInUse`` naming the port, or
+    ``RuntimeError`` with the server process's reason, before anything is fed."""
+
+    def __init__(self, node, cfg: dict):
+        from rsra_tools.live.feed import spawn
+        self._lg = node.get_logger()
+        host, port = cfg["host"], cfg["port"]
+        http = port + 1 if cfg["http_port"] == 0 else (None if cfg["http_port"] < 0
+                                                      else cfg["http_port"])
+        self.proc, self.feed = spawn({"host": host, "port": port, "http_port": http,
+                                      "duration_s": cfg["duration_s"],
+                                      "step_rate_hz": cfg["step_rate_hz"],
+                                      "limits": cfg["limits"], "nice": cfg["nice"]})
+        self.offer = self.feed.offer       # the hot path, without a Python frame in between
+        if host not in ("127.0.0.1", "localhost", "::1"):
+            self._lg.warn(f"live: bound to {host}, not the loopback: the run's data is open "
+                          f"to every host that can reach port {port}"
+                          + (f" and {http}" if http else ""))
+        self._lg.info(f"live: Foxglove WebSocket ws://{host}:{port} (subprotocol "
+                      f"foxglove.sdk.v1), served by process {self.proc.pid}")
+        if http:
+            self._lg.info(f"live: dashboard http://{host}:{http}/")
+        if cfg["link_topic"]:
+            from std_msgs.msg import String
+            from rsra_common import interfaces as io
+            node.create_subscription(String, cfg["link_topic"],
+                                     lambda m: self.feed.link(m.data), io.qos("view"))
+
+    def poll(self) -> set:
+        return set()        # every message goes down the pipe; the server picks
+
+    def close(self, cpu_note: str = "") -> dict:
+        """Close the pipe, wait for the server to drain and stop (it logs its counters)."""
+        import subprocess
+        sent, dropped = self.feed.sent, self.feed.dropped
+        self.feed.close()
+        try:
+            self.proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            self._lg.warn("live: the server process did not stop within 15 s; killed")
+            self.proc.kill()
+            self.proc.wait()
+        self._lg.info(f"live: feed closed: {sent} frames sent, {dropped} dropped (pipe full)"
+                      f"{cpu_note}")
+        return {"frames_sent": sent, "frames_dropped_pipe": dropped}
