@@ -8,6 +8,7 @@ import json
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -56,6 +57,10 @@ def test_bad_input_refused_by_name_before_any_namespace(tmp_path, ros_env):
              (["--hil", "netns", "--link-rate", "0"], "--link-rate"),
              (["--hil", "netns", "--link-rate", "-5M"], "--link-rate"),
              (["--link-fault", "down@1:2"], "--link-fault")]                   # needs netns
+    blocker = socket.create_server(("127.0.0.1", 0))       # a live port in use, on the host
+    taken = blocker.getsockname()[1]
+    cases.append((["--hil", "netns", "--live", "--live-port", str(taken)],
+                  f"port {taken} on 127.0.0.1"))
     pids = []
     for i, (args, name) in enumerate(cases):
         out = tmp_path / f"r{i}"
@@ -67,6 +72,7 @@ def test_bad_input_refused_by_name_before_any_namespace(tmp_path, ros_env):
         assert p.returncode == 2 and name in err, (args, err[-1500:])
         assert "hil netns: rig" not in err, args                   # no namespace was made
         assert not out.exists() or not any(out.iterdir()), args   # nothing started
+    blocker.close()
     if not _reason():   # (other tests' namespaces may exist meanwhile: only these pids')
         assert not [n for n in _namespaces() for pid in pids if n.startswith(f"rsra-hil-{pid}-")]
 
@@ -199,6 +205,133 @@ def test_realtime_outage_bag_complete_stale_handled_controller_back(tmp_path, ro
     assert t_down < t_up
 
 
+# ------------------------------------------------------------ the live view from the host
+def _forwarder_pids(owner: int) -> list:
+    """Live-view forwarder processes started by ``owner`` (their ``--owner`` argument)."""
+    pids = []
+    for d in os.listdir("/proc"):
+        try:
+            cmd = open(f"/proc/{d}/cmdline", "rb").read().split(b"\0") if d.isdigit() else []
+        except OSError:
+            continue
+        if b"rsra_tools.runs.forward" in cmd and str(owner).encode() in cmd:
+            pids.append(int(d))
+    return pids
+
+
+def _live_client():
+    sys.path.insert(0, str(REPO / "tests" / "helpers"))
+    import live_client
+    return live_client
+
+
+@needs_netns
+def test_forwarder_reaches_a_live_server_in_the_rig_namespace_from_the_host(tmp_path):
+    """Fast counterpart of the run below: the run's namespaces (netns.create), a real
+    LiveServer started inside the rig's (``ip netns exec``, as the run starts its nodes),
+    unreachable from the host until the forwarder is up; then a Foxglove client and an HTTP
+    GET on the host get the stream and the page; stopped, nothing is left."""
+    import urllib.request
+
+    from mcap_ros2._dynamic import generate_dynamic
+    from rsra_tools.runs import forward, netns
+    lc = _live_client()
+    port = lc.free_port_pair()
+    link = netns.create()
+    server = fp = None
+    try:
+        server = subprocess.Popen([*link.exec_prefix("rig"), sys.executable,
+                                   str(REPO / "tests" / "helpers" / "live_in_netns.py"), str(port)],
+                                  stdout=subprocess.PIPE, text=True)
+        assert server.stdout.readline().strip() == "ready"
+        with pytest.raises(ConnectionRefusedError):     # the namespace's 127.0.0.1, not ours
+            socket.create_connection(("127.0.0.1", port), timeout=5).close()
+        fp = forward.start("127.0.0.1", {port: port, port + 1: port + 1},
+                           tmp_path / "forward.log", netns=link.rig_ns)
+        col = lc.FoxgloveCollector(f"ws://127.0.0.1:{port}", topics={"/rsra/fuselage/accel"},
+                                   connect_timeout=10)
+        col.start()
+        page = urllib.request.urlopen(f"http://127.0.0.1:{port + 1}/", timeout=10).read()
+        deadline = time.monotonic() + 10
+        while len(col.messages.get("/rsra/fuselage/accel", [])) < 20 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        server.terminate()          # the server closes the WebSocket: the client sees it
+        server.wait(10)
+        col.join(10)
+    finally:
+        if server is not None and server.poll() is None:
+            server.kill()
+        counters = fp.stop() if fp is not None else None
+        link.remove()
+    assert b"<html" in page[:200].lower() and f'content="{port}"'.encode() in page
+    assert col.error is None and col.subprotocol == "foxglove.sdk.v1", col.error
+    assert col.server_info["op"] == "serverInfo" and "/rsra/fuselage/accel" in col.channels
+    acc = col.channels["/rsra/fuselage/accel"]
+    dec = generate_dynamic(acc["schemaName"], acc["schema"])[acc["schemaName"]]
+    steps = [dec(p).step for _, p in col.messages["/rsra/fuselage/accel"]]
+    assert len(steps) >= 20 and steps == sorted(steps), steps[:40]
+    assert counters["connections"] == 2 and counters["active"] == 0, counters
+    assert fp.popen.poll() is not None and not _forwarder_pids(os.getpid())
+    _assert_nothing_left(link.describe())
+
+
+@needs_netns
+@pytest.mark.slow
+def test_live_view_of_a_netns_run_is_reached_from_the_host_and_nothing_is_left(tmp_path):
+    """``rsra run --live --hil netns``: the live server is in the rig's namespace; a real
+    Foxglove client and an HTTP GET, both on the host at the printed addresses, get the
+    stream and the dashboard page through the forwarder; afterwards nothing is left."""
+    import stat
+    import urllib.request
+
+    import rosproc
+    from mcap_ros2._dynamic import generate_dynamic
+    lc = _live_client()
+    FoxgloveCollector = lc.FoxgloveCollector
+    port = lc.free_port_pair()
+    out = tmp_path / "run"
+    cmd = [*RSRA, "run", "--live", "--hil", "netns", "--live-port", str(port), "--duration",
+           "1.5", "--no-analyze", "--out", str(out)]
+    with rosproc.running(cmd, tmp_path / "run.log", cwd=REPO) as proc:
+        assert proc.wait_for_output("dashboard http://", 120), proc.output()
+        assert f"ws://127.0.0.1:{port}" in proc.output() and "forwarded" in proc.output()
+        col = FoxgloveCollector(f"ws://127.0.0.1:{port}",
+                                topics={"/rsra/fuselage/accel", "/rsra/live/status"})
+        col.start()
+        page = urllib.request.urlopen(f"http://127.0.0.1:{port + 1}/", timeout=20).read()
+        rc = proc.popen.wait(120)
+        log = proc.output()
+        col.join(15)
+    assert rc == 0, log[-3000:]
+    assert b"<html" in page[:200].lower() and f'content="{port}"'.encode() in page
+    assert col.error is None, col.error
+    assert col.subprotocol == "foxglove.sdk.v1" and col.server_info["op"] == "serverInfo"
+    for topic in ("/rsra/fuselage/accel", "/rsra/truth/accel", "/rsra/rotor/state",
+                  "/rsra/live/nrev/truth", "/rsra/live/status"):
+        assert topic in col.channels, sorted(col.channels)
+    acc = col.channels["/rsra/fuselage/accel"]
+    dec = generate_dynamic(acc["schemaName"], acc["schema"])[acc["schemaName"]]
+    msgs = [dec(p) for _, p in col.messages.get("/rsra/fuselage/accel", [])]
+    assert msgs and all(m.step >= 0 for m in msgs), len(msgs)
+    assert col.json("/rsra/live/status")[-1]["progress"] > 0.5
+    hil = json.loads((out / "run.json").read_text())["hil"]
+    fw = hil["live_forward"]
+    assert fw["listen_host"] == "127.0.0.1" and fw["netns"] == hil["rig_ns"]
+    assert [p["host_port"] for p in fw["ports"]] == [port, port + 1]
+    c = fw["counters"]
+    assert c["connections"] >= 2 and c["active"] == 0 and c["bytes_to_client"] > 10**4, c
+    # nothing left: namespaces, veth, the forwarder, any socket file in the run directory
+    _assert_nothing_left(hil)
+    assert not _forwarder_pids(proc.popen.pid)
+    socks = [p for p in out.rglob("*") if stat.S_ISSOCK(p.lstat().st_mode)]
+    assert not socks, socks
+    for p in (port, port + 1):      # nothing listens on the host's ports any more
+        with pytest.raises(ConnectionRefusedError):
+            socket.create_connection(("127.0.0.1", p), timeout=5).close()
+    from rsra_tools.live.server import check_ports      # and a next run may take them at once
+    check_ports("127.0.0.1", {"ws": port, "dashboard": port + 1})
+
+
 # ------------------------------------------------------------ nothing left behind
 def _node_pids(out) -> list:
     key = str(out).encode()
@@ -220,8 +353,12 @@ def _node_pids(out) -> list:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
 def test_signal_mid_run_leaves_no_node_namespace_or_veth(tmp_path, ros_env, sig):
     out = tmp_path / "run"
+    # SIGKILL with the live view: its forwarder too must go (SIGTERM ends through the same
+    # `finally` as a normal end, which the --live run test covers)
+    live = ["--live", "--live-port", str(_live_client().free_port_pair())] \
+        if sig == signal.SIGKILL else []
     proc = subprocess.Popen([*RSRA, "run", "--hil", "netns", "--duration", "60", "--out",
-                             str(out), "--no-analyze"], cwd=REPO, env=ros_env,
+                             str(out), "--no-analyze", *live], cwd=REPO, env=ros_env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
@@ -233,15 +370,19 @@ def test_signal_mid_run_leaves_no_node_namespace_or_veth(tmp_path, ros_env, sig)
             time.sleep(0.1)
         mine = {n for n in _namespaces() if n.startswith(f"rsra-hil-{proc.pid}-")}
         assert len(mine) == 2, _namespaces()
-        assert len(_node_pids(out)) == 4
+        # the four nodes, and the live node where it is one of its own
+        assert len(_node_pids(out)) == 4 + (out / "logs" / "live.log").exists()
+        assert len(_forwarder_pids(proc.pid)) == (1 if live else 0)
         proc.send_signal(sig)
         t0 = time.monotonic()
-        while (_node_pids(out) or mine & _namespaces()) and time.monotonic() - t0 < 5.0:
+        while ((_node_pids(out) or mine & _namespaces() or _forwarder_pids(proc.pid))
+               and time.monotonic() - t0 < 5.0):
             time.sleep(0.05)
         left_nodes, left_ns = _node_pids(out), mine & _namespaces()
-        for pid in left_nodes:
+        left_fw = _forwarder_pids(proc.pid)
+        for pid in left_nodes + left_fw:
             os.kill(pid, signal.SIGKILL)
-        assert not left_nodes and not left_ns, (left_nodes, left_ns)
+        assert not left_nodes and not left_ns and not left_fw, (left_nodes, left_ns, left_fw)
         proc.wait(60)
     finally:
         if proc.poll() is None:

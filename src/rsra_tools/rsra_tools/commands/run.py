@@ -364,12 +364,16 @@ def _run_hil(args, sc, out: Path, plan, record: dict) -> int:
     """The graph on two hosts; the namespaces are removed however it ends (run.json ``hil``)."""
     from rsra_tools.runs.hil import HilSession
     from rsra_tools.runs.netns import NetnsUnavailable
-    hil = HilSession(plan, out, say=lambda text: say(args.json, text))
+    hil = HilSession(plan, out, say=lambda text: say(args.json, text),
+                     live=(args.live_host, args.live_port) if args.live else None)
     try:
         hil.start()
         return _run_graph(args, sc, out, hil)
     except NetnsUnavailable as exc:
         print(f"rsra run: --hil netns cannot be used here: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ConfigError as exc:      # a live port taken since the check (before any node)
+        print(f"rsra run: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     finally:
         hil.close()

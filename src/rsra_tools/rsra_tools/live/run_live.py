@@ -57,11 +57,20 @@ def urls(args) -> str:
     if h not in LOOPBACK:
         text += (f"\nlive: bound to {h}, not the loopback: the run's data is open to every host "
                  f"that can reach ports {p} and {p + 1}")
-    if getattr(args, "hil", "none") not in (None, "none"):
-        text += ("\nlive: with --hil netns the live node runs in the rig's network namespace: "
-                 "these addresses are that namespace's (reach them from inside it, e.g. "
-                 "`ip netns exec <rig namespace> chromium ...`)")
+    if _netns(args):
+        text += ("\nlive: with --hil netns the live server runs in the rig's network namespace; "
+                 "these addresses are on this host, forwarded into it (run.json hil.live_forward)")
     return text
+
+
+def _netns(args) -> bool:
+    return getattr(args, "hil", "none") not in (None, "none")
+
+
+def serve_host(args) -> str:
+    """Where the live server binds: ``--live-host``; under ``--hil netns`` the rig
+    namespace's loopback (the host-side forwarder listens on ``--live-host``)."""
+    return "127.0.0.1" if _netns(args) else args.live_host
 
 
 def authority(sc):
@@ -90,7 +99,7 @@ def node_parameters(args, sc, params: dict, link_topic: str = "") -> dict:
             rp["command_subscribers"] = int(rp["command_subscribers"]) + 1
     lim = authority(sc)
     return {"rsra_live": {"ros__parameters": {
-        "host": args.live_host, "port": int(args.live_port), "http_port": int(args.live_port) + 1,
+        "host": serve_host(args), "port": int(args.live_port), "http_port": int(args.live_port) + 1,
         "duration_s": float(sc.duration_s), "step_rate_hz": float(sc.step_rate_hz),
         "authority_rad": "" if lim is None else " ".join(f"{v:.17g}" for v in lim),
         # --hil: the link emulator's JSON state topic (std_msgs/String), shown on /rsra/live/link

@@ -78,6 +78,9 @@ def check_ports(host: str, ports: dict) -> None:
         if not 0 < int(port) < 65536:
             raise PortInUse(host, port, what, "out of range 1..65535")
         with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            # as the servers bind (a closed connection's TIME_WAIT does not hold the port
+            # for 60 s; a listening socket still does)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             try:
                 s.bind((host, int(port)))
             except OSError as exc:

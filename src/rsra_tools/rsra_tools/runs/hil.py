@@ -19,7 +19,12 @@ shared memory off). The options, all checked before any process or namespace sta
 What the run records (run.json ``hil``): the transport, the namespaces, interfaces and
 addresses, the profile (path and text), the tc arguments, when the link actually went
 down and up, and the bytes and packets that crossed the link while the simulator ran
-(and per step).
+(and per step); with ``--live``, the forwarding of the live view (``live_forward``).
+
+``--live`` under ``--hil netns``: the live server runs in the rig's namespace, on that
+namespace's 127.0.0.1; :mod:`.forward` listens on the host at ``--live-host`` on the same
+two ports (held from before any node starts to the end of the run) and forwards each
+connection into it, so the URLs the run prints work from the host.
 """
 from __future__ import annotations
 
@@ -137,6 +142,9 @@ class HilSession:
     _c0: dict | None = None
     _c1: dict | None = None
     _t0: float | None = None
+    #: ``(host, port)``: forward the live view (ports P, P+1) from the host into the rig
+    live: tuple | None = None
+    forward: object = None
 
     def start(self) -> "HilSession":
         from rsra_common.paths import config_dir
@@ -153,7 +161,22 @@ class HilSession:
         self.say(f"hil netns: rig {self.link.rig_ns} ({self.link.rig_addr}) <-> flight computer "
                  f"{self.link.fc_ns} ({self.link.fc_addr}), DDS over UDP"
                  + (f", tc {self.tc}" if self.tc else ""))
+        if self.live is not None:
+            self._start_forward(*self.live)
         return self
+
+    def _start_forward(self, host: str, port: int) -> None:
+        """The live view's ports on the host, forwarded to the rig's 127.0.0.1 (ConfigError
+        naming the port if one was taken since the check)."""
+        from . import forward
+        ports = {int(port): int(port), int(port) + 1: int(port) + 1}
+        try:
+            self.forward = forward.start(host, ports, self.out / "logs" / "live_forward.log",
+                                         netns=self.link.rig_ns)
+        except forward.PortBusy as exc:
+            raise ConfigError("--live-port", str(exc)) from None
+        self.say(f"hil netns: live view {host}:{port},{port + 1} on this host forwarded to "
+                 f"127.0.0.1:{port},{port + 1} in {self.link.rig_ns}")
 
     def env(self, base: dict) -> dict:
         """The nodes' environment: the UDP-only profile, discovery beyond localhost."""
@@ -195,6 +218,8 @@ class HilSession:
         d["link_rate_bit_s"] = self.plan.rate_bit_s
         d["tc"] = self.tc
         d["link_events"] = list(self.events)
+        if self.forward is not None:
+            d["live_forward"] = self.forward.describe()
         if self._c0 is not None and self._c1 is not None:
             crossed = {k: self._c1[k] - self._c0[k] for k in self._c0}
             d["link_counters"] = crossed
@@ -205,7 +230,10 @@ class HilSession:
         return d
 
     def close(self) -> None:
-        """Remove the namespaces and the veth (idempotent; every exit path calls it)."""
+        """Stop the live forwarder, remove the namespaces and the veth (idempotent; every
+        exit path calls it)."""
+        if self.forward is not None:
+            self.forward.stop()
         if self.link is not None:
             self.link.remove()
         if self.reaper is not None:
