@@ -203,3 +203,25 @@ def test_port_taken_is_refused_by_name_and_a_dead_target_closes_the_client(tmp_p
     finally:
         c = fp.stop()
     assert c["connect_failed"] == 1 and c["active"] == 0
+
+
+def test_the_run_port_check_refuses_a_listener_not_a_closed_connection():
+    """`rsra run --live` checks its ports before anything starts: a port that still has a
+    closed connection in TIME_WAIT (the server closed first, as the forwarder, the
+    dashboard's HTTP server and a WebSocket server do) is free for the next run; a
+    listening socket is not."""
+    from rsra_tools.live.server import PortInUse, check_ports
+    srv = socket.create_server(("127.0.0.1", 0))
+    port = srv.getsockname()[1]
+    cli = socket.create_connection(("127.0.0.1", port))
+    conn, _ = srv.accept()
+    with pytest.raises(PortInUse, match=f"port {port} on 127.0.0.1"):
+        check_ports("127.0.0.1", {"ws": port})
+    conn.close()                # server side first: its end goes to TIME_WAIT
+    assert cli.recv(1) == b""
+    cli.close()
+    srv.close()
+    states = [ln.split()[3] for ln in Path("/proc/net/tcp").read_text().splitlines()[1:]
+              if ln.split()[1].endswith(f":{port:04X}")]
+    assert "06" in states, states       # TIME_WAIT on the port
+    check_ports("127.0.0.1", {"ws": port})

@@ -275,6 +275,11 @@ def test_forwarder_reaches_a_live_server_in_the_rig_namespace_from_the_host(tmp_
     _assert_nothing_left(link.describe())
 
 
+_PDOT_JS = """(() => { const r = document.querySelector('[data-axis="p_dot"]');
+  return {nrev: r.dataset.nrev, before: r.dataset.before,
+          progress: document.getElementById('pct').dataset.progress}; })()"""
+
+
 @needs_netns
 @pytest.mark.slow
 def test_live_view_of_a_netns_run_is_reached_from_the_host_and_nothing_is_left(tmp_path):
@@ -291,18 +296,28 @@ def test_live_view_of_a_netns_run_is_reached_from_the_host_and_nothing_is_left(t
     port = lc.free_port_pair()
     out = tmp_path / "run"
     cmd = [*RSRA, "run", "--live", "--hil", "netns", "--live-port", str(port), "--duration",
-           "1.5", "--no-analyze", "--out", str(out)]
+           "3", "--no-analyze", "--out", str(out)]
+    browser, dom = None, None
     with rosproc.running(cmd, tmp_path / "run.log", cwd=REPO) as proc:
         assert proc.wait_for_output("dashboard http://", 120), proc.output()
         assert f"ws://127.0.0.1:{port}" in proc.output() and "forwarded" in proc.output()
-        col = FoxgloveCollector(f"ws://127.0.0.1:{port}",
-                                topics={"/rsra/fuselage/accel", "/rsra/live/status"})
+        col = FoxgloveCollector(f"ws://127.0.0.1:{port}")     # every channel
         col.start()
         page = urllib.request.urlopen(f"http://127.0.0.1:{port + 1}/", timeout=20).read()
+        if lc.chromium_path():      # the dashboard in a browser on the host, where there is one
+            browser = lc.Chromium(f"http://127.0.0.1:{port + 1}/", tmp_path / "chromium")
         rc = proc.popen.wait(120)
         log = proc.output()
         col.join(15)
+        if browser is not None:
+            time.sleep(0.5)
+            dom = browser.evaluate(_PDOT_JS)
+            browser.close()
     assert rc == 0, log[-3000:]
+    if dom is not None:             # its WebSocket too went through the forwarder
+        print(f"dashboard on the host: p_dot N/rev {dom['before']} at switch-on -> {dom['nrev']}")
+        assert float(dom["progress"]) == pytest.approx(1.0)
+        assert float(dom["nrev"]) < 0.2 * float(dom["before"]), dom
     assert b"<html" in page[:200].lower() and f'content="{port}"'.encode() in page
     assert col.error is None, col.error
     assert col.subprotocol == "foxglove.sdk.v1" and col.server_info["op"] == "serverInfo"
@@ -319,6 +334,11 @@ def test_live_view_of_a_netns_run_is_reached_from_the_host_and_nothing_is_left(t
     assert fw["listen_host"] == "127.0.0.1" and fw["netns"] == hil["rig_ns"]
     assert [p["host_port"] for p in fw["ports"]] == [port, port + 1]
     c = fw["counters"]
+    total = sum(len(v) for v in col.messages.values())
+    print(f"live view from the host through the forwarder: {total} messages on "
+          f"{len(col.messages)} channels, {len(msgs)} accel messages decoded, "
+          f"{c['connections']} connections, {c['bytes_to_client']} B to the clients, "
+          f"forwarder CPU {c['cpu_s']} s, peak RSS {c['peak_rss_kb'] / 1024:.1f} MB")
     assert c["connections"] >= 2 and c["active"] == 0 and c["bytes_to_client"] > 10**4, c
     # nothing left: namespaces, veth, the forwarder, any socket file in the run directory
     _assert_nothing_left(hil)

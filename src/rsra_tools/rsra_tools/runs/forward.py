@@ -46,6 +46,7 @@ import asyncio
 import ctypes
 import json
 import os
+import resource
 import signal
 import socket
 import subprocess
@@ -266,6 +267,16 @@ async def _main_async(fwd: Forwarder, owner: int | None) -> dict:
         watcher.cancel()
 
 
+def _peak_rss_kb() -> int | None:
+    """This process's peak resident memory [kB] (VmHWM: since its exec; ru_maxrss would
+    carry the forking parent's)."""
+    try:
+        with open("/proc/self/status") as f:
+            return next(int(ln.split()[1]) for ln in f if ln.startswith("VmHWM:"))
+    except (OSError, StopIteration, ValueError):
+        return None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rsra_tools.runs.forward")
     ap.add_argument("--listen-host", default="127.0.0.1")
@@ -290,6 +301,9 @@ def main(argv=None) -> int:
         print(f"forward: cannot enter the namespace: {exc}", flush=True)
         return 1
     counters = asyncio.run(_main_async(fwd, a.owner))
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    counters["cpu_s"] = round(ru.ru_utime + ru.ru_stime, 3)     # its whole life, start-up too
+    counters["peak_rss_kb"] = _peak_rss_kb()
     print("stopped: " + json.dumps(counters), flush=True)
     return 0
 
