@@ -29,7 +29,9 @@ exit codes, so the handler raises, which launch logs and turns into exit code 1.
 ``hil:=netns`` (root: CAP_NET_ADMIN) runs the rig (simulator, recorder) and the flight
 computer (SAS, controller) in two network namespaces joined by a veth pair, DDS over UDP
 only, as ``rsra run --hil netns`` does (rsra_tools.runs.netns); the namespaces are removed
-when the launch shuts down, or by their reaper if it is killed.
+when the launch shuts down, or by their reaper if it is killed. With ``live:=true`` the
+live view's two ports are forwarded from ``live_host`` on the host into the rig's
+namespace (rsra_tools.runs.forward), so its URLs work from the host.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
@@ -69,8 +71,10 @@ SIM_EXIT = {EXIT_PARAM: "bad parameter", EXIT_DIVERGED: "diverged",
 FLIGHT_COMPUTER = ("vibration_controller", "rsra_sas")
 
 
-def _hil_netns(bag_dir: str):
-    """hil:=netns: the two namespaces, their reaper and the UDP-only profile.
+def _hil_netns(bag_dir: str, live=None):
+    """hil:=netns: the two namespaces, their reaper and the UDP-only profile; with
+    ``live=(host, port)`` the live view's two ports forwarded from the host into the rig
+    (rsra_tools.runs.forward, as ``rsra run --live --hil netns``).
 
     Returns ``(prefix_of(node name) -> str, additional_env, shutdown handler action)``.
     """
@@ -85,8 +89,21 @@ def _hil_netns(bag_dir: str):
     prof = netns.write_profile(link, Path(config_dir()) / netns.PROFILE_TEMPLATE,
                                prof_dir / "fastdds_profile.xml")
     env = {"FASTDDS_DEFAULT_PROFILES_FILE": str(prof), "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    fwd = None
+    if live is not None:
+        from rsra_tools.runs import forward
+        host, port = live
+        try:
+            fwd = forward.start(host, {port: port, port + 1: port + 1},
+                                prof_dir / "live_forward.log", netns=link.rig_ns)
+        except BaseException:
+            link.remove()
+            reaper.terminate()
+            raise
 
     def remove(event, context):
+        if fwd is not None:
+            fwd.stop()
         link.remove()
         reaper.terminate()
 
@@ -121,7 +138,9 @@ def _graph(context):
     place = {}
     actions = []
     if hil == "netns":
-        prefix, env, on_shutdown = _hil_netns(bag_dir)
+        prefix, env, on_shutdown = _hil_netns(bag_dir, (
+            LaunchConfiguration("live_host").perform(context),
+            int(LaunchConfiguration("live_port").perform(context))) if live_on else None)
         actions.append(on_shutdown)
         place = {"prefix": prefix, "env": env}
     sim_over = {}
@@ -134,7 +153,9 @@ def _graph(context):
             f"{t}:{int(n) + 1}" if live_on and t in LIVE_ALWAYS else f"{t}:{n}"
             for t, _, n in (e.rpartition(":") for e in WAIT_WITH_RECORDER)]
     if live_on:     # on the rig's side under hil:=netns (it watches the rig's topics)
-        live = {"host": LaunchConfiguration("live_host").perform(context),
+        # under hil:=netns the rig's loopback; the forwarder listens on live_host
+        live = {"host": "127.0.0.1" if hil == "netns"
+                else LaunchConfiguration("live_host").perform(context),
                 "port": int(LaunchConfiguration("live_port").perform(context))}
         if duration:
             live["duration_s"] = float(duration)
