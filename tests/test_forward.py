@@ -6,7 +6,8 @@ it) between real TCP sockets on this host's loopback:
 * bytes both ways, unchanged (4 MB each way at once, read while writing);
 * half-close: a client that shuts down its sending side still gets everything the server
   sends after seeing the end of stream;
-* concurrent connections (16 held open together, each with its own bytes);
+* concurrent connections (16 held open together, each with its own bytes); beyond the
+  bound, closed and counted;
 * back-pressure: a server flooding a client that never reads is stalled; the forwarder's
   memory does not grow with what was offered;
 * a port already taken: PortBusy naming it; a target that is not listening: the client's
@@ -125,6 +126,31 @@ def test_concurrent_connections_each_get_their_own_bytes(echo_fwd):
         assert hashlib.sha256(r).digest() == hashlib.sha256(p + b"BYE %d" % len(p)).digest()
     c = fp.stop()
     assert c["connections"] == n and c["peak_active"] == n and c["active"] == 0, c
+
+
+def test_connections_beyond_the_bound_are_closed_and_counted(tmp_path):
+    """The bound on concurrent connections (and so on the forwarder's buffers): the third
+    of two allowed is closed at once; the two held open still work."""
+    echo = EchoServer()
+    echo.start()
+    port = _free_port()
+    fp = forward.start("127.0.0.1", {port: echo.port}, tmp_path / "f.log", max_connections=2)
+    try:
+        held = [socket.create_connection(("127.0.0.1", port), timeout=10) for _ in range(2)]
+        deadline = time.monotonic() + 10
+        while _established(echo.port) < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        extra = socket.create_connection(("127.0.0.1", port), timeout=10)
+        assert extra.recv(10) == b""
+        extra.close()
+        for s in held:
+            s.sendall(b"ping")
+            assert s.recv(10) == b"ping"
+            s.close()
+    finally:
+        c = fp.stop()
+        echo.close()
+    assert c["rejected"] == 1 and c["connections"] == 2 and c["peak_active"] == 2, c
 
 
 def _established(port) -> int:

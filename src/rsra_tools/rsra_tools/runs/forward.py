@@ -132,11 +132,16 @@ class Forwarder:
         return self
 
     def _listen(self, port: int) -> socket.socket:
-        try:
-            info = socket.getaddrinfo(self.listen_host, port, type=socket.SOCK_STREAM,
-                                      flags=socket.AI_PASSIVE)[0]
-        except socket.gaierror as exc:
-            raise PortBusy(f"cannot resolve {self.listen_host}: {exc}") from None
+        info = None
+        for family in (socket.AF_INET, socket.AF_UNSPEC):   # IPv4 first, as the port check
+            try:
+                info = socket.getaddrinfo(self.listen_host, port, family, socket.SOCK_STREAM,
+                                          flags=socket.AI_PASSIVE)[0]
+                break
+            except socket.gaierror as exc:
+                err = exc
+        if info is None:
+            raise PortBusy(f"cannot resolve {self.listen_host}: {err}")
         s = socket.socket(info[0], socket.SOCK_STREAM)
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
@@ -174,7 +179,12 @@ class Forwarder:
     async def _accept(self, lsock: socket.socket, tport: int) -> None:
         loop = asyncio.get_running_loop()
         while True:
-            client, _ = await loop.sock_accept(lsock)
+            try:
+                client, _ = await loop.sock_accept(lsock)
+            except OSError as exc:      # e.g. out of file descriptors: keep listening
+                print(f"forward: accept: {exc}", flush=True)
+                await asyncio.sleep(0.1)
+                continue
             if self.counters["active"] >= self.max_connections:
                 client.close()
                 self.counters["rejected"] += 1
@@ -210,8 +220,8 @@ class Forwarder:
                 s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             pipes = [asyncio.create_task(self._pipe(client, upstream, "bytes_to_server")),
                      asyncio.create_task(self._pipe(upstream, client, "bytes_to_client"))]
-            try:
-                done, pending = await asyncio.wait(pipes, return_when=asyncio.FIRST_EXCEPTION)
+            try:                # both ends (half-close), or the first error
+                await asyncio.wait(pipes, return_when=asyncio.FIRST_EXCEPTION)
             finally:            # a reset (or our own cancellation) ends both directions
                 for t in pipes:
                     t.cancel()
@@ -351,7 +361,7 @@ def _read(path: Path) -> str:
 
 
 def start(listen_host: str, ports: dict, log: Path, netns: str | None = None,
-          timeout_s: float = 10.0) -> ForwardProcess:
+          timeout_s: float = 10.0, max_connections: int = MAX_CONNECTIONS) -> ForwardProcess:
     """Start the forwarder (dies with this process) and wait until it listens.
 
     ``ports``: ``{host port: port in the namespace}``. Raises :class:`PortBusy` (a port
@@ -359,7 +369,7 @@ def start(listen_host: str, ports: dict, log: Path, netns: str | None = None,
     """
     from rsra_tools.runs.orchestrate import spawn
     cmd = [sys.executable, "-m", "rsra_tools.runs.forward", "--listen-host", listen_host,
-           "--owner", str(os.getpid())]
+           "--owner", str(os.getpid()), "--max-connections", str(int(max_connections))]
     for lp, tp in ports.items():
         cmd += ["--port", f"{int(lp)}:{int(tp)}"]
     if netns:
