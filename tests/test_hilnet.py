@@ -332,7 +332,7 @@ def test_live_view_of_a_netns_run_is_reached_from_the_host_and_nothing_is_left(t
     hil = json.loads((out / "run.json").read_text())["hil"]
     fw = hil["live_forward"]
     assert fw["listen_host"] == "127.0.0.1" and fw["netns"] == hil["rig_ns"]
-    assert [p["host_port"] for p in fw["ports"]] == [port, port + 1]
+    assert [p["host_port"] for p in fw["ports"]] == [port, port + 1] and fw["exit_code"] == 0
     c = fw["counters"]
     total = sum(len(v) for v in col.messages.values())
     print(f"live view from the host through the forwarder: {total} messages on "

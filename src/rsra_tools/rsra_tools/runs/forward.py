@@ -350,7 +350,9 @@ class ForwardProcess:
                           for lp, tp in self.ports.items()],
                 "how": "one host-side process; its connecting sockets are made in the "
                        "target namespace (setns), so both legs are loopback connections",
-                "pid": self.popen.pid, "log": str(self.log), "counters": self.counters}
+                "pid": self.popen.pid, "log": str(self.log),
+                # 0 when stopped at the end; anything else: it ended early (see its log)
+                "exit_code": self.popen.poll(), "counters": self.counters}
 
 
 def _read(path: Path) -> str:
