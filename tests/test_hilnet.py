@@ -327,7 +327,8 @@ def test_live_view_of_a_netns_run_is_reached_from_the_host_and_nothing_is_left(t
     acc = col.channels["/rsra/fuselage/accel"]
     dec = generate_dynamic(acc["schemaName"], acc["schema"])[acc["schemaName"]]
     msgs = [dec(p) for _, p in col.messages.get("/rsra/fuselage/accel", [])]
-    assert msgs and all(m.step >= 0 for m in msgs), len(msgs)
+    steps = [m.step for m in msgs]      # (the live node may lose a few best-effort samples)
+    assert len(steps) > 500 and steps == sorted(steps) and steps[-1] <= 1499, len(steps)
     assert col.json("/rsra/live/status")[-1]["progress"] > 0.5
     hil = json.loads((out / "run.json").read_text())["hil"]
     fw = hil["live_forward"]
