@@ -275,6 +275,51 @@ def test_forwarder_reaches_a_live_server_in_the_rig_namespace_from_the_host(tmp_
     _assert_nothing_left(link.describe())
 
 
+@needs_netns
+@pytest.mark.slow
+def test_a_stalled_client_on_the_host_costs_bounded_memory_on_both_sides(tmp_path):
+    """A WebSocket client on the host that subscribes to everything and never reads, through
+    the forwarder, to a live server in the rig's namespace offering as fast as it can: the
+    forwarder holds back (its RSS flat), the server keeps its bounded backlog (its RSS flat).
+    Fast counterparts: tests/test_forward.py and tests/test_live.py (``never_reads``)."""
+    import rosproc
+    from rsra_tools.runs import forward, netns
+    from test_live import _rss_mb, _stalled_client
+    port = _live_client().free_port_pair()
+    link = netns.create()
+    flood = fp = client = None
+    try:
+        flood = subprocess.Popen([*link.exec_prefix("rig"),
+                                  *rosproc.python_helper("live_flood", port, 3.0, 16384)],
+                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        assert flood.stdout.readline().strip() == "ready"
+        fp = forward.start("127.0.0.1", {port: port}, tmp_path / "f.log", netns=link.rig_ns)
+        client = _stalled_client(port)
+        time.sleep(0.7)
+        rss0 = _rss_mb(flood.pid), _rss_mb(fp.popen.pid)
+        peak = list(rss0)
+        while flood.poll() is None:
+            time.sleep(0.3)
+            try:
+                peak = [max(peak[0], _rss_mb(flood.pid)), max(peak[1], _rss_mb(fp.popen.pid))]
+            except (OSError, RuntimeError):
+                break
+        counts = json.loads(flood.stdout.readline())
+    finally:
+        if client is not None:
+            client.close()
+        if flood is not None and flood.poll() is None:
+            flood.kill()
+        fc = fp.stop() if fp is not None else None
+        link.remove()
+    print(f"stalled client on the host: {counts['bytes_offered'] / 1e6:.0f} MB offered; server "
+          f"RSS {rss0[0]:.0f} -> max {peak[0]:.0f} MB, forwarder {rss0[1]:.1f} -> max "
+          f"{peak[1]:.1f} MB, {fc['bytes_to_client'] / 1e6:.1f} MB passed on")
+    assert counts["bytes_offered"] > 100e6, counts
+    assert peak[0] - rss0[0] < 40 and peak[1] - rss0[1] < 8, (rss0, peak)
+    _assert_nothing_left(link.describe())
+
+
 _PDOT_JS = """(() => { const r = document.querySelector('[data-axis="p_dot"]');
   return {nrev: r.dataset.nrev, before: r.dataset.before,
           progress: document.getElementById('pct').dataset.progress}; })()"""
