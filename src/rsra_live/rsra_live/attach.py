@@ -25,9 +25,11 @@ link_topic : str
     The HIL link's state as JSON text on a ``std_msgs/msg/String`` topic, republished on
     ``/rsra/live/link``; blank: none.
 nice : int
-    Niceness of the server's threads (default 10; Linux niceness is per thread, so the
-    host node's own DDS thread keeps its priority): on a busy machine the run gets the CPU
-    first and the viewer loses frames (counted) instead.
+    Niceness of the server (default 10): on a busy machine the run gets the CPU first and
+    the viewer loses frames (counted) instead.
+idle : bool
+    The recorder's server process at ``SCHED_IDLE`` (default true): it runs only on a CPU
+    that no run process wants.
 """
 from __future__ import annotations
 
@@ -65,6 +67,7 @@ def declare_live(node, prefix: str = "", default_port: int = 8765) -> dict | Non
         "limits": _limits(p + "authority_rad", declare(node, p + "authority_rad", "")),
         "link_topic": declare(node, p + "link_topic", ""),
         "nice": declare(node, p + "nice", 10, minimum=0, maximum=19),
+        "idle": declare(node, p + "idle", True),
     }
     if port == 0:
         return None
@@ -152,7 +155,8 @@ class PipedLive:
         self.proc, self.feed = spawn({"host": host, "port": port, "http_port": http,
                                       "duration_s": cfg["duration_s"],
                                       "step_rate_hz": cfg["step_rate_hz"],
-                                      "limits": cfg["limits"], "nice": cfg["nice"]})
+                                      "limits": cfg["limits"], "nice": cfg["nice"],
+                                      "idle": cfg["idle"]})
         self.offer = self.feed.offer       # the hot path, without a Python frame in between
         if host not in ("127.0.0.1", "localhost", "::1"):
             self._lg.warn(f"live: bound to {host}, not the loopback: the run's data is open "

@@ -7,8 +7,9 @@ the run's CPU +43 %, its real-time factor 0.72 of without). A server thread insi
 recorder would share its interpreter lock, so a starved viewer could hold up the bag. So the
 recorder hands each raw message to a pipe (:class:`FeedWriter`: one non-blocking
 ``os.write`` of at most ``PIPE_BUF`` bytes, atomic; a full pipe drops the message and counts
-it) and the server runs in a niced child process (:func:`serve`, ``python -m
-rsra_tools.live.feed``) that reads the pipe and feeds :class:`.server.LiveServer`.
+it) and the server runs in a child process at ``SCHED_IDLE`` (it gets a CPU only when no
+run process wants one: a starved server loses frames, counted, and never the run; the
+recorder does not wait for it) (:func:`serve`, ``python -m rsra_tools.live.feed``) that reads the pipe and feeds :class:`.server.LiveServer`.
 
 Frame: ``<u16 topic index><u32 length><CDR bytes>``; index :data:`LINK` carries the HIL link
 state as JSON. The child ends on end of file (the recorder closed the pipe or died), then
@@ -84,7 +85,7 @@ class FeedWriter:
 
 def spawn(cfg: dict, timeout_s: float = 20.0):
     """Start the server process for ``cfg`` (host, port, http_port (None: no page),
-    duration_s, step_rate_hz, limits, nice); returns ``(process, FeedWriter)`` once it
+    duration_s, step_rate_hz, limits, nice, idle: SCHED_IDLE, default true); returns ``(process, FeedWriter)`` once it
     serves. Raises ``PortInUse`` naming a port that is taken (checked here, before the
     child starts), ``RuntimeError`` with the child's reason for any other failure."""
     from rsra_tools.runs.orchestrate import die_with_parent
@@ -100,10 +101,16 @@ def spawn(cfg: dict, timeout_s: float = 20.0):
     cmd = [sys.executable, "-m", __name__, "--data-fd", str(r_data), "--status-fd", str(w_stat),
            "--config", json.dumps(cfg)]
     nice = int(cfg.get("nice", 10))
+    idle = bool(cfg.get("idle", True))
 
     def child_setup():
         die_with_parent()
         os.nice(nice)
+        if idle:        # runs only on a CPU nothing else wants; its threads inherit it
+            try:
+                os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+            except (OSError, AttributeError):
+                pass
     proc = subprocess.Popen(cmd, pass_fds=(r_data, w_stat), preexec_fn=child_setup,
                             stdin=subprocess.DEVNULL)
     os.close(r_data)
@@ -126,6 +133,12 @@ def spawn(cfg: dict, timeout_s: float = 20.0):
         reason = line.removeprefix("error: ") or f"no answer within {timeout_s:g} s"
         raise RuntimeError(f"live view server: {reason}")
     return proc, FeedWriter(w_data)
+
+
+def _cpu_s() -> float:
+    import resource
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 def _frames(buf: bytearray):
@@ -160,6 +173,7 @@ def serve(data_fd: int, status_fd: int, cfg: dict) -> int:
         return 2
     os.write(status_fd, b"ready\n")
     os.close(status_fd)
+    cpu_ready = _cpu_s()
     buf = bytearray()
     try:
         while True:
@@ -185,7 +199,8 @@ def serve(data_fd: int, status_fd: int, cfg: dict) -> int:
         c = server.close()
         print(f"live: stopped: {c['frames_in']} frames in, {c['frames_forwarded']} forwarded, "
               f"{c['frames_dropped']} dropped (queue full), {c['steps_missed']} steps never "
-              f"received", file=sys.stderr, flush=True)
+              f"received; server CPU {cpu_ready:.2f} s to start, {_cpu_s() - cpu_ready:.2f} s "
+              f"serving", file=sys.stderr, flush=True)
     return 0
 
 
