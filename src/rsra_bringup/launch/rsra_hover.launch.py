@@ -13,9 +13,11 @@ On a real ROS 2 install (launch is not installable from the PyPI wheels, so
 ``params_file`` defaults to the shipped ``share/rsra_bringup/config/params/rsra.yaml``
 (the paper's hover case, run until stopped: ``duration_s:=S`` gives a finite run);
 ``rsra run`` writes a complete one per run (``<run>/params.yaml``). ``record:=false``
-leaves the recorder out. ``live:=true`` adds the live view node (``rsra_live live_node``:
-Foxglove WebSocket on ``live_host:live_port``, default 127.0.0.1:8765, dashboard page on
-the next port); it subscribes best-effort, so the simulator never waits for it. The simulator owns time (/clock) and every node runs on sim time.
+leaves the recorder out. ``live:=true`` adds the live view (Foxglove WebSocket on
+``live_host:live_port``, default 127.0.0.1:8765, dashboard page on the next port): hosted by
+the recorder, which feeds it the messages it records (no extra DDS reader), or with
+``record:=false`` the ``rsra_live live_node``, which subscribes best-effort; the simulator
+never waits for it. The simulator owns time (/clock) and every node runs on sim time.
 
 The launch ends when the simulator exits (its ``duration_s`` reached, divergence, or
 an error): the other nodes then get SIGINT, and the recorder finalizes the bag. With
@@ -29,7 +31,9 @@ exit codes, so the handler raises, which launch logs and turns into exit code 1.
 ``hil:=netns`` (root: CAP_NET_ADMIN) runs the rig (simulator, recorder) and the flight
 computer (SAS, controller) in two network namespaces joined by a veth pair, DDS over UDP
 only, as ``rsra run --hil netns`` does (rsra_tools.runs.netns); the namespaces are removed
-when the launch shuts down, or by their reaper if it is killed.
+when the launch shuts down, or by their reaper if it is killed. With ``live:=true`` the
+live view's two ports are forwarded from ``live_host`` on the host into the rig's
+namespace (rsra_tools.runs.forward), so its URLs work from the host.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
@@ -57,9 +61,6 @@ WAIT_WITH_RECORDER = [f"{io.ACCEL}:2", f"{io.ROTOR_STATE}:2", f"{io.FUSELAGE_STA
 RECORDER_WAITS_FOR = [f"{io.CMD_SAS}:1", f"{io.CMD_VIBRATION}:1", f"{io.CONTROLLER_STATUS}:1"]
 
 
-#: Topics of WAIT_WITH_RECORDER the live node (live:=true) subscribes to from the start.
-LIVE_ALWAYS = (io.ACCEL, io.ROTOR_STATE)
-
 #: The simulator's exit codes, for the error ros2 launch reports.
 SIM_EXIT = {EXIT_PARAM: "bad parameter", EXIT_DIVERGED: "diverged",
             EXIT_STARTUP: "peers not found within startup_timeout_s"}
@@ -69,8 +70,10 @@ SIM_EXIT = {EXIT_PARAM: "bad parameter", EXIT_DIVERGED: "diverged",
 FLIGHT_COMPUTER = ("vibration_controller", "rsra_sas")
 
 
-def _hil_netns(bag_dir: str):
-    """hil:=netns: the two namespaces, their reaper and the UDP-only profile.
+def _hil_netns(bag_dir: str, live=None):
+    """hil:=netns: the two namespaces, their reaper and the UDP-only profile; with
+    ``live=(host, port)`` the live view's two ports forwarded from the host into the rig
+    (rsra_tools.runs.forward, as ``rsra run --live --hil netns``).
 
     Returns ``(prefix_of(node name) -> str, additional_env, shutdown handler action)``.
     """
@@ -85,8 +88,21 @@ def _hil_netns(bag_dir: str):
     prof = netns.write_profile(link, Path(config_dir()) / netns.PROFILE_TEMPLATE,
                                prof_dir / "fastdds_profile.xml")
     env = {"FASTDDS_DEFAULT_PROFILES_FILE": str(prof), "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    fwd = None
+    if live is not None:
+        from rsra_tools.runs import forward
+        host, port = live
+        try:
+            fwd = forward.start(host, {port: port, port + 1: port + 1},
+                                prof_dir / "live_forward.log", netns=link.rig_ns)
+        except BaseException:
+            link.remove()
+            reaper.terminate()
+            raise
 
     def remove(event, context):
+        if fwd is not None:
+            fwd.stop()
         link.remove()
         reaper.terminate()
 
@@ -121,37 +137,41 @@ def _graph(context):
     place = {}
     actions = []
     if hil == "netns":
-        prefix, env, on_shutdown = _hil_netns(bag_dir)
+        prefix, env, on_shutdown = _hil_netns(bag_dir, (
+            LaunchConfiguration("live_host").perform(context),
+            int(LaunchConfiguration("live_port").perform(context))) if live_on else None)
         actions.append(on_shutdown)
         place = {"prefix": prefix, "env": env}
     sim_over = {}
     if duration:
         sim_over["duration_s"] = float(duration)
     if record:
-        # the live node always takes these (rsra_tools.live.server.DERIVED_INPUTS): counted,
-        # so that it never stands in for the recorder
-        sim_over["wait_for_subscribers"] = [
-            f"{t}:{int(n) + 1}" if live_on and t in LIVE_ALWAYS else f"{t}:{n}"
-            for t, _, n in (e.rpartition(":") for e in WAIT_WITH_RECORDER)]
+        sim_over["wait_for_subscribers"] = list(WAIT_WITH_RECORDER)
+    live = {}
     if live_on:     # on the rig's side under hil:=netns (it watches the rig's topics)
-        live = {"host": LaunchConfiguration("live_host").perform(context),
+        # under hil:=netns the rig's loopback; the forwarder listens on live_host
+        live = {"host": "127.0.0.1" if hil == "netns"
+                else LaunchConfiguration("live_host").perform(context),
                 "port": int(LaunchConfiguration("live_port").perform(context))}
         if duration:
             live["duration_s"] = float(duration)
-        actions.append(Node(package="rsra_live", executable="live_node", name="rsra_live",
-                            output="screen", parameters=[params, live],
-                            **_placed(place, "rsra_live")))
+        if not record:      # no recorder to host it: the live node subscribes on its own
+            actions.append(Node(package="rsra_live", executable="live_node", name="rsra_live",
+                                output="screen", parameters=[params, live],
+                                **_placed(place, "rsra_live")))
     for pkg, exe, name in PEERS:
         if exe == "recorder" and not record:
             continue
         if exe == "recorder":
+            # live:=true: the recorder hosts the live view (rsra_live.attach.PipedLive), fed
+            # the messages it records, so the view adds no DDS reader to the graph
             extra = [{"wait_for_publishers": RECORDER_WAITS_FOR,
-                      **({"bag_dir": bag_dir} if bag_dir else {})}]
+                      **({"bag_dir": bag_dir} if bag_dir else {}),
+                      **{f"live.{k}": v for k, v in live.items()}}]
         else:
             # the peers answer no step before their command topic has matched the simulator
             # and the recorder (DDS matches each side on its own); without a recorder, none
-            live_cmd = live_on and exe == "controller_node"    # its command: a live input
-            extra = [{"command_subscribers": (2 + live_cmd) if record else 0}]
+            extra = [{"command_subscribers": 2 if record else 0}]
         actions.append(Node(package=pkg, executable=exe, name=name, output="screen",
                             parameters=[params, *extra], **_placed(place, name)))
     sim = Node(package="rsra_sim", executable="sim_node", name="rsra_simulator",

@@ -166,9 +166,7 @@ def _run_graph(args, sc, out: Path, hil=None) -> int:
     # would hold it for the whole drain. Not in params.yaml, which ros2 launch reuses.
     peers = [NodeProcess("recorder", "rsra_tool_nodes", "recorder",
                          [*ros_args, "-p", "stop_drain_s:=0.0"], logs)]
-    if args.live:
-        from rsra_tools.live import run_live
-        peers.append(run_live.node(ros_args, logs))
+    # --live: the recorder hosts the live view (its live.* parameters in params.yaml)
     if sc.vibration_controller:
         exe = "hhc_node" if getattr(sc, "controller_type", "fs_lqr") == "hhc" else "controller_node"
         peers.append(NodeProcess("controller", "vibration_controller", exe, ros_args, logs))
@@ -366,12 +364,16 @@ def _run_hil(args, sc, out: Path, plan, record: dict) -> int:
     """The graph on two hosts; the namespaces are removed however it ends (run.json ``hil``)."""
     from rsra_tools.runs.hil import HilSession
     from rsra_tools.runs.netns import NetnsUnavailable
-    hil = HilSession(plan, out, say=lambda text: say(args.json, text))
+    hil = HilSession(plan, out, say=lambda text: say(args.json, text),
+                     live=(args.live_host, args.live_port) if args.live else None)
     try:
         hil.start()
         return _run_graph(args, sc, out, hil)
     except NetnsUnavailable as exc:
         print(f"rsra run: --hil netns cannot be used here: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ConfigError as exc:      # a live port taken since the check (before any node)
+        print(f"rsra run: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     finally:
         hil.close()
