@@ -1,7 +1,7 @@
-# hover_blade_element with the optional lag DOF (hinge coincident with the flap hinge, damper):
-# the blades no longer pass their in-plane N +/- 1 loads to the hub rigidly. Same inflow
-# calibration as the default plant (open loop 5/rev p_dot is then 1.1 deg/s^2, not 1.5).
-description: RSRA hover on the blade-element plant with lag hinges, SAS + vibration controller on at 1 s
+# Kept for the round-2 notes that name it (docs/notes/blade.md): since issue 19 the lag hinge
+# and damper are the default rotor, so this scenario is hover_blade_element with the lag
+# switch written out (rigid lag: rotor.lag.enabled false).
+description: RSRA hover on the blade-element plant, lag hinges written out (the default since issue 19), SAS + vibration controller on at 1 s
 duration_s: 4.0
 seed: 0
 clock_mode: lockstep
