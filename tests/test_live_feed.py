@@ -77,13 +77,36 @@ def test_server_process_refuses_a_taken_port_by_name_and_ends_on_end_of_file():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         free = s.getsockname()[1]
-    proc, fw = feed.spawn({**cfg, "port": free})
+    proc, fw = feed.spawn({**cfg, "port": free, "idle": True})
     try:
         with socket.create_connection(("127.0.0.1", free), timeout=5):
             pass                                   # serving
+        # it runs only on a CPU nothing else wants, every thread of it
+        tids = [int(t) for t in os.listdir(f"/proc/{proc.pid}/task")]
+        assert len(tids) > 2 and all(os.sched_getscheduler(t) == os.SCHED_IDLE for t in tids)
         fw.close()                                 # end of file: the server stops by itself
         assert proc.wait(timeout=20) == 0
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_wake_takes_every_thread_of_an_idle_process_back_to_sched_other():
+    import subprocess
+    import sys
+    code = ("import os, threading, time\n"
+            "os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))\n"
+            "[threading.Thread(target=time.sleep, args=(30,), daemon=True).start() for _ in range(3)]\n"
+            "print('up', flush=True); time.sleep(30)\n")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "up"
+        tids = [int(t) for t in os.listdir(f"/proc/{p.pid}/task")]
+        assert len(tids) == 4
+        assert all(os.sched_getscheduler(t) == os.SCHED_IDLE for t in tids)   # inherited
+        assert feed.wake(p.pid)
+        assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
+    finally:
+        p.kill()
+        p.wait()

@@ -178,7 +178,9 @@ class PipedLive:
     def close(self, cpu_note: str = "") -> dict:
         """Close the pipe, wait for the server to drain and stop (it logs its counters)."""
         import subprocess
+        from rsra_tools.live.feed import wake
         sent, dropped = self.feed.sent, self.feed.dropped
+        wake(self.proc.pid)     # off SCHED_IDLE: a busy machine must not hold up the stop
         self.feed.close()
         try:
             self.proc.wait(timeout=15)

@@ -31,7 +31,7 @@ import sys
 
 from .server import STREAMED
 
-__all__ = ["FeedWriter", "spawn", "serve", "TOPICS", "LINK"]
+__all__ = ["FeedWriter", "spawn", "serve", "wake", "TOPICS", "LINK"]
 
 #: Topic of each index (the order of :data:`.server.STREAMED`).
 TOPICS = tuple(STREAMED)
@@ -133,6 +133,23 @@ def spawn(cfg: dict, timeout_s: float = 20.0):
         reason = line.removeprefix("error: ") or f"no answer within {timeout_s:g} s"
         raise RuntimeError(f"live view server: {reason}")
     return proc, FeedWriter(w_data)
+
+
+def wake(pid: int) -> bool:
+    """Every thread of the server process back to SCHED_OTHER (its niceness kept), so that
+    it drains and stops promptly once its pipe closes: at SCHED_IDLE on a busy machine it
+    would wait for a free CPU, and the recorder waits for it. False if not permitted."""
+    ok = True
+    try:
+        tids = [int(t) for t in os.listdir(f"/proc/{pid}/task")]
+    except OSError:
+        return False
+    for tid in tids:
+        try:
+            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+        except (OSError, AttributeError):
+            ok = False
+    return ok
 
 
 def _cpu_s() -> float:
