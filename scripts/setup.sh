@@ -45,6 +45,7 @@ step_label() {
     deps) echo "installing the pinned ROS 2 wheels and Python packages (requirements.lock; minutes the first time)" ;;
     repair-cmake) echo "pointing the ROS wheels' CMake files at this venv" ;;
     colcon-build) echo "building the workspace (colcon build of src/ into install/; 1-3 min)" ;;
+    numba-warm) echo "compiling the numba kernels into their cache (once per build; ~20 s)" ;;
     chromium) echo "installing Chromium with apt-get (the live dashboard's browser test; once)" ;;
     *) echo "$1" ;;
   esac
@@ -204,8 +205,15 @@ if [ "$FORCE" = 1 ] || [ ! -f "$ROOT/install/setup.bash" ] ||
       --cmake-args -DBUILD_TESTING=OFF "-DPython3_EXECUTABLE=$VENV/bin/python" \
         "-DPYTHON_EXECUTABLE=$VENV/bin/python"
   }
+  warm_kernels() (
+    # numba's on-disk cache, filled once here instead of in the first runs (rsra_tools.runs.warm)
+    # shellcheck disable=SC1091
+    source "$ROOT/scripts/env.sh"
+    python -m rsra_tools.runs.warm
+  )
   rm -f "$BUILD_STAMP"
   run_step colcon-build colcon_build
+  run_step numba-warm warm_kernels
   echo "$build_hash" > "$BUILD_STAMP"
   say "workspace built: source scripts/env.sh"
 else
