@@ -156,7 +156,8 @@ class ActuationSpec:
 
 
 class _Source:
-    __slots__ = ("value_l", "last_k", "decaying", "stale_events", "nonfinite_events", "received")
+    __slots__ = ("value_l", "last_k", "decaying", "stale_events", "nonfinite_events", "received",
+                 "fade")
 
     def __init__(self, m: int):
         self.reset(m)
@@ -166,6 +167,7 @@ class _Source:
         self.value_l = [0.0] * m
         self.last_k = -1
         self.decaying = False
+        self.fade = 1.0     # advance_nrev: the stale fade's factor on the advanced command
         self.stale_events = 0
         self.nonfinite_events = 0
         self.received = 0
@@ -240,10 +242,13 @@ class Actuation:
         out["unknown_source"] = self.unknown_source_events
         return out
 
-    def mix(self, k: int, commands: Mapping[str, np.ndarray | Sequence[float] | None]
-            ) -> np.ndarray:
+    def mix(self, k: int, commands: Mapping[str, np.ndarray | Sequence[float] | None],
+            meant: Mapping[str, int] | None = None) -> np.ndarray:
         """Mix the step-k commands (source -> array of m increments [rad], or None = none).
 
+        ``meant``: source -> the step its command was meant for (default k; an earlier one
+        for a late command, :attr:`rsra_sim.link.CommandPath.meant`). Under ``advance_nrev``
+        a late command's N/rev part is moved on by the steps it is late, as a missed one's is.
         Small fixed-size vectors: plain Python floats are faster here than numpy calls.
         """
         for name in commands:
@@ -270,20 +275,36 @@ class Actuation:
                     src.decaying = False
                     src.received += 1
                     if pred is not None and name in self.predict_sources:
-                        pred.delivered(name, src.value_l, k)
+                        j = k if meant is None else min(k, meant.get(name, k))
+                        pred.delivered(name, src.value_l, j)
+                        if j < k:   # late: its N/rev phase moved on to step k
+                            advanced = pred.advance(name, k)
                 else:
                     src.nonfinite_events += 1
+                    if not src.decaying:
+                        src.fade = 1.0
                     src.decaying = True
             elif src.last_k >= 0 and not src.decaying and k - src.last_k > stale_after:
                 src.stale_events += 1
                 src.decaying = True
+                src.fade = 1.0
             elif (pred is not None and src.last_k >= 0 and not src.decaying
                   and name in self.predict_sources):
-                advanced = pred.predict(name, k)   # None: not warmed up yet
+                advanced = pred.advance(name, k)   # None: not warmed up yet
+                if advanced is not None:
+                    pred.predicted += 1
+            if src.decaying and pred is not None and name in self.predict_sources:
+                # the fade of the command as advance_nrev holds it (its N/rev part moving
+                # on in phase), not of a frozen instant of the oscillation
+                advanced = pred.advance(name, k)
             v = src.value_l if advanced is None else advanced.tolist()
             if src.decaying:
                 d = self.decay
-                v = src.value_l = [x * d for x in v]
+                if advanced is None:
+                    v = src.value_l = [x * d for x in v]
+                else:
+                    src.fade *= d
+                    v = [x * src.fade for x in v]
             for i in range(m):
                 total[i] += v[i]
         y = self._y_l

@@ -242,16 +242,25 @@ class HeldPredictor:
         self._last[source] = (j, u.copy())
         self._seen[source] = self._seen.get(source, 0) + 1
 
-    def predict(self, source: str, j: int):
-        """The command for missed step j of ``source``, or None (hold)."""
+    def advance(self, source: str, j: int):
+        """The last delivered command with its N/rev part moved on to step j, or None (not
+        warmed up, or nothing delivered). No bound on ``j - j0``: the caller bounds it."""
         last = self._last.get(source)
         if last is None or self._seen[source] < self.warm_steps:
             return None
         j0, u0 = last
-        if not 0 < j - j0 <= self.max_steps:
-            return None
-        self.predicted += 1
         return u0 + 2.0 * (self._c[source] * (self._rot(j) - self._rot(j0))).real
+
+    def predict(self, source: str, j: int):
+        """The command for missed step j of ``source`` (at most ``max_steps`` after the last
+        delivered one), or None (hold)."""
+        last = self._last.get(source)
+        if last is None or not 0 < j - last[0] <= self.max_steps:
+            return None
+        u = self.advance(source, j)
+        if u is not None:
+            self.predicted += 1
+        return u
 
 
 class CommandPath:
@@ -277,25 +286,39 @@ class CommandPath:
         self.link = (LinkModel(link if link is not None else LinkSpec(), dt,
                                min_steps=self.pipeline_steps) if on else None)
         self.age = CommandAge(nominal=self.pipeline_steps)
+        #: the fixed delay of the path [steps] (the pipeline, the link's latency): the one
+        #: the design compensates; a command answering step k is *meant for* step k + this
+        self.schedule_steps = max(self.pipeline_steps, int(math.floor(
+            (link.latency_s if link is not None else 0.0) / dt + 1e-9)))
+        #: source -> the step the command delivered by the last :meth:`deliver` was meant for
+        self.meant: dict = {}
 
     def reset(self) -> None:
         if self.link is not None:
             self.link.reset()
         self.age.reset()
+        self.meant = {}
 
     def deliver(self, j: int, cmds: Mapping, sent: Mapping | None = None,
                 offsets_s: Mapping | None = None) -> Mapping:
         """The commands mixed into step j, from the ones that reached the intake for it.
 
         ``sent``: source -> step each command answers (default j); ``offsets_s``: source ->
-        arrival after its step's tick [s] (default 0). Counts step j's command age.
+        arrival after its step's tick [s] (default 0). Counts step j's command age and
+        records in :attr:`meant` the step each delivered command was meant for (a late one,
+        e.g. from a stalled node's backlog, is meant for an earlier step than j).
         """
         link = self.link
         age = self.age
+        meant = self.meant
+        meant.clear()
+        lag = self.schedule_steps
         if link is None:
             for s, u in cmds.items():
                 if u is not None:
-                    age.delivered(s, j if sent is None else sent.get(s, j))
+                    k = j if sent is None else sent.get(s, j)
+                    age.delivered(s, k)
+                    meant[s] = min(j, k + lag)
             age.count(j)
             return cmds
         for s, u in cmds.items():
@@ -310,5 +333,6 @@ class CommandPath:
             if got is not None:
                 out[s] = got[1]
                 age.delivered(s, got[0])
+                meant[s] = min(j, got[0] + lag)
         age.count(j)
         return out

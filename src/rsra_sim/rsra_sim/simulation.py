@@ -285,7 +285,7 @@ class SimulatorCore:
         commands_by_source = self.command_path.deliver(k, commands_by_source, sent, offsets_s)
         if self.excitation is not None:   # prescribed identification input: one more source
             commands_by_source = dict(commands_by_source, excitation=self.excitation.value(k))
-        u = self.actuation.mix(k, commands_by_source)
+        u = self.actuation.mix(k, commands_by_source, self.command_path.meant)
         p = self.plant
         self._v_start[:] = p.body_velocity
         p.step(u, evaluate_accelerations=False)

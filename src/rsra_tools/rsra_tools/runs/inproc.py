@@ -88,11 +88,14 @@ def scenario_sensors(scenario) -> dict:
 
 
 def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
-               plant=None, observer=None) -> RunArrays:
+               plant=None, observer=None, intake=None) -> RunArrays:
     """Run a scenario in one process; returns the published streams (if ``record``).
     ``plant``: a prebuilt plant (e.g. on a continued trim), default the scenario's.
     ``observer``: called once with the RunArrays before step 0 (rows ``< steps`` are valid
-    as the loop runs; the live view follows them from its own thread)."""
+    as the loop runs; the live view follows them from its own thread).
+    ``intake``: ``intake(k, cmds) -> (cmds, sent)``, what reaches the simulator for step k
+    and the step each command answers (default: every command on time, as in lockstep; a
+    study injects a stall's gap and backlog, :mod:`rsra_tools.studies.stalls`)."""
     from rsra_sim.simulation import Diverged
     core, sas, ctrl = build_cores(scenario, plant=plant)
     tr = getattr(core.plant, "trim_result", None)
@@ -158,7 +161,10 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
                     out.vib_fade[k] = r.fade
                     out.vib_switched_on[k] = r.switched_on
                     out.vib_filters[k] = r.filter_states
-            u = core.apply(k, cmds)
+            if intake is None:
+                u = core.apply(k, cmds)
+            else:
+                u = core.apply(k, *intake(k, cmds))
             if record:
                 act = core.actuation
                 out.truth_samples[k] = core.truth_samples

@@ -1,0 +1,90 @@
+"""A stall of the real-time loop replayed in process: the command gap it leaves (pure numpy).
+
+In real time a stall of a node for ``n`` periods reaches the plant as a gap in the commands
+(docs/notes/stalls.md):
+
+- **the controller stalls** (the simulator on time): no vibration command for the steps of
+  the stall; when it resumes it works through its backlog of sensor messages in order (its
+  filters see every step), faster than real time, so the simulator first receives answers to
+  old steps, then catches up;
+- **the simulator stalls**: the plant is frozen with it (sim time stops), then the simulator
+  catches up, running the late ticks back to back; unless it takes in commands between them,
+  the steps of that burst get no new command from either source.
+
+:class:`CommandGap` is that schedule, an ``intake`` for :func:`rsra_tools.runs.inproc.run_inproc`:
+deterministic, so a gap's cost and a policy's effect are measured without waiting for a
+random stall. :func:`gap_run` runs it and judges the whole-run windows.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["CommandGap", "gap_run", "window_containing"]
+
+
+class CommandGap:
+    """The commands the simulator receives around a stall (an ``intake`` for run_inproc).
+
+    Parameters
+    ----------
+    start : int
+        First step without a new command.
+    steps : int
+        Steps without one (the stall's length in periods).
+    sources : tuple of str
+        The stalled sources (the controller: ``("vibration_controller",)``; a simulator
+        catch-up burst that takes in nothing: both).
+    drain_per_step : int or None
+        After the gap, how many backlog steps the stalled node answers per period (None:
+        it is caught up at once, the newest answer arrives first).
+    """
+
+    def __init__(self, start: int, steps: int, sources=("vibration_controller",),
+                 drain_per_step: int | None = None):
+        self.start, self.steps = int(start), int(steps)
+        self.sources = tuple(sources)
+        self.drain = drain_per_step
+        self._backlog: dict = {}    # (source, k) -> command answering step k
+
+    def newest(self, k: int) -> int:
+        """The newest step the stalled node has answered by the time step k is applied."""
+        s, n = self.start, self.steps
+        if k < s or k >= s + n + (0 if self.drain is None else n):
+            return k
+        if k < s + n:
+            return -1
+        if self.drain is None:
+            return k
+        return min(k, s - 1 + (k - s - n + 1) * self.drain)
+
+    def __call__(self, k: int, cmds: dict):
+        s, n = self.start, self.steps
+        out, sent = {}, {}
+        for src, u in cmds.items():
+            if src not in self.sources or not s <= k < s + 2 * n + 2:
+                out[src], sent[src] = u, k
+                continue
+            self._backlog[(src, k)] = np.array(u, dtype=float)
+            j = self.newest(k)
+            if j >= 0:
+                out[src], sent[src] = self._backlog[(src, j)], j
+        return out, sent
+
+
+def window_containing(rw: dict, t: float) -> dict:
+    """The whole-run window holding time t [s] (``analyze(...)['run_windows']``)."""
+    for w in rw["windows"]:
+        if w["t0"] <= t < w["t1"]:
+            return w
+    raise ValueError(f"no run window holds t = {t:g} s")
+
+
+def gap_run(scenario, gap: CommandGap | None, window_s: float = 5.0) -> dict:
+    """Run ``scenario`` in process with ``gap``; returns ``analyze``'s result (run windows)."""
+    from rsra_tools.analysis.core import analyze
+    from rsra_tools.bag.memory import run_data
+    from rsra_tools.runs.inproc import run_inproc
+    r = run_inproc(scenario, intake=gap)
+    if r.diverged:
+        raise RuntimeError(r.diverged)
+    return analyze(run_data(r), run_window_s=window_s)
