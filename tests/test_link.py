@@ -233,7 +233,60 @@ def test_mixer_advances_missed_commands_then_goes_stale():
         assert a == pytest.approx(u(j)[0], abs=0.02 * abs(u(j)[0] - last))
         assert hold.mix(j, {})[0] == pytest.approx(last, abs=1e-15)
     assert act.sources[VC].stale_events == 0
-    act.mix(n + 5, {})                         # the sixth: stale, decaying from the last real
+    # the sixth: stale, the advanced command fading (its N/rev part still moving on in
+    # phase); the hold fades a frozen instant of the oscillation, a DC pulse instead
+    for m in range(1, 11):
+        j = n + 4 + m
+        a = act.mix(j, {})[0]
+        want = act.decay ** m * u(j)[0]
+        assert a == pytest.approx(want, abs=0.02 * 0.01), m
+        assert abs(act.decay ** m * last - want) > 1e-4 or m == 1
     assert act.sources[VC].stale_events == 1
-    assert act.u[0] == pytest.approx(last * act.decay, abs=1e-15)
     assert act.predictor.predicted == 5
+    # a command again: applied as it is, the fade over
+    assert act.mix(n + 15, {VC: u(n + 15)})[0] == pytest.approx(u(n + 15)[0], abs=1e-15)
+
+
+def test_late_command_moved_on_by_the_steps_it_is_late():
+    # a stalled controller's backlog: the command answering step k reaches the mixer at
+    # step j > k + 1 (pipeline 1); under advance_nrev its N/rev part is moved on by the
+    # j - (k + 1) steps it is late, so it lands in phase (the hold applies it as it is)
+    w = 5 * 21.94
+
+    def u(k):                         # the command answering step k (meant for k + 1)
+        return np.full(4, 0.002 + 0.01 * math.cos(w * (k + 1) * DT + 0.4))
+    spec = dict(sources=(VC,), authority_rad=(1, 1, 1, 1), rate_limit_rad_s=(1e3,) * 4,
+                stale_after_steps=5, pipeline_steps=1)
+    out = {}
+    for mode in ("advance_nrev", "hold"):
+        act = Actuation(ActuationSpec(missed_command=mode, **spec), DT, omega_nrev_rad_s=w)
+        path = CommandPath(None, DT, pipeline_steps=1)
+        n = 2000
+        for j in range(n):
+            act.mix(j, path.deliver(j, {VC: u(j)}, {VC: j}), path.meant)
+        # steps n .. n+2 get nothing; at n+3 the answer to step n-1+1 = n arrives (late by
+        # n+3 - (n+1) = 2 steps), at n+4 the one to n+3 (on time)
+        for j in range(n, n + 3):
+            act.mix(j, path.deliver(j, {}), path.meant)
+        late = act.mix(n + 3, path.deliver(n + 3, {VC: u(n)}, {VC: n}), path.meant)[0]
+        assert path.meant == {VC: n + 1}
+        on_time = act.mix(n + 4, path.deliver(n + 4, {VC: u(n + 3)}, {VC: n + 3}),
+                          path.meant)[0]
+        out[mode] = (late, on_time)
+    want = u(n + 2)[0]                 # what step n + 3 was meant to apply
+    assert out["advance_nrev"][0] == pytest.approx(want, abs=0.02 * 0.01)
+    assert abs(out["hold"][0] - want) > 0.05 * 0.01     # the hold: two steps out of phase
+    assert out["advance_nrev"][1] == pytest.approx(u(n + 3)[0], abs=1e-15)
+
+
+def test_command_path_meant_for_the_scheduled_step():
+    # the step a delivered command was meant for: its step + the fixed delay (pipeline or
+    # the link's latency, the one the design compensates), never after the step applying it
+    path = CommandPath(LinkSpec(latency_s=0.0041), DT, pipeline_steps=1)
+    assert path.schedule_steps == 2
+    for j in range(3):
+        path.deliver(j, {VC: np.zeros(4)}, {VC: j})
+    assert path.meant == {VC: 2}       # command 0, due at step 2: on schedule
+    plain = CommandPath(None, DT)
+    plain.deliver(7, {VC: np.zeros(4)}, {VC: 4})
+    assert plain.meant == {VC: 4}      # answering step 4, applied at 7: 3 steps late

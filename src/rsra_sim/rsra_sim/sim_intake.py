@@ -13,7 +13,9 @@ no longer waited for until a publisher reappears. Real time: :attr:`~CommandInta
 last published step, and :attr:`~CommandIntake.cmds` the latest command of each source since
 the tick (the loop swaps in a fresh dict each tick), :attr:`~CommandIntake.steps` the step
 each answers and, with a link model, :attr:`~CommandIntake.offsets` when each arrived after
-its step's tick (the model adds its delay to that; :mod:`rsra_sim.link`).
+its step's tick (the model adds its delay to that; :mod:`rsra_sim.link`): the tick that
+actually published the step (:attr:`~CommandIntake.tick_t`), not its place on the wall-clock
+schedule, so the answers to a catch-up burst after a stall are not taken for late ones.
 
 The callbacks run on the loop's thread (inside ``spin_once``); no locking.
 """
@@ -30,6 +32,9 @@ __all__ = ["CommandIntake"]
 class CommandIntake:
     """Command state shared by the subscriptions' callbacks and the clock loop.
 
+    ``TICKS``: how many recent ticks' times are kept (a command answering an older step is
+    timed against the wall-clock schedule instead).
+
     Parameters
     ----------
     lockstep : bool
@@ -40,6 +45,8 @@ class CommandIntake:
         Step period [ns]; a stamp past ``k * period_ns`` is from the future.
     log : rclpy logger
     """
+
+    TICKS = 4096
 
     def __init__(self, lockstep: bool, lockstep_sources, period_ns: int, log):
         self.lockstep = lockstep
@@ -57,6 +64,9 @@ class CommandIntake:
         self.offsets: dict = {}  # real time with a link model: source -> arrival after tick [s]
         self.t0: float | None = None   # real time with a link model: tick 0 (perf_counter) [s]
         self.period_s = period_ns * 1e-9
+        # real time with a link model: when the tick publishing step k ran (perf_counter [s]),
+        # at k % TICKS (the loop writes it)
+        self.tick_t = [0.0] * self.TICKS
         self._buf = {s: np.zeros(4) for s in ("sas", "vibration_controller")}
         self._last_reject_log = -1e9
 
@@ -72,6 +82,7 @@ class CommandIntake:
         state = self
         isfinite = math.isfinite
         u = self._buf[source]
+        ticks = self.TICKS
 
         def on_command(msg):
             if msg.source != source:
@@ -106,7 +117,11 @@ class CommandIntake:
             state.cmds[source] = u     # lockstep: this step's; real time: latest since the tick
             state.steps[source] = step
             if state.t0 is not None:   # when it arrived after its step's tick (link model)
-                state.offsets[source] = time.perf_counter() - state.t0 - step * state.period_s
+                now = time.perf_counter()
+                if k - step < ticks:
+                    state.offsets[source] = now - state.tick_t[step % ticks]
+                else:
+                    state.offsets[source] = now - state.t0 - step * state.period_s
         return on_command
 
     def _note_rejection(self, what: str) -> None:

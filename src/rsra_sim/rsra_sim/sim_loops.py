@@ -10,7 +10,12 @@ as fast as the graph allows.
 latest valid commands received since tick k are mixed into step k. The lateness of every
 tick goes into a bounded streaming histogram (:mod:`rsra_sim.latency`); a tick more than
 one period late is a deadline miss. The cyclic GC is off in the loop and its young
-generation is collected about once a second in a tick's slack.
+generation is collected about once a second in a tick's slack. After a stall the loop is
+behind the wall clock and catches up, running its late ticks back to back; before each such
+tick it takes in the commands that tick applies, waiting up to ``catch_up_wait_s`` for the
+answers the schedule needs from the sources still answering (the step ``k - 1 -
+pipeline_steps``), so the plant does not run on through the burst with no controller (a
+30-ms stall cost 11-14 dB of 5/rev in its 5-s window that way; docs/notes/stalls.md).
 
 Both share :class:`ClockLoop`: applying a step (and the periodic status), the counters and
 the run summary. The hot paths keep everything in locals and reused buffers: no per-step
@@ -225,10 +230,13 @@ class RealtimeLoop(ClockLoop):
 
     clock_mode = "realtime"
 
-    def __init__(self, *args, rt_priority: int, rt_margin_s: float, **kw):
+    def __init__(self, *args, rt_priority: int, rt_margin_s: float,
+                 catch_up_wait_s: float = 0.002, **kw):
         super().__init__(*args, **kw)
         self.rt_priority = rt_priority
         self.rt_margin_s = rt_margin_s
+        self.catch_up_wait_s = float(catch_up_wait_s)
+        self.catch_up = {"ticks": 0, "timeouts": 0, "wait_ms": 0.0}
         self.lateness = WindowedLatency(window=5000)
         self.gc_stats = {"passes": 0, "collected": 0, "max_ms": 0.0}
         self.stalls = StallTrace(threshold_s=0.010)
@@ -274,6 +282,10 @@ class RealtimeLoop(ClockLoop):
         timing = self.core.command_path.link is not None   # arrival times for the link model
         if timing:
             intake.t0, intake.period_s = t0, period
+        tick_t = intake.tick_t
+        n_ticks = intake.TICKS
+        catch_up = self.catch_up_wait_s
+        behind = 1 + self.core.command_path.pipeline_steps
         stalls.start(time.perf_counter())
         while not stop.set:
             deadline = t0 + k * period
@@ -300,6 +312,9 @@ class RealtimeLoop(ClockLoop):
             now = time.perf_counter()
             late = now - deadline
             lateness(late)
+            if late > 0.0 and k > 0 and catch_up > 0.0:
+                self._catch_up(k - behind, now + catch_up)
+                now = time.perf_counter()
             stalls.tick(now, late, k, gc_ran)
             if late > period:
                 self.deadline_misses += 1
@@ -311,12 +326,33 @@ class RealtimeLoop(ClockLoop):
                 break
             intake.k = k
             t_a = time.perf_counter()
+            tick_t[k % n_ticks] = t_a
             fr = core.sensors(k, copy=False)
             t_s = time.perf_counter()
             publish_sensors(k, fr)
             t_p = time.perf_counter()
             stalls.work_done(t_p, (t_a - now, t_s - t_a, t_p - t_s))
             k += 1
+
+    def _catch_up(self, need: int, t_lim: float) -> None:
+        """A late tick: take in what has arrived, and wait (until ``t_lim``, perf_counter
+        [s]) for the answer to step ``need`` from every source that answered recently."""
+        c = self.catch_up
+        c["ticks"] += 1
+        t = time.perf_counter()
+        steps = self.intake.steps
+        recent = need - self.core.actuation.spec.stale_after_steps
+        spin = self.spinner.spin_once
+        spin(0)
+        while True:
+            if all(v >= need for v in steps.values() if v >= recent):
+                break
+            rem = t_lim - time.perf_counter()
+            if rem <= 0.0:
+                c["timeouts"] += 1
+                break
+            spin(rem)
+        c["wait_ms"] += 1e3 * (time.perf_counter() - t)
 
     def p99_us(self, recent: bool = True) -> float:
         lat = self.lateness
@@ -339,5 +375,8 @@ class RealtimeLoop(ClockLoop):
         if g:
             s += (f", gc {g['passes']} passes in tick slack, {g['collected']} objects "
                   f"collected, longest {g['max_ms']:.2f} ms")
+        c = self.catch_up
+        s += (f", catch-up {c['ticks']} late ticks waited {c['wait_ms']:.1f} ms in all for "
+              f"their commands ({c['timeouts']} timed out)")
         s += f"; stalls: {self.stalls.summary()}"
         return s

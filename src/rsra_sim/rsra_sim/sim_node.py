@@ -112,6 +112,9 @@ class SimNode:
         self.rt_priority = declare(n, "realtime_priority", 10, minimum=0, maximum=99)
         self.rt_margin_s = declare(n, "realtime_spin_margin_s", 0.0005, minimum=0.0,
                                    maximum=0.1)
+        # a late tick waits up to this for the commands it applies (0: the old burst)
+        self.catch_up_wait_s = declare(n, "realtime_catch_up_wait_s", 0.002, minimum=0.0,
+                                       maximum=0.1)
 
     def _build(self):
         from rsra_common.config import ConfigError
@@ -180,7 +183,7 @@ class SimNode:
             return LockstepLoop(*args, lockstep_timeout_s=self.lockstep_timeout_s,
                                 startup_timeout_s=self.startup_timeout_s, **kw)
         return RealtimeLoop(*args, rt_priority=self.rt_priority, rt_margin_s=self.rt_margin_s,
-                            **kw)
+                            catch_up_wait_s=self.catch_up_wait_s, **kw)
 
     # -- startup --------------------------------------------------------------------------
     def _missing(self):
