@@ -109,8 +109,12 @@ actuation:
   # (at 500 Hz a delay under 2 ms costs nothing). All 0: a perfect link.
   link: {latency_s: 0.0, jitter_s: 0.0, loss: 0.0, seed: 0}
   # A step without a new command: hold (the last one, as a zero-order hold) or advance_nrev
-  # (the last commands advanced along DC + N/rev, at most 2 steps; rsra_sim.link.HeldPredictor).
+  # (the vibration controller's N/rev part advanced in phase; rsra_sim.link.HeldPredictor).
   missed_command: hold
+  # advance_nrev: missed steps the vibration controller's command is advanced for before it
+  # goes stale and fades (0: stale_after_steps). Real time runs with 25 (50 ms): a stall of
+  # a few tens of ms rides through on the advanced command (docs/notes/stalls.md).
+  advance_nrev_max_steps: 0
   # The two-tick pipeline: the command answering step k is applied from step k + this (at
   # tick k + 2 of the real-time loop for 1), so a command up to that many periods late is
   # still on time; a fixed delay the controller compensates (controller.loop_delay_steps + it).

@@ -178,6 +178,28 @@ def test_bad_link_refused_by_name(override, field):
 def test_bad_missed_command_refused():
     with pytest.raises(ConfigError, match="actuation.missed_command"):
         load_simulator_settings(CFG, {"actuation": {"missed_command": "guess"}})
+    for bad in (-1, 1001, 2.5):
+        with pytest.raises(ConfigError, match="actuation.advance_nrev_max_steps"):
+            load_simulator_settings(CFG, {"actuation": {"advance_nrev_max_steps": bad}})
+
+
+def test_advanced_for_its_own_horizon_then_stale():
+    # advance_nrev_max_steps: the vibration controller's command is advanced for that many
+    # missed steps (the SAS's goes stale after stale_after_steps as before)
+    w = 5 * 21.94
+    act = Actuation(ActuationSpec(sources=("sas", VC), authority_rad=(1, 1, 1, 1),
+                                  rate_limit_rad_s=(1e3,) * 4, stale_after_steps=5,
+                                  missed_command="advance_nrev", advance_nrev_max_steps=25),
+                    DT, omega_nrev_rad_s=w)
+    for j in range(1000):
+        act.mix(j, {VC: np.full(4, 0.01 * math.cos(w * j * DT)), "sas": np.full(4, 1e-3)})
+    for j in range(1000, 1025):
+        act.mix(j, {})
+        assert act.u[0] == pytest.approx(1e-3 * act.decay ** max(0, j - 1004)
+                                         + 0.01 * math.cos(w * j * DT), abs=3e-4), j
+    assert (act.sources["sas"].stale_events, act.sources[VC].stale_events) == (1, 0)
+    act.mix(1025, {})
+    assert act.sources[VC].stale_events == 1
 
 
 def test_core_applies_the_delayed_command():

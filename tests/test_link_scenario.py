@@ -12,9 +12,10 @@ def test_realtime_gets_the_pipeline_and_its_compensation():
     ls = load_scenario("hover")
     a = rt.simulator_settings.actuation
     assert (a.pipeline_steps, a.missed_command) == (1, "advance_nrev")
+    assert a.advance_nrev_max_steps == 25       # a stall of tens of ms rides through
     assert rt.controller_settings.loop_delay_steps == ls.controller_settings.loop_delay_steps + 1
     b = ls.simulator_settings.actuation                        # lockstep: as configured
-    assert (b.pipeline_steps, b.missed_command) == (0, "hold")
+    assert (b.pipeline_steps, b.missed_command, b.advance_nrev_max_steps) == (0, "hold", 0)
     # on top of a scenario's own compensation (accelerometer delay 2: 3.0 in the file)
     sd = load_scenario("hover_sensor_delay", clock_mode="realtime")
     assert sd.controller_settings.loop_delay_steps == \

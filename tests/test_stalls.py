@@ -2,12 +2,12 @@
 the commands that a 30-ms stall leaves must not cost 10 dB of 5/rev in its window.
 
 Deterministic: the in-process hover with the real-time defaults (pipeline 1, advance_nrev)
-and a scripted gap of 15 steps (30 ms at 500 Hz), as a stalled controller leaves it (its
+and a scripted gap of 15 or 50 steps (30 or 100 ms at 500 Hz), as a stalled controller leaves it (its
 backlog answered 4 steps a period after it resumes) and as a simulator catch-up burst that
 takes in nothing leaves it (both sources, caught up at once). Measured (docs/notes/stalls.md):
-before the fix the window holding the gap fell to 37-40 dB (11-15 dB lost; real time with a
-30-ms SIGSTOP: 32-41 dB); the fade of the advanced command and the late command moved on in
-phase keep it at 46-51 dB.
+before the fix the window holding a 30-ms gap fell to 37-40 dB (11-15 dB lost; real time with
+a 30-ms SIGSTOP: 32-41 dB), a 100-ms one to 27-30 dB; the advanced command kept for 25 steps,
+its fade in phase and the late command moved on in phase keep them at 50-54 and 41-46 dB.
 """
 import pytest
 
@@ -23,18 +23,23 @@ def scenario():
     return load_scenario("hover", clock_mode="realtime", duration_s=12.0)
 
 
-@pytest.mark.parametrize("who, sources, drain", [
-    ("controller", ("vibration_controller",), 4),
-    ("simulator burst", ("vibration_controller", "sas"), None),
+WHO = {"controller": (("vibration_controller",), 4),
+       "simulator burst": (("vibration_controller", "sas"), None)}
+
+
+@pytest.mark.parametrize("who", sorted(WHO))
+@pytest.mark.parametrize("steps, floor_db", [
+    (15, 45.0),     # 30 ms: before 37-40 dB; after 50-54 (the run without a gap: 50-54)
+    (50, 38.0),     # 100 ms: before 27-30 dB; after 41-46
 ])
-def test_a_30ms_gap_costs_little_of_the_window(scenario, who, sources, drain):
-    res = gap_run(scenario, CommandGap(AT, 15, sources, drain))
+def test_a_stall_gap_costs_little_of_the_window(scenario, who, steps, floor_db):
+    sources, drain = WHO[who]
+    res = gap_run(scenario, CommandGap(AT, steps, sources, drain))
     w = window_containing(res["run_windows"], AT * 0.002)
     got = {ax: w["headline_db"][ax] for ax in AXES}
-    print(f"{who} stall of 30 ms: window {w['t0']:.2f}-{w['t1']:.2f} s, "
+    print(f"{who} stall of {2 * steps} ms: window {w['t0']:.2f}-{w['t1']:.2f} s, "
           + " / ".join(f"{got[ax]:.1f}" for ax in AXES) + " dB")
-    # before the fix 37-40 dB; after 46-51 (the same run without a gap: 50-54)
-    assert min(got.values()) >= 43.0, got
+    assert min(got.values()) >= floor_db, got
 
 
 def test_the_gap_is_where_the_schedule_says():

@@ -8,7 +8,10 @@ whose latest command is non-finite, is not applied: its last valid value decays 
 contributes zero and is not counted as stale. Until it goes stale, a step without a new
 command holds the last one (``missed_command: hold``) or, with ``advance_nrev``, applies the
 vibration controller's last command with its N/rev part advanced in phase by ``N Omega dt``
-per missed step instead of standing still (:class:`rsra_sim.link.HeldPredictor`).
+per missed step instead of standing still (:class:`rsra_sim.link.HeldPredictor`), for up to
+``advance_nrev_max_steps`` (default ``stale_after_steps``) before it goes stale; its stale
+fade then fades that advanced command (the N/rev phase still moving on), and a late command
+(a stalled node's backlog) has its N/rev part moved on by the steps it is late.
 
 Order per step: sum -> optional first-order lag -> optional servo -> rate limit -> authority
 (trim +/- authority).
@@ -153,6 +156,9 @@ class ActuationSpec:
     missed_command: str = "hold"
     #: the command answering step k is applied from step k + pipeline_steps (rsra_sim.link)
     pipeline_steps: int = 0
+    #: advance_nrev: missed steps the vibration controller's command is advanced for before
+    #: it goes stale (0: stale_after_steps, as every source)
+    advance_nrev_max_steps: int = 0
 
 
 class _Source:
@@ -199,10 +205,16 @@ class Actuation:
         # missed_command advance_nrev: the N/rev part of the vibration controller's missed
         # commands advanced in phase until the source goes stale (the SAS's are held)
         self.predictor = None
+        self.predict_sources = ("vibration_controller",)
+        # missed steps after which a source goes stale
+        self.stale_after = {s: spec.stale_after_steps for s in spec.sources}
         if spec.missed_command == "advance_nrev":
             from .link import HeldPredictor
-            self.predictor = HeldPredictor(omega_nrev_rad_s, self.dt, spec.stale_after_steps)
-        self.predict_sources = ("vibration_controller",)
+            horizon = spec.advance_nrev_max_steps or spec.stale_after_steps
+            self.predictor = HeldPredictor(omega_nrev_rad_s, self.dt, horizon)
+            for s in self.predict_sources:
+                if s in self.stale_after:
+                    self.stale_after[s] = horizon
         self.servo = Servo(spec.servo, self.dt, self.trim) if spec.servo is not None else None
         self.u = np.zeros(m)
         self._y = np.zeros(m)
@@ -256,7 +268,7 @@ class Actuation:
                 self.unknown_source_events += 1
         m = self.m
         total = list(self._trim_l)
-        stale_after = self.spec.stale_after_steps
+        stale_after = self.stale_after
         pred = self.predictor
         for name, src in self.sources.items():
             cmd = commands.get(name)
@@ -284,7 +296,7 @@ class Actuation:
                     if not src.decaying:
                         src.fade = 1.0
                     src.decaying = True
-            elif src.last_k >= 0 and not src.decaying and k - src.last_k > stale_after:
+            elif src.last_k >= 0 and not src.decaying and k - src.last_k > stale_after[name]:
                 src.stale_events += 1
                 src.decaying = True
                 src.fade = 1.0

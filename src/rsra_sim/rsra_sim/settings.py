@@ -196,7 +196,8 @@ def _parse(d: Mapping) -> SimulatorSettings:
     ac = d.get("actuation")
     ac = check_keys(ac, ("trim_rad", "authority_rad", "rate_limit_rad_s", "actuator_lag", "sources",
                          "stale_after_steps", "stale_decay_time_s", "servo", "link",
-                         "missed_command", "pipeline_steps"), "actuation")
+                         "missed_command", "pipeline_steps", "advance_nrev_max_steps"),
+                    "actuation")
     servo = None
     sv = ac.get("servo")     # optional: second-order servos (issue 13)
     if sv is not None:
@@ -236,7 +237,9 @@ def _parse(d: Mapping) -> SimulatorSettings:
         servo=servo, link=_link(ac.get("link")),
         missed_command=get_choice(ac, "missed_command", MISSED_COMMAND_MODES, "actuation",
                                   "hold"),
-        pipeline_steps=get_int(ac, "pipeline_steps", "actuation", 0, minimum=0, maximum=10))
+        pipeline_steps=get_int(ac, "pipeline_steps", "actuation", 0, minimum=0, maximum=10),
+        advance_nrev_max_steps=get_int(ac, "advance_nrev_max_steps", "actuation", 0, minimum=0,
+                                       maximum=1000))
 
     dg = d.get("divergence_guard")
     dg = check_keys(dg, _GUARD, "divergence_guard")

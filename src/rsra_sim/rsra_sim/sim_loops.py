@@ -11,8 +11,8 @@ latest valid commands received since tick k are mixed into step k. The lateness 
 tick goes into a bounded streaming histogram (:mod:`rsra_sim.latency`); a tick more than
 one period late is a deadline miss. The cyclic GC is off in the loop and its young
 generation is collected about once a second in a tick's slack. After a stall the loop is
-behind the wall clock and catches up, running its late ticks back to back; before each such
-tick it takes in the commands that tick applies, waiting up to ``catch_up_wait_s`` for the
+behind the wall clock and catches up, running its late ticks back to back; before each tick
+more than a period late it takes in the commands that tick applies, waiting up to ``catch_up_wait_s`` for the
 answers the schedule needs from the sources still answering (the step ``k - 1 -
 pipeline_steps``), so the plant does not run on through the burst with no controller (a
 30-ms stall cost 11-14 dB of 5/rev in its 5-s window that way; docs/notes/stalls.md).
@@ -312,7 +312,7 @@ class RealtimeLoop(ClockLoop):
             now = time.perf_counter()
             late = now - deadline
             lateness(late)
-            if late > 0.0 and k > 0 and catch_up > 0.0:
+            if late > period and k > 0 and catch_up > 0.0:   # behind: the previous slot gone
                 self._catch_up(k - behind, now + catch_up)
                 now = time.perf_counter()
             stalls.tick(now, late, k, gc_ran)
@@ -341,7 +341,7 @@ class RealtimeLoop(ClockLoop):
         c["ticks"] += 1
         t = time.perf_counter()
         steps = self.intake.steps
-        recent = need - self.core.actuation.spec.stale_after_steps
+        recent = need - max(self.core.actuation.stale_after.values(), default=0)
         spin = self.spinner.spin_once
         spin(0)
         while True:

@@ -86,7 +86,8 @@ def scenario_path(name_or_path: str) -> Path:
 
 #: What real time runs with unless the scenario says otherwise (docs/notes/link.md: measured
 #: against the plain hold, in process under modelled slips and in real time under load).
-REALTIME_DEFAULTS = {"pipeline_steps": 1, "missed_command": "advance_nrev"}
+REALTIME_DEFAULTS = {"pipeline_steps": 1, "missed_command": "advance_nrev",
+                     "advance_nrev_max_steps": 25}
 
 
 def realtime_defaults(sim_over: dict, ctl_over: dict, controller_file: str,
@@ -98,7 +99,9 @@ def realtime_defaults(sim_over: dict, ctl_over: dict, controller_file: str,
       more than the scenario's (or controller.yaml's), the fixed delay the design then
       compensates; a scenario that sets ``pipeline_steps`` keeps both as written;
     - ``simulator.actuation.missed_command: advance_nrev`` (a missed command's N/rev part
-      moves on in phase instead of standing still).
+      moves on in phase instead of standing still), for up to
+      ``advance_nrev_max_steps: 25`` missed steps (50 ms at 500 Hz) before it goes stale: a
+      stall of a few tens of ms rides through (docs/notes/stalls.md).
     """
     from vibration_controller.controller import load_controller_settings
     act = dict(sim_over.get("actuation") or {})
@@ -111,6 +114,7 @@ def realtime_defaults(sim_over: dict, ctl_over: dict, controller_file: str,
             return sim_over, ctl_over       # refused, naming the field, by the caller's load
         ctl["loop_delay_steps"] = base.loop_delay_steps + REALTIME_DEFAULTS["pipeline_steps"]
     act.setdefault("missed_command", REALTIME_DEFAULTS["missed_command"])
+    act.setdefault("advance_nrev_max_steps", REALTIME_DEFAULTS["advance_nrev_max_steps"])
     return dict(sim_over, actuation=act), ctl
 
 

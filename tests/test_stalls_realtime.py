@@ -1,0 +1,37 @@
+"""A real stall in a real-time run: the simulator frozen (SIGSTOP) for 40 ms mid-run catches
+up with the loop closed (slow: a real-time graph run of 5 s plus its start-up).
+
+The fast counterpart is tests/test_stalls.py (the command gap replayed in process). Before
+the catch-up took in commands, a 30-ms simulator stall left 2-3 stale command events and
+~30 commands two or more steps late (the burst ran with no command, and its answers were
+timed against the wall-clock schedule, so taken for 15-step-late ones).
+"""
+import re
+import sys
+
+import pytest
+
+from conftest import REPO
+
+sys.path.insert(0, str(REPO / "tests" / "helpers"))
+
+pytestmark = pytest.mark.slow
+
+
+def test_a_simulator_stall_is_caught_up_with_the_loop_closed(tmp_path):
+    from stall_run import run_with_stall
+    out = tmp_path / "run"
+    info = run_with_stall("simulator", 0.040, 3.0, 5.0, out, ("--no-analyze",))
+    assert info["returncode"] == 0
+    assert info["measured_stall_ms"] >= 40.0
+    line = [ln for ln in (out / "logs" / "simulator.log").read_text().splitlines()
+            if "simulator finished" in ln or "real-time factor" in ln][-1]
+    ticks, timeouts = map(int, re.search(r"catch-up (\d+) late ticks .*?\((\d+) timed out\)",
+                                         line).groups())
+    stale = int(re.search(r"stale_commands=(\d+)", line).group(1))
+    late2 = int(re.search(r"late 0/1/2\+ steps=\d+/\d+/(\d+)", line).group(1))
+    print(line)
+    assert ticks >= 15            # the 20 ticks of the stall were caught up, one by one
+    assert timeouts <= 2          # each with the answers it applies
+    assert stale == 0             # the controller's command never went stale
+    assert late2 <= 10            # (before: ~30 commands 2+ steps late from one stall)
