@@ -40,7 +40,7 @@ from rsra_msgs.msg import (ControllerStatus, FuselageAccel, FuselageState, Rotor
 from .controller import (build_controller, load_controller_settings, parse_controller_settings,
                          settings_to_dict)
 from .gains import GainsError
-from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock,
+from .node_shell import (Refusals, StartupError, StepRing, StepTriggered, declare_clock,
                          changed_settings, declare_command_subscribers, declare_dynamic,
                          fill_status, run_node)
 
@@ -70,6 +70,9 @@ class ControllerNode(StepTriggered, Node):
         self._azimuth_in = float("nan")
         self._az_counts = (0, 0, 0)
         self._fus = np.zeros(8)
+        # the inputs by step: a backlog after a stall is worked off on each step's own data
+        self._accel_ring = StepRing(6)
+        self._fus_ring = StepRing(8)
         self._accel_stamp = -1
         self._accel_step = -1
         self._rotor_stamp = -1
@@ -162,6 +165,7 @@ class ControllerNode(StepTriggered, Node):
             return
         self._accel[:] = acc
         self._accel_step, self._accel_stamp = step, stamp
+        self._accel_ring.put(step, stamp, acc)
         if self._pending is not None and self._inputs_complete(self._pending[0]):
             self._run_pending()
 
@@ -169,6 +173,7 @@ class ControllerNode(StepTriggered, Node):
         io.fuselage_array(msg, self._fus)
         self._fus_stamp = io.stamp_ns_of(msg)
         self._fus_step = msg.step
+        self._fus_ring.put(msg.step, self._fus_stamp, self._fus)
         if self._pending is not None and self._inputs_complete(self._pending[0]):
             self._run_pending()
 
@@ -230,8 +235,13 @@ class ControllerNode(StepTriggered, Node):
 
     # -- the step ------------------------------------------------------------------------
     def _control_step(self, k: int, stamp: int) -> None:
-        r = self.ctrl.step(stamp * 1e-9, self._accel, self._accel_stamp * 1e-9, self._rotor,
-                           self._rotor_stamp * 1e-9, self._fus, self._fus_stamp * 1e-9,
+        # step k's own inputs where held (a backlog drained topic by topic), else the latest
+        got = self._accel_ring.get(k)
+        accel, accel_stamp = got if got is not None else (self._accel, self._accel_stamp)
+        got = self._fus_ring.get(k) if self._fus_sub is not None else None
+        fus, fus_stamp = got if got is not None else (self._fus, self._fus_stamp)
+        r = self.ctrl.step(stamp * 1e-9, accel, accel_stamp * 1e-9, self._rotor,
+                           self._rotor_stamp * 1e-9, fus, fus_stamp * 1e-9,
                            self._azimuth, self._applied)
         if r.azimuth_fault:
             c = self.ctrl

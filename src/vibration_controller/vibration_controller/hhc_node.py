@@ -37,7 +37,7 @@ from rsra_msgs.msg import ControllerStatus, FuselageAccel, RotorState, Swashplat
 
 from .hhc import (TMatrixError, build_hhc_controller, hhc_settings_to_dict, load_hhc_settings,
                   parse_hhc_settings)
-from .node_shell import (Refusals, StartupError, StepTriggered, declare_clock,
+from .node_shell import (Refusals, StartupError, StepRing, StepTriggered, declare_clock,
                          changed_settings, declare_command_subscribers, declare_dynamic,
                          fill_status, run_node)
 
@@ -58,6 +58,7 @@ class HhcNode(StepTriggered, Node):
         self._accel = np.zeros(6)
         self._accel_step = -1
         self._accel_stamp = -1
+        self._accel_ring = StepRing(6)
         self._azimuth = 0.0
         self._rotor_stamp = -1
         self._cmd = SwashplateCommand()
@@ -128,6 +129,7 @@ class HhcNode(StepTriggered, Node):
         except CdrError as exc:
             self._refuse(io.ACCEL, exc)
             return
+        self._accel_ring.put(self._accel_step, self._accel_stamp, self._accel)
         if self._pending is not None and self._inputs_complete(self._pending[0]):
             self._run_pending()
 
@@ -147,7 +149,10 @@ class HhcNode(StepTriggered, Node):
         self._arm(k, stamp)
 
     def _control_step(self, k: int, stamp: int) -> None:
-        r = self.ctrl.step(stamp * 1e-9, self._accel, self._accel_stamp * 1e-9, self._azimuth,
+        # step k's own accelerations where held (a backlog after a stall), else the latest
+        got = self._accel_ring.get(k)
+        accel, accel_stamp = got if got is not None else (self._accel, self._accel_stamp)
+        r = self.ctrl.step(stamp * 1e-9, accel, accel_stamp * 1e-9, self._azimuth,
                            self._rotor_stamp * 1e-9)
         io.fill_command(self._cmd, k, stamp, "vibration_controller", r.u, r.saturated,
                         r.rate_limited, r.stale)

@@ -9,6 +9,8 @@
 * :func:`declare_dynamic`, :func:`declare_clock` and :func:`parameter_changes` -- the
   parameters both nodes read the same way (dynamic typing, validated by name).
 * :class:`Refusals` -- the count-and-log of messages the CDR reader refuses.
+* :class:`StepRing` -- the last inputs by step, so control step k runs on step k's data even
+  when a backlog arrives at once (after a stall of the node, see docs/notes/stalls.md).
 * :func:`fill_status` -- the ControllerStatus fill from a step result.
 * :func:`run_node` -- the main loop (stop signals, parent watch, lean spin with periodic
   service spin, refusal to start).
@@ -22,7 +24,8 @@ from typing import Any
 
 from rsra_common.node_common import EXIT_PARAM, install_stop_handlers
 
-__all__ = ["StartupError", "StepTriggered", "Refusals", "declare_dynamic", "declare_clock",
+__all__ = ["StartupError", "StepTriggered", "Refusals", "StepRing", "declare_dynamic",
+           "declare_clock",
            "parameter_changes", "fill_status", "run_node"]
 
 CLOCK_MODES = ("lockstep", "realtime")
@@ -193,6 +196,38 @@ class StepTriggered:
         self._grace_deadline = None
         self._last_step = k
         self._control_step(k, stamp)
+
+
+class StepRing:
+    """The last ``depth`` inputs of one topic by step: ``put(step, stamp_ns, values)``,
+    ``get(k)`` -> ``(values, stamp_ns)`` of step k, or None if it is not held.
+
+    Why: after a stall the node's subscriptions hold a backlog of every topic, and its lean
+    spinner drains one topic before the next, so by the time RotorState step k triggers
+    control step k the newest accelerations are those of the backlog's last step. Run on
+    those, the N/rev filters (undamped resonators) would integrate 15 steps of the wrong input
+    for a 30-ms stall; run on step k's own, the backlog is worked off as the steps happened.
+    ``depth`` covers the subscriptions' queue depth (keep-last 100).
+    """
+
+    def __init__(self, width: int, depth: int = 128):
+        import numpy as np
+        self.depth = int(depth)
+        self.values = np.zeros((self.depth, int(width)))
+        self.steps = [-1] * self.depth
+        self.stamps = [0] * self.depth
+
+    def put(self, step: int, stamp_ns: int, values) -> None:
+        i = step % self.depth
+        self.values[i] = values
+        self.steps[i] = step
+        self.stamps[i] = stamp_ns
+
+    def get(self, k: int):
+        i = k % self.depth
+        if self.steps[i] != k:
+            return None
+        return self.values[i], self.stamps[i]
 
 
 class Refusals:
