@@ -48,3 +48,47 @@ def test_the_gap_is_where_the_schedule_says():
         == [99, -1, -1, 103, 107, 111, 113, 120]
     burst = CommandGap(100, 10, drain_per_step=None)
     assert [burst.newest(k) for k in (100, 109, 110)] == [-1, -1, 110]
+
+
+@pytest.mark.ros
+def test_controller_node_works_off_a_backlog_on_each_steps_own_data(tmp_path):
+    """A controller node stopped while 40 steps arrive (SIGSTOP: a stall) answers each of
+    them exactly as it does when they arrive one at a time: step k runs on step k's
+    accelerations, not on the backlog's newest (which the subscription drained first)."""
+    import json
+    import math
+    import subprocess
+    import numpy as np
+    import rosproc
+    from test_cdr import accel_bytes, rotor_bytes
+    period = 2_000_000
+    w = 5 * 21.94
+    frames = []
+    for k in range(1, 41):
+        t = k * period * 1e-9
+        acc = [0.0, 0.0, 0.3 * math.cos(w * t), 0.02 * math.sin(w * t), 0.01 * math.cos(w * t),
+               0.0]
+        mbc = [0.01, 0.002 * math.cos(w * t), 0.002 * math.sin(w * t), 0, 0]
+        frames.append({"step": k, "accel": accel_bytes("CDR_LE", k, k * period, acc).hex(),
+                       "rotor": rotor_bytes("CDR_LE", k, k * period, mbc, [0.0] * 5).hex()})
+    (tmp_path / "frames.json").write_text(json.dumps(frames))
+    ctl = [rosproc.executable("vibration_controller", "controller_node"), "--ros-args",
+           "-p", "switch_on_time_s:=0.0", "-p", "clock_mode:=realtime"]
+    out = {}
+    for mode in ("paced", "burst"):
+        env = rosproc.ros_env()
+        with rosproc.running(ctl, tmp_path / f"{mode}.log", env=env) as node:
+            assert node.wait_for_output("ready", timeout=60), node.output()
+            args = [tmp_path / "frames.json", tmp_path / f"{mode}.json", mode]
+            if mode == "burst":
+                args.append(node.popen.pid)
+            p = subprocess.run(rosproc.python_helper("backlogpub", *args), env=env,
+                               capture_output=True, text=True, timeout=90)
+            assert p.returncode == 0, p.stderr + node.output()[-2000:]
+            node.interrupt(timeout=15)
+        out[mode] = json.loads((tmp_path / f"{mode}.json").read_text())["commands"]
+    assert sorted(out["burst"], key=int) == sorted(out["paced"], key=int)
+    a = np.array([out["paced"][k] for k in sorted(out["paced"], key=int)])
+    b = np.array([out["burst"][k] for k in sorted(out["paced"], key=int)])
+    assert np.abs(a).max() > 1e-6            # the controller did act on the inputs
+    assert np.array_equal(a, b), np.abs(a - b).max()
