@@ -31,12 +31,18 @@ AXES3 = ("w_dot", "p_dot", "q_dot")
 
 
 def _children(pid: int) -> list[tuple[int, str]]:
-    out = subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(pid)], capture_output=True,
+    """The descendants of ``pid``: (pid, command line)."""
+    out = subprocess.run(["ps", "-ww", "-e", "-o", "pid=,ppid=,args="], capture_output=True,
                          text=True).stdout
-    rows = []
+    kids: dict = {}
     for line in out.splitlines():
-        p, _, args = line.strip().partition(" ")
-        rows.append((int(p), args))
+        p, pp, args = line.split(None, 2) if len(line.split(None, 2)) == 3 else (*line.split(), "")
+        kids.setdefault(int(pp), []).append((int(p), args))
+    rows, todo = [], [pid]
+    while todo:
+        for row in kids.get(todo.pop(), []):
+            rows.append(row)
+            todo.append(row[0])
     return rows
 
 
@@ -66,7 +72,7 @@ def run_with_stall(target: str, stall_s: float, at_s: float, duration: float, ou
                 if exe in args.split(" ")[0] or f"/{exe}" in args:
                     pid = p
             if pid is None:
-                raise RuntimeError(f"no {exe} among the run's children")
+                raise RuntimeError(f"no {exe} among the run's children: {_children(proc.pid)}")
         while time.monotonic() < t_run + at_s:
             time.sleep(0.001)
         if pid is not None:

@@ -13,9 +13,10 @@ no longer waited for until a publisher reappears. Real time: :attr:`~CommandInta
 last published step, and :attr:`~CommandIntake.cmds` the latest command of each source since
 the tick (the loop swaps in a fresh dict each tick), :attr:`~CommandIntake.steps` the step
 each answers and, with a link model, :attr:`~CommandIntake.offsets` when each arrived after
-its step's tick (the model adds its delay to that; :mod:`rsra_sim.link`): the tick that
-actually published the step (:attr:`~CommandIntake.tick_t`), not its place on the wall-clock
-schedule, so the answers to a catch-up burst after a stall are not taken for late ones.
+its step's tick (the model adds its delay to that; :mod:`rsra_sim.link`), counted in the
+loop's own ticks (:attr:`~CommandIntake.tick_t`: the ticks since its step's, plus under a
+period since the last), not on the wall-clock schedule: after a stall of the loop, or in its
+catch-up burst, a command taken in before a tick is in time for that tick.
 
 The callbacks run on the loop's thread (inside ``spin_once``); no locking.
 """
@@ -119,7 +120,12 @@ class CommandIntake:
             if state.t0 is not None:   # when it arrived after its step's tick (link model)
                 now = time.perf_counter()
                 if k - step < ticks:
-                    state.offsets[source] = now - state.tick_t[step % ticks]
+                    # the ticks since its step's, plus the time since the last one: at most a
+                    # period, as a command taken in now counts for the next tick whenever
+                    # that comes (after a stall of this loop the wall clock overstates it)
+                    per = state.period_s
+                    since = min(max(0.0, now - state.tick_t[k % ticks]), per * (1.0 - 1e-6))
+                    state.offsets[source] = (k - step) * per + since
                 else:
                     state.offsets[source] = now - state.t0 - step * state.period_s
         return on_command
