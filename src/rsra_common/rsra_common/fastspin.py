@@ -61,3 +61,20 @@ class SubscriptionSpinner:
                     cb(got[0])
                     n += 1
         return n
+
+    def drain(self, index: int) -> int:
+        """Take every message waiting on subscription ``index`` now (no wait) and run its
+        callback; return the count (0 without the pybind wait set).
+
+        For a callback that needs another topic's message of the same step before it acts
+        (one topic's backlog is drained before the next's)."""
+        if self._ws is None:
+            return 0
+        handle, _ptr, msg_type, raw, cb = self._entries[index]
+        n = 0
+        while True:
+            got = handle.take_message(msg_type, raw)
+            if got is None:
+                return n
+            cb(got[0])
+            n += 1

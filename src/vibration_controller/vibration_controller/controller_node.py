@@ -237,6 +237,9 @@ class ControllerNode(StepTriggered, Node):
     def _control_step(self, k: int, stamp: int) -> None:
         # step k's own inputs where held (a backlog drained topic by topic), else the latest
         got = self._accel_ring.get(k)
+        if got is None and self._accel_step < k and getattr(self, "spinner", None) is not None:
+            self.spinner.drain(0)          # its accelerations may be waiting, not yet taken
+            got = self._accel_ring.get(k)
         accel, accel_stamp = got if got is not None else (self._accel, self._accel_stamp)
         got = self._fus_ring.get(k) if self._fus_sub is not None else None
         fus, fus_stamp = got if got is not None else (self._fus, self._fus_stamp)

@@ -151,6 +151,9 @@ class HhcNode(StepTriggered, Node):
     def _control_step(self, k: int, stamp: int) -> None:
         # step k's own accelerations where held (a backlog after a stall), else the latest
         got = self._accel_ring.get(k)
+        if got is None and self._accel_step < k and getattr(self, "spinner", None) is not None:
+            self.spinner.drain(0)          # its accelerations may be waiting, not yet taken
+            got = self._accel_ring.get(k)
         accel, accel_stamp = got if got is not None else (self._accel, self._accel_stamp)
         r = self.ctrl.step(stamp * 1e-9, accel, accel_stamp * 1e-9, self._azimuth,
                            self._rotor_stamp * 1e-9)
