@@ -14,12 +14,24 @@ In real time a stall of a node for ``n`` periods reaches the plant as a gap in t
 :class:`CommandGap` is that schedule, an ``intake`` for :func:`rsra_tools.runs.inproc.run_inproc`:
 deterministic, so a gap's cost and a policy's effect are measured without waiting for a
 random stall. :func:`gap_run` runs it and judges the whole-run windows.
+
+    python -m rsra_tools.studies.stalls [--steps 5 15 50] [--at 9.3] [--duration 12]
+
+prints, per gap length, the truth attenuation (w_dot / p_dot / q_dot, the windows' headline
+figures) of the whole-run window holding the gap, for a stalled controller (its backlog
+answered 4 steps a period) and a simulator burst (both sources, caught up at once), on the
+hover with the real-time defaults.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CommandGap", "gap_run", "window_containing"]
+__all__ = ["CommandGap", "gap_run", "window_containing", "main"]
+
+AXES3 = ("w_dot", "p_dot", "q_dot")
+#: the two stalls: stalled sources and the backlog's drain rate [steps per period]
+KINDS = {"controller": (("vibration_controller",), 4),
+         "simulator burst": (("vibration_controller", "sas"), None)}
 
 
 class CommandGap:
@@ -88,3 +100,36 @@ def gap_run(scenario, gap: CommandGap | None, window_s: float = 5.0) -> dict:
     if r.diverged:
         raise RuntimeError(r.diverged)
     return analyze(run_data(r), run_window_s=window_s)
+
+
+def main(argv=None) -> int:
+    import argparse
+    from rsra_common.interfaces import period_ns
+    from rsra_tools.runs.scenario import load_scenario
+    ap = argparse.ArgumentParser(description="a stall's command gap replayed in process")
+    ap.add_argument("--steps", type=int, nargs="+", default=[5, 10, 15, 25, 35, 50, 75, 100])
+    ap.add_argument("--at", type=float, default=9.3, help="run time of the gap [s]")
+    ap.add_argument("--duration", type=float, default=12.0)
+    ap.add_argument("--scenario", default="hover")
+    a = ap.parse_args(argv)
+    sc = load_scenario(a.scenario, clock_mode="realtime", duration_s=a.duration)
+    dt = period_ns(sc.step_rate_hz) * 1e-9
+    at = int(round(a.at / dt))
+    base = gap_run(sc, None)["run_windows"]
+    w = window_containing(base, at * dt)
+    print(f"window {w['t0']:.2f}-{w['t1']:.2f} s without a gap: "
+          + " / ".join(f"{w['headline_db'][ax]:.1f}" for ax in AXES3) + " dB")
+    print("gap [steps, ms]   " + "   ".join(f"{k:>22s}" for k in KINDS))
+    for n in a.steps:
+        row = []
+        for sources, drain in KINDS.values():
+            w = window_containing(gap_run(sc, CommandGap(at, n, sources, drain))["run_windows"],
+                                  at * dt)
+            row.append(" / ".join(f"{w['headline_db'][ax]:5.1f}" for ax in AXES3))
+        print(f"{n:4d} {1e3 * n * dt:6.0f} ms      " + "   ".join(f"{r:>22s}" for r in row),
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
