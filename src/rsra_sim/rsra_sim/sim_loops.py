@@ -12,10 +12,11 @@ tick goes into a bounded streaming histogram (:mod:`rsra_sim.latency`); a tick m
 one period late is a deadline miss. The cyclic GC is off in the loop and its young
 generation is collected about once a second in a tick's slack. After a stall the loop is
 behind the wall clock and catches up, running its late ticks back to back; before each tick
-more than a period late it takes in the commands that tick applies, waiting up to ``catch_up_wait_s`` for the
-answers the schedule needs from the sources still answering (the step ``k - 1 -
-pipeline_steps``), so the plant does not run on through the burst with no controller (a
-30-ms stall cost 11-14 dB of 5/rev in its 5-s window that way; docs/notes/stalls.md).
+more than a period late it takes in the commands that tick applies, waiting up to
+``catch_up_wait_s`` for the answers the schedule needs from the sources still answering
+(to step ``k - 1 - pipeline_steps``), so the plant does not run on through the burst with
+no controller (a 30-ms stall cost 11-14 dB of 5/rev in its 5-s window that way;
+docs/notes/stalls.md).
 
 Both share :class:`ClockLoop`: applying a step (and the periodic status), the counters and
 the run summary. The hot paths keep everything in locals and reused buffers: no per-step
