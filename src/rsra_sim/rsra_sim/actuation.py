@@ -8,7 +8,10 @@ whose latest command is non-finite, is not applied: its last valid value decays 
 contributes zero and is not counted as stale. Until it goes stale, a step without a new
 command holds the last one (``missed_command: hold``) or, with ``advance_nrev``, applies the
 vibration controller's last command with its N/rev part advanced in phase by ``N Omega dt``
-per missed step instead of standing still (:class:`rsra_sim.link.HeldPredictor`).
+per missed step instead of standing still (:class:`rsra_sim.link.HeldPredictor`), for up to
+``advance_nrev_max_steps`` (default ``stale_after_steps``) before it goes stale; its stale
+fade then fades that advanced command (the N/rev phase still moving on), and a late command
+(a stalled node's backlog) has its N/rev part moved on by the steps it is late.
 
 Order per step: sum -> optional first-order lag -> optional servo -> rate limit -> authority
 (trim +/- authority).
@@ -153,10 +156,14 @@ class ActuationSpec:
     missed_command: str = "hold"
     #: the command answering step k is applied from step k + pipeline_steps (rsra_sim.link)
     pipeline_steps: int = 0
+    #: advance_nrev: missed steps the vibration controller's command is advanced for before
+    #: it goes stale (0: stale_after_steps, as every source)
+    advance_nrev_max_steps: int = 0
 
 
 class _Source:
-    __slots__ = ("value_l", "last_k", "decaying", "stale_events", "nonfinite_events", "received")
+    __slots__ = ("value_l", "last_k", "decaying", "stale_events", "nonfinite_events", "received",
+                 "fade")
 
     def __init__(self, m: int):
         self.reset(m)
@@ -166,6 +173,7 @@ class _Source:
         self.value_l = [0.0] * m
         self.last_k = -1
         self.decaying = False
+        self.fade = 1.0     # advance_nrev: the stale fade's factor on the advanced command
         self.stale_events = 0
         self.nonfinite_events = 0
         self.received = 0
@@ -197,10 +205,16 @@ class Actuation:
         # missed_command advance_nrev: the N/rev part of the vibration controller's missed
         # commands advanced in phase until the source goes stale (the SAS's are held)
         self.predictor = None
+        self.predict_sources = ("vibration_controller",)
+        # missed steps after which a source goes stale
+        self.stale_after = {s: spec.stale_after_steps for s in spec.sources}
         if spec.missed_command == "advance_nrev":
             from .link import HeldPredictor
-            self.predictor = HeldPredictor(omega_nrev_rad_s, self.dt, spec.stale_after_steps)
-        self.predict_sources = ("vibration_controller",)
+            horizon = spec.advance_nrev_max_steps or spec.stale_after_steps
+            self.predictor = HeldPredictor(omega_nrev_rad_s, self.dt, horizon)
+            for s in self.predict_sources:
+                if s in self.stale_after:
+                    self.stale_after[s] = horizon
         self.servo = Servo(spec.servo, self.dt, self.trim) if spec.servo is not None else None
         self.u = np.zeros(m)
         self._y = np.zeros(m)
@@ -240,10 +254,13 @@ class Actuation:
         out["unknown_source"] = self.unknown_source_events
         return out
 
-    def mix(self, k: int, commands: Mapping[str, np.ndarray | Sequence[float] | None]
-            ) -> np.ndarray:
+    def mix(self, k: int, commands: Mapping[str, np.ndarray | Sequence[float] | None],
+            meant: Mapping[str, int] | None = None) -> np.ndarray:
         """Mix the step-k commands (source -> array of m increments [rad], or None = none).
 
+        ``meant``: source -> the step its command was meant for (default k; an earlier one
+        for a late command, :attr:`rsra_sim.link.CommandPath.meant`). Under ``advance_nrev``
+        a late command's N/rev part is moved on by the steps it is late, as a missed one's is.
         Small fixed-size vectors: plain Python floats are faster here than numpy calls.
         """
         for name in commands:
@@ -251,7 +268,7 @@ class Actuation:
                 self.unknown_source_events += 1
         m = self.m
         total = list(self._trim_l)
-        stale_after = self.spec.stale_after_steps
+        stale_after = self.stale_after
         pred = self.predictor
         for name, src in self.sources.items():
             cmd = commands.get(name)
@@ -270,20 +287,36 @@ class Actuation:
                     src.decaying = False
                     src.received += 1
                     if pred is not None and name in self.predict_sources:
-                        pred.delivered(name, src.value_l, k)
+                        j = k if meant is None else min(k, meant.get(name, k))
+                        pred.delivered(name, src.value_l, j)
+                        if j < k:   # late: its N/rev phase moved on to step k
+                            advanced = pred.advance(name, k)
                 else:
                     src.nonfinite_events += 1
+                    if not src.decaying:
+                        src.fade = 1.0
                     src.decaying = True
-            elif src.last_k >= 0 and not src.decaying and k - src.last_k > stale_after:
+            elif src.last_k >= 0 and not src.decaying and k - src.last_k > stale_after[name]:
                 src.stale_events += 1
                 src.decaying = True
+                src.fade = 1.0
             elif (pred is not None and src.last_k >= 0 and not src.decaying
                   and name in self.predict_sources):
-                advanced = pred.predict(name, k)   # None: not warmed up yet
+                advanced = pred.advance(name, k)   # None: not warmed up yet
+                if advanced is not None:
+                    pred.predicted += 1
+            if src.decaying and pred is not None and name in self.predict_sources:
+                # the fade of the command as advance_nrev holds it (its N/rev part moving
+                # on in phase), not of a frozen instant of the oscillation
+                advanced = pred.advance(name, k)
             v = src.value_l if advanced is None else advanced.tolist()
             if src.decaying:
                 d = self.decay
-                v = src.value_l = [x * d for x in v]
+                if advanced is None:
+                    v = src.value_l = [x * d for x in v]
+                else:
+                    src.fade *= d
+                    v = [x * src.fade for x in v]
             for i in range(m):
                 total[i] += v[i]
         y = self._y_l

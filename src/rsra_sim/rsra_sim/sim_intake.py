@@ -13,7 +13,10 @@ no longer waited for until a publisher reappears. Real time: :attr:`~CommandInta
 last published step, and :attr:`~CommandIntake.cmds` the latest command of each source since
 the tick (the loop swaps in a fresh dict each tick), :attr:`~CommandIntake.steps` the step
 each answers and, with a link model, :attr:`~CommandIntake.offsets` when each arrived after
-its step's tick (the model adds its delay to that; :mod:`rsra_sim.link`).
+its step's tick (the model adds its delay to that; :mod:`rsra_sim.link`), counted in the
+loop's own ticks (:attr:`~CommandIntake.tick_t`: the ticks since its step's, plus under a
+period since the last), not on the wall-clock schedule: after a stall of the loop, or in its
+catch-up burst, a command taken in before a tick is in time for that tick.
 
 The callbacks run on the loop's thread (inside ``spin_once``); no locking.
 """
@@ -30,6 +33,9 @@ __all__ = ["CommandIntake"]
 class CommandIntake:
     """Command state shared by the subscriptions' callbacks and the clock loop.
 
+    ``TICKS``: how many recent ticks' times are kept (a command answering an older step is
+    timed against the wall-clock schedule instead).
+
     Parameters
     ----------
     lockstep : bool
@@ -40,6 +46,8 @@ class CommandIntake:
         Step period [ns]; a stamp past ``k * period_ns`` is from the future.
     log : rclpy logger
     """
+
+    TICKS = 4096
 
     def __init__(self, lockstep: bool, lockstep_sources, period_ns: int, log):
         self.lockstep = lockstep
@@ -57,6 +65,9 @@ class CommandIntake:
         self.offsets: dict = {}  # real time with a link model: source -> arrival after tick [s]
         self.t0: float | None = None   # real time with a link model: tick 0 (perf_counter) [s]
         self.period_s = period_ns * 1e-9
+        # real time with a link model: when the tick publishing step k ran (perf_counter [s]),
+        # at k % TICKS (the loop writes it)
+        self.tick_t = [0.0] * self.TICKS
         self._buf = {s: np.zeros(4) for s in ("sas", "vibration_controller")}
         self._last_reject_log = -1e9
 
@@ -72,6 +83,7 @@ class CommandIntake:
         state = self
         isfinite = math.isfinite
         u = self._buf[source]
+        ticks = self.TICKS
 
         def on_command(msg):
             if msg.source != source:
@@ -106,7 +118,16 @@ class CommandIntake:
             state.cmds[source] = u     # lockstep: this step's; real time: latest since the tick
             state.steps[source] = step
             if state.t0 is not None:   # when it arrived after its step's tick (link model)
-                state.offsets[source] = time.perf_counter() - state.t0 - step * state.period_s
+                now = time.perf_counter()
+                if k - step < ticks:
+                    # the ticks since its step's, plus the time since the last one: at most a
+                    # period, as a command taken in now counts for the next tick whenever
+                    # that comes (after a stall of this loop the wall clock overstates it)
+                    per = state.period_s
+                    since = min(max(0.0, now - state.tick_t[k % ticks]), per * (1.0 - 1e-6))
+                    state.offsets[source] = (k - step) * per + since
+                else:
+                    state.offsets[source] = now - state.t0 - step * state.period_s
         return on_command
 
     def _note_rejection(self, what: str) -> None:
