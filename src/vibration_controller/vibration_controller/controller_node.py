@@ -49,7 +49,7 @@ RUNTIME_KEYS = ("mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_po
                 "authority_rad", "rate_limit_rad_s", "stale_after_periods")
 #: Start-up only parameters.
 STARTUP_KEYS = ("model_file", "controller_file", "gains_file", "step_rate_hz", "clock_mode",
-                "lockstep_grace_s", "command_subscribers", "status_every_steps", "filter_domain",
+                "lockstep_grace_s", "outage_after_s", "command_subscribers", "status_every_steps", "filter_domain",
                 "loop_delay_steps",
                 "estimator_sensor_file")
 

@@ -43,7 +43,7 @@ from .node_shell import (Refusals, StartupError, StepRing, StepTriggered, declar
 
 RUNTIME_KEYS = ("enabled", "switch_on_time_s", "fade_time_s")
 STARTUP_KEYS = ("model_file", "hhc_file", "overrides_yaml", "t_file", "step_rate_hz",
-                "clock_mode", "lockstep_grace_s",
+                "clock_mode", "lockstep_grace_s", "outage_after_s",
                 "command_subscribers")
 
 

@@ -29,6 +29,9 @@ __all__ = ["StartupError", "StepTriggered", "Refusals", "StepRing", "declare_dyn
            "parameter_changes", "fill_status", "run_node"]
 
 CLOCK_MODES = ("lockstep", "realtime")
+#: Real time: a wall-clock gap between two step triggers longer than this is an input outage
+#: (a pulled link; longer than the 100-ms stalls the loop rides out, docs/notes/stalls.md).
+OUTAGE_AFTER_S = 0.2
 
 
 class StartupError(Exception):
@@ -47,12 +50,18 @@ def declare_dynamic(node, name: str, default):
 
 
 def declare_clock(node) -> tuple[str, float, int]:
-    """``step_rate_hz``, ``clock_mode``, ``lockstep_grace_s``: declared, checked, returned as
-    ``(clock_mode, grace_s, period_ns)``; StartupError names a bad one."""
+    """``step_rate_hz``, ``clock_mode``, ``lockstep_grace_s``, ``outage_after_s``: declared,
+    checked, returned as ``(clock_mode, grace_s, period_ns)`` (the outage bound is set on
+    the node as ``_outage_s``); StartupError names a bad one."""
     from rsra_common import interfaces as io
     rate = declare_dynamic(node, "step_rate_hz", 500.0)
     clock_mode = declare_dynamic(node, "clock_mode", "lockstep")
     grace_s = declare_dynamic(node, "lockstep_grace_s", 0.05)
+    outage_s = declare_dynamic(node, "outage_after_s", OUTAGE_AFTER_S)
+    if isinstance(outage_s, bool) or not (isinstance(outage_s, (int, float)) and
+                                          0.0 < outage_s <= 60.0):
+        raise StartupError(f"outage_after_s: must be in (0, 60] s, got {outage_s!r}")
+    node._outage_s = float(outage_s)
     if clock_mode not in CLOCK_MODES:
         raise StartupError(f"clock_mode: must be lockstep or realtime, got {clock_mode!r}")
     if not (isinstance(grace_s, (int, float)) and 0.0 < grace_s <= 10.0):
@@ -170,8 +179,28 @@ class StepTriggered:
             self._run_pending()
         return True
 
+    _outage_s = OUTAGE_AFTER_S
+    _last_trigger_wall: float | None = None
+    outage_events = 0
+
+    def _watch_outage(self) -> None:
+        """Real time: the watchdog of a step-triggered node whose triggers stopped. No step
+        runs while nothing arrives, so the outage is seen when the first trigger after it
+        does (a pulled link's backlog, delivered after link-up): the output is taken as
+        faded out and fades back in (the law keeps its state and re-locks)."""
+        now = time.monotonic()
+        last, self._last_trigger_wall = self._last_trigger_wall, now
+        if last is not None and now - last > self._outage_s:
+            self.outage_events += 1
+            self.ctrl.supervisor.outage()   # type: ignore[attr-defined]  # the node's core
+            self.get_logger().warn(  # type: ignore[attr-defined]  # the rclpy Node
+                f"input outage: no step for {now - last:.2f} s (> outage_after_s "
+                f"{self._outage_s:g}); output faded, fading back in")
+
     def _arm(self, k: int, stamp: int) -> None:
         """Step k is triggered: run it now (real time, or inputs complete) or start its grace."""
+        if self._clock_mode == "realtime":
+            self._watch_outage()
         self._pending = (k, stamp)
         if self._clock_mode == "realtime" or self._inputs_complete(k):
             self._run_pending()

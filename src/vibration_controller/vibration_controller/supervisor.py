@@ -128,6 +128,7 @@ class Supervisor:
         self._was_active = False
         self._last_valid = {name: -math.inf for name in inputs}
         self._stale = True   # no input yet; the first fresh one is not a "recovery"
+        self._after_outage = False
         self.stale_events = 0
         self.nonfinite_events = 0
 
@@ -158,6 +159,16 @@ class Supervisor:
         self._stale = stale
         return stale
 
+    def outage(self) -> None:
+        """The inputs stopped for longer than a fade: the output is taken as faded out
+        (commands could not have reached the plant) and fades back in from the next step,
+        counted as one stale episode. The law keeps its state (no reset), so it re-locks."""
+        self.fade = 0.0
+        self._after_outage = True           # this step's output is still faded out
+        if not self._stale:
+            self.stale_events += 1
+        self._stale = True
+
     def switched_on(self, t: float) -> bool:
         s = self.settings
         return s.enabled and t >= s.switch_on_time_s - 1e-9 * self.period_s
@@ -169,8 +180,11 @@ class Supervisor:
     def finish(self, active: bool) -> tuple[bool, bool]:
         """Fade toward the target and limit into :attr:`u`; ``(rate_limited, saturated)``."""
         self._was_active = active
-        self.fade = faded(self.fade, 1.0 if active else 0.0, self.period_s,
-                          self.settings.fade_time_s)
+        if self._after_outage:
+            self._after_outage = False      # faded out on this step, in from the next
+        else:
+            self.fade = faded(self.fade, 1.0 if active else 0.0, self.period_s,
+                              self.settings.fade_time_s)
         if self.fade == 0.0:
             self.u_raw[:] = 0.0  # faded out: nothing held over to the next switch-on
         # u_new = clip(u_prev + clip(fade * mask * u_raw - u_prev, +-rate T), +-authority)
