@@ -1,11 +1,15 @@
 """Benchmark (``rsra bench``, row "live"): the lockstep real-time factor of ``rsra run`` with and without ``--live``.
 
-One pair per repeat, run back to back (without, then with ``--live`` and a Foxglove client
-subscribed to every channel and reading): the simulator's own real-time factor (its
-"finished" log line: simulated time over the wall time of the stepping loop) of each, and
-their ratio; and the CPU seconds of ``rsra run`` with all its node processes (their
-rusage, which a loaded machine inflates far less than the wall clock), the client's not
-included. The goal (issue 23): the median ratio >= 0.95 (``--live`` within 5 %).
+Three runs per repeat, back to back: without ``--live``; with ``--live`` and a Foxglove
+client subscribed to every channel and reading, the client at SCHED_IDLE (it gets a CPU only
+when the run does not want one, as a viewer on another machine would: what ``--live`` itself
+costs the run); and the same with the client at niceness 10 (a viewer sharing the rig's
+cores: its own CPU is then the run's loss too). Each gives the simulator's own real-time
+factor (its "finished" log line: simulated time over the wall time of the stepping loop),
+and the ratios to the run without; and the CPU seconds of ``rsra run`` with all its node
+processes (their rusage, which a loaded machine inflates far less than the wall clock), the
+client's not included. The goal (issue 23): the median ratio with the idle client >= 0.95
+(``--live`` within 5 %); the nice-10 figure is printed beside it.
 """
 from __future__ import annotations
 
@@ -24,9 +28,11 @@ _RTF = re.compile(r"real-time factor ([0-9.]+)")
 #: (figure key, comparison, threshold, text)
 GOAL = ("live_rtf_ratio_500hz", ">=", 0.95, "lockstep with --live within 5 % of without")
 ROWS = (("lockstep_run_rtf_500hz", "rsra run lockstep 500 Hz [x real time]", "{:.2f}"),
-        ("lockstep_run_live_rtf_500hz", "rsra run --live lockstep 500 Hz, client reading [x real time]",
-         "{:.2f}"),
+        ("lockstep_run_live_rtf_500hz",
+         "rsra run --live lockstep 500 Hz, client reading at SCHED_IDLE [x real time]", "{:.2f}"),
         ("live_rtf_ratio_500hz", "--live / without (same repeat)", "{:.3f}"),
+        ("live_rtf_ratio_shared_500hz",
+         "--live / without, the client at nice 10 on the run's cores", "{:.3f}"),
         ("run_cpu_s", "rsra run lockstep: CPU of all its processes [s]", "{:.1f}"),
         ("live_cpu_overhead_pct", "--live: extra CPU of the run (its server process, start-up included) [%]",
          "{:.1f}"))
@@ -75,7 +81,19 @@ def client_main(port: int, timeout_s: float = 600.0) -> int:
     return 0
 
 
-def _one(workdir: Path, duration_s: float, env: dict, live: bool) -> tuple[float, int, float]:
+def _client_sched(policy: str):
+    from rsra_tools.runs.orchestrate import die_with_parent
+
+    def pre():
+        die_with_parent()
+        os.nice(10)
+        if policy == "idle":
+            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    return pre
+
+
+def _one(workdir: Path, duration_s: float, env: dict, live: bool,
+         client: str = "idle") -> tuple[float, int, float]:
     """``(simulator RTF, client messages, CPU seconds of rsra run and all its nodes)``."""
     from rsra_tools.runs.orchestrate import die_with_parent
     out = workdir / f"{'live' if live else 'plain'}-{len(list(workdir.glob('*')))}"
@@ -87,7 +105,7 @@ def _one(workdir: Path, duration_s: float, env: dict, live: bool) -> tuple[float
         cmd += ["--live", "--live-port", str(port)]
         client = subprocess.Popen([sys.executable, "-m", __name__, "client", str(port)],
                                   stdout=subprocess.PIPE, text=True,
-                                  preexec_fn=lambda: (os.nice(10), die_with_parent()))
+                                  preexec_fn=_client_sched(client))
     ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, preexec_fn=die_with_parent)
     ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -107,12 +125,15 @@ def _one(workdir: Path, duration_s: float, env: dict, live: bool) -> tuple[float
 
 
 def bench_live_pair(workdir: Path, duration_s: float, env: dict) -> dict:
-    """One repeat: ``rsra run`` lockstep without and with ``--live`` (a client reading)."""
+    """One repeat: ``rsra run`` lockstep without, and with ``--live`` and a reading client
+    at SCHED_IDLE, then at nice 10."""
     workdir.mkdir(parents=True, exist_ok=True)
     plain, _, cpu0 = _one(workdir, duration_s, env, live=False)
-    live, n, cpu1 = _one(workdir, duration_s, env, live=True)
+    live, n, cpu1 = _one(workdir, duration_s, env, live=True, client="idle")
+    shared, _, _ = _one(workdir, duration_s, env, live=True, client="nice")
     return {"lockstep_run_rtf_500hz": plain, "lockstep_run_live_rtf_500hz": live,
             "live_rtf_ratio_500hz": live / plain, "live_client_messages": n,
+            "live_rtf_ratio_shared_500hz": shared / plain,
             "run_cpu_s": cpu0, "run_live_cpu_s": cpu1, "live_cpu_overhead_pct": 100 * (cpu1 / cpu0 - 1)}
 
 
