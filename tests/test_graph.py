@@ -220,7 +220,10 @@ def trio(tmp_path):
 def test_watchdog_and_nonfinite_input_in_closed_loop(tmp_path):
     """Sensor faults injected by the simulator: a NaN sample, then the accelerometer stops."""
     from rsra_tools.bag.read import read_run
-    with graph(tmp_path, 2.4, {"fault_nan_accel_at_s": 1.5,
+    # 2.1 s: after the drop at 2.0 s every step waits out the controller's lockstep grace
+    # (0.05 s wall) for the missing accelerations; the trip (2.012 s) and the fade (0.02 s)
+    # need 0.04 s of it, the rest would only cost wall time
+    with graph(tmp_path, 2.1, {"fault_nan_accel_at_s": 1.5,
                                "fault_drop_accel_after_s": 2.0}) as nodes:
         sim = nodes["simulator"]
         sim.popen.wait(timeout=120)

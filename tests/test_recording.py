@@ -160,8 +160,9 @@ def test_replay_publishes_what_was_recorded(recorded, tmp_path):
     env = rosproc.ros_env()
     topics = [I.CLOCK, *I.SENSOR_TOPICS]
     out = tmp_path / 'sub.json'
-    # idle > the DDS heartbeat period (3 s): a repaired sample would still be counted
-    with rosproc.running(rosproc.python_helper('countsub', out, *topics, '--idle', '3.5'),
+    # idle > the writers' heartbeat period (100 ms here, config/fastdds/one_host.xml; the
+    # Fast DDS default is 3 s): a repaired sample would still be counted
+    with rosproc.running(rosproc.python_helper('countsub', out, *topics, '--idle', '1.0'),
                          tmp_path / 'sub.log', env=env) as sub:
         assert sub.wait_for_output('subscribed', timeout=15), sub.output()
         t0 = time.monotonic()
