@@ -202,38 +202,48 @@ def live_run(tmp_path_factory):
     cmd = ["rsra", "run", "--live", "--live-port", str(port), "--duration", "3", "--no-analyze",
            "--out", str(out), "--domain-id", str(domain)]
     res = {"out": out, "dom": [], "browser": None, "port": port}
-    with rosproc.running(cmd, tmp / "run.log") as proc:
-        assert proc.wait_for_output("dashboard http://", 120), proc.output()
-        # who reads the run's topics, seen from DDS itself (another participant)
-        probe = subprocess.Popen([sys.executable, str(rosproc.HELPERS / "graph_probe.py"),
-                                  *PROBED], stdout=subprocess.PIPE, text=True,
-                                 env=rosproc.ros_env(domain))
-        col = FoxgloveCollector(f"ws://127.0.0.1:{port}")
-        col.start()
-        browser = None
-        if chromium_path():
-            try:
-                browser = Chromium(f"http://127.0.0.1:{port + 1}/", tmp / "chromium")
-            except Exception as exc:         # reported by the dashboard test
-                res["browser"] = f"chromium did not start: {exc}"
-        deadline = time.monotonic() + 240
-        while proc.popen.poll() is None and time.monotonic() < deadline:
+    # Started before the run, so that neither start-up competes with it: who reads the run's
+    # topics, seen from DDS itself (another participant; it waits for the graph), and the
+    # browser on a blank page (it loads the dashboard once the run serves it).
+    probe = subprocess.Popen([sys.executable, str(rosproc.HELPERS / "graph_probe.py"),
+                              *PROBED], stdout=subprocess.PIPE, text=True,
+                             env=rosproc.ros_env(domain))
+    browser = None
+    if chromium_path():
+        try:
+            browser = Chromium("about:blank", tmp / "chromium")
+        except Exception as exc:         # reported by the dashboard test
+            res["browser"] = f"chromium did not start: {exc}"
+    try:
+        with rosproc.running(cmd, tmp / "run.log") as proc:
+            assert proc.wait_for_output("dashboard http://", 120), proc.output()
+            col = FoxgloveCollector(f"ws://127.0.0.1:{port}")
+            col.start()
             if browser is not None:
-                try:
-                    res["dom"].append(browser.evaluate(DOM_JS))
-                except Exception:
-                    pass
-            time.sleep(0.25)
+                browser.navigate(f"http://127.0.0.1:{port + 1}/")
+            deadline = time.monotonic() + 240
+            while proc.popen.poll() is None and time.monotonic() < deadline:
+                if browser is not None:
+                    try:
+                        res["dom"].append(browser.evaluate(DOM_JS))
+                    except Exception:
+                        pass
+                time.sleep(0.25)
+            if browser is not None:
+                time.sleep(0.5)
+                res["dom"].append(browser.evaluate(DOM_JS))
+                FIGURE.parent.mkdir(parents=True, exist_ok=True)
+                browser.screenshot(FIGURE)
+            res["rc"] = proc.popen.wait(30)
+            res["log"] = proc.output()
+            col.join(15)
+            res["readers"] = json.loads(probe.communicate(timeout=30)[0] or "null")
+    finally:
         if browser is not None:
-            time.sleep(0.5)
-            res["dom"].append(browser.evaluate(DOM_JS))
-            FIGURE.parent.mkdir(parents=True, exist_ok=True)
-            browser.screenshot(FIGURE)
-            browser.close()
-        res["rc"] = proc.popen.wait(30)
-        res["log"] = proc.output()
-        col.join(15)
-        res["readers"] = json.loads(probe.communicate(timeout=30)[0] or "null")
+            browser.close()             # idempotent: also on a failed run
+        if probe.poll() is None:
+            probe.kill()
+            probe.wait()
     res["col"] = col
     return res
 

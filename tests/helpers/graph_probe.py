@@ -1,7 +1,7 @@
 """Print, as JSON, the nodes subscribed to each of the given topics (joins ROS_DOMAIN_ID).
 
 ``python graph_probe.py TOPIC... [--settle S]``: waits until every topic has a subscriber and
-the counts have been stable for S seconds (discovery done), at most 20 s."""
+the counts have been stable for S seconds (discovery done), at most 60 s."""
 import json
 import sys
 import time
@@ -17,7 +17,7 @@ def main(argv):
         argv = argv[:i] + argv[i + 2:]
     rclpy.init()
     node = rclpy.create_node("graph_probe")
-    deadline = time.monotonic() + 20
+    deadline = time.monotonic() + 60
     last, since = None, time.monotonic()
     try:
         while time.monotonic() < deadline:

@@ -149,6 +149,10 @@ class Chromium:
                     raise RuntimeError(f"{method}: {m['error']}")
                 return m["result"]
 
+    def navigate(self, url):
+        """Load ``url`` in the page (start the browser early on about:blank, then this)."""
+        self._call("Page.navigate", url=url)
+
     def evaluate(self, expression):
         r = self._call("Runtime.evaluate", expression=expression, returnByValue=True)
         return r["result"].get("value")
