@@ -131,23 +131,14 @@ def _seconds(v) -> str:
     return "never" if v is None else f"{float(v):.3f} s"
 
 
-def _att_text(e: dict) -> str:
-    """The headline figure: the one-sided 95 % bound where the after level is not resolved."""
-    ci = e.get("attenuation_ci95_db")
-    if ci is None:
-        return f"{e['attenuation_db']:.1f}"
-    if e.get("bound") == "lower_95" or ci[1] is None:
-        return f">= {ci[0]:.1f} at 95 %"
-    return f"{e['attenuation_db']:.1f} [{ci[0]:.1f}, {ci[1]:.1f}]"
-
-
 def format_link_returned(entry: dict) -> str:
     """One paragraph for the console and report.md."""
     head = (f"link down at {entry['link_down_s']} s, up at {entry['link_up_s']} s (run time)")
     if entry.get("axes") is None:
         return f"{head}: {entry.get('note')}"
     w = entry["window"]
-    att = ", ".join(f"{ax} {_att_text(e)}" for ax, e in entry["axes"].items()
+    from .report import attenuation_text    # the analysis's own headline text
+    att = ", ".join(f"{ax} {attenuation_text(e)}" for ax, e in entry["axes"].items()
                     if ax in ("w_dot", "p_dot", "q_dot") and e["attenuation_db"] is not None)
     c = entry.get("controller") or {}
     return (f"{head}; after the link returned [{w[0]:.3f}, {w[1]:.3f}) s, {entry['judged_on']}: "

@@ -27,6 +27,7 @@ import yaml
 from rsra_common.config import ConfigError, deep_merge, load_yaml
 from rsra_common.interfaces import ACCEL_FIELDS
 
+from rsra_tools.analysis.report import attenuation_text
 from rsra_tools.studies.judge import AXES as JUDGED_AXES
 
 __all__ = ["parse_speeds", "sweep_airspeed", "plot_sweep", "loop_check", "AXES"]
@@ -137,7 +138,7 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
                    " deg/s^2")
             if not row["open_loop"]:
                 msg += ("; attenuation [dB] " + ", ".join(
-                    f"{ax} {_att_text(a[ax])}" for ax in ("w_dot", "p_dot", "q_dot")))
+                    f"{ax} {attenuation_text(a[ax])}" for ax in ("w_dot", "p_dot", "q_dot")))
             if row.get("loop"):
                 msg += f"; closed loop {row['loop']['verdict']}"
             log(msg + f" ({row['wall_s']:.0f} s)" + (f"  ** {row['note']}" if row["note"] else ""))
@@ -170,19 +171,6 @@ def loop_check(sc, plant) -> dict:
         return [[float(z.real), float(z.imag)] for z in cl.s_plane if z.real > 0 and z.imag >= 0]
     return {"verdict": verdict, "spectral_radius": full.spectral_radius,
             "unstable": unstable(full), "unstable_sas_only": unstable(base)}
-
-
-def _att_text(e: dict) -> str:
-    """The analysis's statistic: point [95 % interval], or the one-sided 95 % bound where the
-    after level is not resolved (as ``rsra analyze`` prints it)."""
-    if e.get("attenuation_db") is None:
-        return "-"
-    ci = e.get("attenuation_ci95_db")
-    if ci is None:
-        return f"{e['attenuation_db']:.1f}"
-    if e.get("bound") == "lower_95" or ci[1] is None:
-        return f">= {ci[0]:.1f} at 95 %"
-    return f"{e['attenuation_db']:.1f} [{ci[0]:.1f}, {ci[1]:.1f}]"
 
 
 def plot_sweep(rows: list[dict], path, title: str = "") -> Path:
