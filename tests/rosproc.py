@@ -52,10 +52,8 @@ def ros_env(domain_id=None, **extra):
     env['PYTHONUNBUFFERED'] = '1'
     env['RCUTILS_LOGGING_BUFFERED_STREAM'] = '0'
     env['RCUTILS_COLORIZED_OUTPUT'] = '0'
-    from rsra_tools.runs.orchestrate import one_host_profile
-    prof = one_host_profile()       # as rsra run: the writers' heartbeat at 100 ms
-    if prof is not None and not env.get('FASTDDS_DEFAULT_PROFILES_FILE'):
-        env['FASTDDS_DEFAULT_PROFILES_FILE'] = str(prof)
+    from rsra_tools.runs.orchestrate import with_one_host_profile
+    with_one_host_profile(env)      # as rsra run: the writers' heartbeat at 100 ms
     env.update({k: str(v) for k, v in extra.items()})
     return env
 

@@ -9,7 +9,6 @@ evaluates JavaScript / takes screenshots over the DevTools protocol (websockets 
 import base64
 import json
 import shutil
-import socket
 import struct
 import subprocess
 import threading
@@ -17,25 +16,9 @@ import time
 import urllib.request
 from pathlib import Path
 
+from rsra_tools.live.server import free_port_pair  # noqa: F401  (the tests take it from here)
+
 SUBPROTOCOL = "foxglove.sdk.v1"
-
-
-def free_port_pair() -> int:
-    """A port P with P and P+1 free on 127.0.0.1 (WebSocket and dashboard)."""
-    for _ in range(200):
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            p = s.getsockname()[1]
-        if p >= 65534:
-            continue
-        try:
-            with socket.socket() as a, socket.socket() as b:
-                a.bind(("127.0.0.1", p))
-                b.bind(("127.0.0.1", p + 1))
-            return p
-        except OSError:
-            continue
-    raise RuntimeError("no free port pair")
 
 
 class FoxgloveCollector(threading.Thread):

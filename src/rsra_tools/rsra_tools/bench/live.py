@@ -38,22 +38,6 @@ ROWS = (("lockstep_run_rtf_500hz", "rsra run lockstep 500 Hz [x real time]", "{:
          "{:.1f}"))
 
 
-def _free_port() -> int:
-    import socket
-    for _ in range(100):
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            p = s.getsockname()[1]
-        try:
-            with socket.socket() as a, socket.socket() as b:
-                a.bind(("127.0.0.1", p))
-                b.bind(("127.0.0.1", p + 1))
-            return p
-        except OSError:
-            continue
-    raise RuntimeError("no free port pair for the live bench")
-
-
 def client_main(port: int, timeout_s: float = 600.0) -> int:
     """A Foxglove WebSocket client that subscribes to every channel and reads all of it
     until the server goes away; prints the count of data messages."""
@@ -101,7 +85,8 @@ def _one(workdir: Path, duration_s: float, env: dict, live: bool,
            "--clock", "lockstep", "--no-analyze", "--out", str(out)]
     client = None
     if live:            # the viewer: its own process, niced like the live node
-        port = _free_port()
+        from rsra_tools.live.server import free_port_pair
+        port = free_port_pair()
         cmd += ["--live", "--live-port", str(port)]
         client = subprocess.Popen([sys.executable, "-m", __name__, "client", str(port)],
                                   stdout=subprocess.PIPE, text=True,

@@ -36,7 +36,7 @@ from rsra_common import interfaces as io
 
 from . import decode, derived as D
 
-__all__ = ["LiveServer", "PortInUse", "check_ports", "STREAMED", "DERIVED_INPUTS", "ON_DEMAND",
+__all__ = ["LiveServer", "PortInUse", "check_ports", "free_port_pair", "STREAMED", "DERIVED_INPUTS", "ON_DEMAND",
            "SUBPROTOCOL", "dashboard_html"]
 
 #: The WebSocket subprotocol of foxglove-sdk 0.30 (clients must offer it).
@@ -85,6 +85,24 @@ def check_ports(host: str, ports: dict) -> None:
                 s.bind((host, int(port)))
             except OSError as exc:
                 raise PortInUse(host, port, what, exc.strerror or str(exc)) from None
+
+
+def free_port_pair(host: str = "127.0.0.1") -> int:
+    """A port P with P and P+1 free on ``host`` (WebSocket and dashboard)."""
+    for _ in range(200):
+        with socket.socket() as s:
+            s.bind((host, 0))
+            p = s.getsockname()[1]
+        if p >= 65534:
+            continue
+        try:
+            with socket.socket() as a, socket.socket() as b:
+                a.bind((host, p))
+                b.bind((host, p + 1))
+            return p
+        except OSError:
+            continue
+    raise RuntimeError("no free port pair")
 
 
 def dashboard_html(ws_port: int) -> bytes:

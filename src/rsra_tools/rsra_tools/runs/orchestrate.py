@@ -151,19 +151,18 @@ def isolated_env(domain_id: int) -> dict:
         env.setdefault(var, "1")
     env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"
     env["RCUTILS_COLORIZED_OUTPUT"] = "0"
-    if not env.get("FASTDDS_DEFAULT_PROFILES_FILE"):
-        # writers' heartbeat 100 ms: the end-of-run acknowledgement wait (config/fastdds/)
-        prof = one_host_profile()
-        if prof is not None:
-            env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(prof)
-    return env
+    return with_one_host_profile(env)
 
 
-def one_host_profile() -> Path | None:
-    """The shipped Fast DDS profile of one-host runs (``config/fastdds/one_host.xml``)."""
+def with_one_host_profile(env: dict) -> dict:
+    """``env`` with FASTDDS_DEFAULT_PROFILES_FILE at the shipped one-host profile
+    (``config/fastdds/one_host.xml``: the writers' heartbeat at 100 ms, so the end-of-run
+    acknowledgement wait is short) unless the caller set one; changed in place, returned."""
     from rsra_common.paths import config_dir
     p = config_dir() / "fastdds" / "one_host.xml"
-    return p if p.is_file() else None
+    if not env.get("FASTDDS_DEFAULT_PROFILES_FILE") and p.is_file():
+        env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(p)
+    return env
 
 
 @dataclass
