@@ -33,8 +33,6 @@ idle : bool
 """
 from __future__ import annotations
 
-import json
-
 __all__ = ["LiveAttachment", "PipedLive", "declare_live"]
 
 
@@ -72,7 +70,29 @@ def declare_live(node, prefix: str = "", default_port: int = 8765) -> dict | Non
     if port == 0:
         return None
     cfg["port"] = port
+    h = cfg.pop("http_port")
+    cfg["http"] = port + 1 if h == 0 else (None if h < 0 else h)    # None: no page
     return cfg
+
+
+def _announce(lg, host: str, port: int, http, served_by: str = "") -> None:
+    """Log the URLs, and a deliberate opening beyond the loopback as a warning."""
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        lg.warn(f"live: bound to {host}, not the loopback: the run's data is open to every "
+                f"host that can reach port {port}" + (f" and {http}" if http else ""))
+    lg.info(f"live: Foxglove WebSocket ws://{host}:{port} (subprotocol foxglove.sdk.v1)"
+            + served_by)
+    if http:
+        lg.info(f"live: dashboard http://{host}:{http}/")
+
+
+def _link_subscription(node, cfg: dict, on_text):
+    """``link_topic`` (std_msgs/String, JSON text) into ``on_text``; None without one."""
+    if not cfg["link_topic"]:
+        return None
+    from std_msgs.msg import String
+    from rsra_common import interfaces as io
+    return node.create_subscription(String, cfg["link_topic"], on_text, io.qos("view"))
 
 
 class LiveAttachment:
@@ -88,29 +108,15 @@ class LiveAttachment:
         from rsra_tools.live.server import DERIVED_INPUTS, ON_DEMAND, LiveServer, check_ports
         self._lg = node.get_logger()
         self._on_demand = ON_DEMAND
-        host, port = cfg["host"], cfg["port"]
-        http = port + 1 if cfg["http_port"] == 0 else (None if cfg["http_port"] < 0
-                                                      else cfg["http_port"])
+        host, port, http = cfg["host"], cfg["port"], cfg["http"]
         check_ports(host, {"live": port, **({"dashboard": http} if http else {})})
         self.server = LiveServer(host, port, http, duration_s=cfg["duration_s"],
                                  step_rate_hz=cfg["step_rate_hz"],
                                  limits=cfg["limits"]).start(nice=cfg["nice"])
         self._always = frozenset(DERIVED_INPUTS)
         self.taken = set(self._always)      # the topics offer() forwards now
-        if host not in ("127.0.0.1", "localhost", "::1"):
-            self._lg.warn(f"live: bound to {host}, not the loopback: the run's data is open "
-                          f"to every host that can reach port {port}"
-                          + (f" and {http}" if http else ""))
-        self._lg.info(f"live: Foxglove WebSocket {self.server.ws_url} "
-                      "(subprotocol foxglove.sdk.v1)")
-        if http:
-            self._lg.info(f"live: dashboard {self.server.dashboard_url}")
-        self._link_sub = None
-        if cfg["link_topic"]:
-            from std_msgs.msg import String
-            from rsra_common import interfaces as io
-            self._link_sub = node.create_subscription(String, cfg["link_topic"], self._on_link,
-                                                      io.qos("view"))
+        _announce(self._lg, host, port, http)
+        _link_subscription(node, cfg, lambda m: self.server.link_text(m.data))
 
     def offer(self, topic: str, raw) -> None:
         if topic in self.taken:
@@ -122,20 +128,10 @@ class LiveAttachment:
         self.taken = set(self._always) | want
         return want
 
-    def _on_link(self, msg) -> None:
-        try:
-            state = json.loads(msg.data)
-        except ValueError as exc:
-            self._lg.warn(f"live: link state is not JSON: {exc}")
-            return
-        self.server.link(state if isinstance(state, dict) else {"state": state})
-
     def close(self, cpu_note: str = "") -> dict:
         """Stop the server and log its closing counters line (``live: stopped: ...``)."""
         c = self.server.close()
-        self._lg.info(f"live: stopped: {c['frames_in']} frames in, {c['frames_forwarded']} "
-                      f"forwarded, {c['frames_dropped']} dropped (queue full), "
-                      f"{c['steps_missed']} steps never received{cpu_note}")
+        self._lg.info(f"live: stopped: {self.server.counters_text()}{cpu_note}")
         return c
 
 
@@ -149,28 +145,15 @@ class PipedLive:
     def __init__(self, node, cfg: dict):
         from rsra_tools.live.feed import spawn
         self._lg = node.get_logger()
-        host, port = cfg["host"], cfg["port"]
-        http = port + 1 if cfg["http_port"] == 0 else (None if cfg["http_port"] < 0
-                                                      else cfg["http_port"])
+        host, port, http = cfg["host"], cfg["port"], cfg["http"]
         self.proc, self.feed = spawn({"host": host, "port": port, "http_port": http,
                                       "duration_s": cfg["duration_s"],
                                       "step_rate_hz": cfg["step_rate_hz"],
                                       "limits": cfg["limits"], "nice": cfg["nice"],
                                       "idle": cfg["idle"]})
         self.offer = self.feed.offer       # the hot path, without a Python frame in between
-        if host not in ("127.0.0.1", "localhost", "::1"):
-            self._lg.warn(f"live: bound to {host}, not the loopback: the run's data is open "
-                          f"to every host that can reach port {port}"
-                          + (f" and {http}" if http else ""))
-        self._lg.info(f"live: Foxglove WebSocket ws://{host}:{port} (subprotocol "
-                      f"foxglove.sdk.v1), served by process {self.proc.pid}")
-        if http:
-            self._lg.info(f"live: dashboard http://{host}:{http}/")
-        if cfg["link_topic"]:
-            from std_msgs.msg import String
-            from rsra_common import interfaces as io
-            node.create_subscription(String, cfg["link_topic"],
-                                     lambda m: self.feed.link(m.data), io.qos("view"))
+        _announce(self._lg, host, port, http, f", served by process {self.proc.pid}")
+        _link_subscription(node, cfg, lambda m: self.feed.link(m.data))
 
     def poll(self) -> set:
         return set()        # every message goes down the pipe; the server picks

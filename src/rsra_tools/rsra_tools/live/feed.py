@@ -200,12 +200,7 @@ def serve(data_fd: int, status_fd: int, cfg: dict) -> int:
             buf += chunk
             for i, raw in _frames(buf):
                 if i == LINK:
-                    try:
-                        state = json.loads(raw)
-                    except ValueError as exc:
-                        print(f"live: link state is not JSON: {exc}", file=sys.stderr)
-                        continue
-                    server.link(state if isinstance(state, dict) else {"state": state})
+                    server.link_text(raw)
                 elif i < len(TOPICS):
                     t = TOPICS[i]     # a display-only topic only while a client wants it
                     if t in DERIVED_INPUTS or server.wanted(t):
@@ -213,11 +208,9 @@ def serve(data_fd: int, status_fd: int, cfg: dict) -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        c = server.close()
-        print(f"live: stopped: {c['frames_in']} frames in, {c['frames_forwarded']} forwarded, "
-              f"{c['frames_dropped']} dropped (queue full), {c['steps_missed']} steps never "
-              f"received; server CPU {cpu_ready:.2f} s to start, {_cpu_s() - cpu_ready:.2f} s "
-              f"serving", file=sys.stderr, flush=True)
+        server.close()
+        print(f"live: stopped: {server.counters_text()}; server CPU {cpu_ready:.2f} s to "
+              f"start, {_cpu_s() - cpu_ready:.2f} s serving", file=sys.stderr, flush=True)
     return 0
 
 

@@ -271,6 +271,24 @@ class LiveServer:
         for topic, msg in self.derived.link(state):
             self._publish(topic, msg)
 
+    def link_text(self, text) -> None:
+        """The link state as JSON text (a ``std_msgs/String`` or a pipe frame); text that is
+        not JSON is logged and ignored."""
+        import json
+        try:
+            state = json.loads(text)
+        except ValueError as exc:
+            log.warning("live: link state is not JSON: %s", exc)
+            return
+        self.link(state if isinstance(state, dict) else {"state": state})
+
+    def counters_text(self) -> str:
+        """The closing line's counters (after :meth:`close`)."""
+        c = self.counters()
+        return (f"{c['frames_in']} frames in, {c['frames_forwarded']} forwarded, "
+                f"{c['frames_dropped']} dropped (queue full), {c['steps_missed']} steps never "
+                f"received")
+
     def follow(self, run) -> None:
         """Follow an in-process run's :class:`~rsra_tools.runs.inproc.RunArrays` as it fills
         (``run.steps`` rows valid), from a thread of lower priority (``FOLLOW_NICE``); call
