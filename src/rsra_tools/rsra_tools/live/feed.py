@@ -177,11 +177,10 @@ def _frames(buf: bytearray):
 def serve(data_fd: int, status_fd: int, cfg: dict) -> int:
     """The child: start the server, say ``ready``, feed it from the pipe until end of file."""
     import logging
-    from .server import DERIVED_INPUTS, LiveServer, check_ports
+    from .server import DERIVED_INPUTS, LiveServer
     logging.basicConfig(level=logging.INFO, format="[live] %(message)s", stream=sys.stderr)
     host, port, http = cfg["host"], int(cfg["port"]), cfg.get("http_port")
-    try:
-        check_ports(host, {"live": port, **({"dashboard": http} if http else {})})
+    try:                    # the ports were checked by spawn(), in the recorder
         server = LiveServer(host, port, http, duration_s=float(cfg.get("duration_s", 0.0)),
                             step_rate_hz=float(cfg.get("step_rate_hz", 500.0)),
                             limits=cfg.get("limits")).start()
