@@ -418,6 +418,25 @@ def _node_pids(out) -> list:
     return pids
 
 
+#: How long the nodes may take to stop once their parent is gone. Each node gets SIGTERM at
+#: once (parent-death signal, parent watch) and stops in order: the simulator publishes its last
+#: step and waits for the readers' acknowledgements, the recorder (``stop_drain_s`` 0 under
+#: ``rsra run``) finalizes the bag and stops its live server, each Python process tears down
+#: its DDS participant. Measured at load 7 (a SIGKILL of `rsra run --hil netns --live` mid-run, 3 runs): SAS gone after
+#: 1.4-1.6 s, simulator and controller 2.1-2.6 s, recorder 3.3-4.3 s. The former 5-s window
+#: failed 1 run in 4 under CI load with nothing left behind afterwards; the window is a
+#: margin over that measurement, not a promise of the code. Mutation: no parent-death signal
+#: and no parent watch leaves every node running and fails this after any window.
+STOP_BOUND_S = 10.0
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return open(f"/proc/{pid}/cmdline", "rb").read().replace(b"\0", b" ").decode()[-120:]
+    except OSError:
+        return "(gone)"
+
+
 @needs_netns
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
 def test_signal_mid_run_leaves_no_node_namespace_or_veth(tmp_path, ros_env, sig):
@@ -445,13 +464,15 @@ def test_signal_mid_run_leaves_no_node_namespace_or_veth(tmp_path, ros_env, sig)
         proc.send_signal(sig)
         t0 = time.monotonic()
         while ((_node_pids(out) or mine & _namespaces() or _forwarder_pids(proc.pid))
-               and time.monotonic() - t0 < 5.0):
+               and time.monotonic() - t0 < STOP_BOUND_S):
             time.sleep(0.05)
         left_nodes, left_ns = _node_pids(out), mine & _namespaces()
         left_fw = _forwarder_pids(proc.pid)
+        names = {pid: _cmdline(pid) for pid in left_nodes + left_fw}
         for pid in left_nodes + left_fw:
             os.kill(pid, signal.SIGKILL)
-        assert not left_nodes and not left_ns and not left_fw, (left_nodes, left_ns, left_fw)
+        assert not left_nodes and not left_ns and not left_fw, \
+            (f"after {STOP_BOUND_S:g} s: nodes/forwarder {names}, namespaces {left_ns}")
         proc.wait(60)
     finally:
         if proc.poll() is None:
