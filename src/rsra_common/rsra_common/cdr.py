@@ -46,7 +46,21 @@ class CdrError(ValueError):
 
 @dataclass(frozen=True)
 class Encoding:
-    """Byte order and alignment rule of one encapsulation (and ready-made structs)."""
+    """Byte order and alignment rule of one encapsulation, with ready-made structs.
+
+    Attributes
+    ----------
+    id : int
+        Representation id of the encapsulation header (``0x0001`` for CDR_LE).
+    name : str
+        Its DDS-XTypes name.
+    order : {"<", ">"}
+        struct/numpy byte-order prefix.
+    max_align : int
+        Largest alignment [bytes]: 8 for XCDR1, 4 for XCDR2.
+    u32, i32u32, u64, f64x3, f64x6 : struct.Struct
+        Precompiled structs in this byte order (``I``, ``iI``, ``Q``, ``3d``, ``6d``).
+    """
 
     id: int
     name: str
@@ -65,13 +79,40 @@ class Encoding:
             object.__setattr__(self, name, struct.Struct(o + fmt))
 
     def align(self, off: int, size: int) -> int:
-        """``off`` (absolute, header included) moved up to the alignment of a ``size``-byte
-        primitive."""
+        """Move an offset up to the alignment of a primitive of ``size`` bytes.
+
+        Parameters
+        ----------
+        off : int
+            Absolute offset into the serialized bytes [bytes], the 4-byte encapsulation
+            header included.
+        size : int
+            Size of the primitive to be read at the offset [bytes], > 0.
+
+        Returns
+        -------
+        int
+            The smallest offset ``>= off`` whose distance from the end of the header is a
+            multiple of ``min(size, max_align)``.
+        """
         n = size if size < self.max_align else self.max_align
         return off + (-(off - HEADER_SIZE) % n)
 
     def dtype(self, code: str) -> str:
-        """A numpy dtype string (``'<f8'``) in this byte order (1-byte codes unchanged)."""
+        """A numpy dtype string in this encoding's byte order.
+
+        Parameters
+        ----------
+        code : str
+            A numpy dtype string with or without a byte-order prefix (``'<f8'``, ``'=u4'``,
+            ``'u1'``).
+
+        Returns
+        -------
+        str
+            ``code`` with its leading ``<``, ``>`` or ``=`` replaced by :attr:`order`;
+            a code without such a prefix (1-byte codes) is returned unchanged.
+        """
         return self.order + code[1:] if code[0] in "<>=" else code
 
 
@@ -87,7 +128,24 @@ _BY_BYTES = {(eid >> 8, eid & 0xFF): enc for eid, enc in ENCAPSULATIONS.items()}
 
 
 def encoding(raw) -> Encoding:
-    """The :class:`Encoding` of serialized bytes; CdrError for a refused or unknown one."""
+    """The :class:`Encoding` named by the encapsulation header of serialized bytes.
+
+    Parameters
+    ----------
+    raw : bytes-like
+        A serialized message, starting with its 4-byte encapsulation header.
+
+    Returns
+    -------
+    Encoding
+        One of the four decoded representations of :data:`ENCAPSULATIONS`.
+
+    Raises
+    ------
+    CdrError
+        If ``raw`` is shorter than :data:`HEADER_SIZE`, or its representation id is one of
+        :data:`REFUSED` (parameter-list or DHEADER forms) or is unknown.
+    """
     if len(raw) < HEADER_SIZE:
         raise CdrError(f"{len(raw)} bytes: shorter than the CDR encapsulation header")
     enc = _BY_BYTES.get((raw[0], raw[1]))
@@ -101,9 +159,26 @@ def encoding(raw) -> Encoding:
 
 
 def header_stamp_ns(raw) -> int:
-    """The leading ``builtin_interfaces/Time`` [ns] (a Header's stamp, or Clock.clock).
+    """The leading ``builtin_interfaces/Time`` of a serialized message, in nanoseconds.
 
-    CdrError if the bytes are refused or too short.
+    The first field of a message with a ``std_msgs/Header`` (its stamp), or of
+    ``rosgraph_msgs/Clock``: ``int32 sec`` then ``uint32 nanosec``.
+
+    Parameters
+    ----------
+    raw : bytes-like
+        A serialized message, starting with its encapsulation header.
+
+    Returns
+    -------
+    int
+        ``sec * 10**9 + nanosec`` [ns].
+
+    Raises
+    ------
+    CdrError
+        If the encapsulation is refused or unknown (see :func:`encoding`), or ``raw``
+        holds fewer than 8 bytes after the header.
     """
     enc = encoding(raw)
     if len(raw) < HEADER_SIZE + 8:

@@ -53,7 +53,24 @@ class ConfigError(ValueError):
 
 
 def load_yaml(path: str | Path) -> dict:
-    """Read a YAML mapping; a missing, unreadable or non-mapping file is a ConfigError."""
+    """Read a YAML file that holds a mapping at top level.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+
+    Returns
+    -------
+    dict
+        The parsed mapping; an empty file gives ``{}``.
+
+    Raises
+    ------
+    ConfigError
+        With field ``"<file>"``, if the file cannot be read, is not valid YAML, or its
+        top level is not a mapping.
+    """
     path = Path(path)
     try:
         text = path.read_text()
@@ -71,13 +88,25 @@ def load_yaml(path: str | Path) -> dict:
 
 
 def parse_yaml_file(path: str | Path, parse: Callable[[Any], T]) -> T:
-    """``parse(load_yaml(path))``, with ``path`` named in a :class:`ConfigError` that
-    names no file of its own.
+    """``parse(load_yaml(path))``, with ``path`` named in any ConfigError that names no file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    parse : callable
+        Validating parser of the loaded mapping.
+
+    Returns
+    -------
+    T
+        What ``parse`` returns.
 
     Raises
     ------
     ConfigError
-        From :func:`load_yaml` or ``parse``.
+        From :func:`load_yaml` or ``parse``; one without a ``source`` is re-raised with
+        ``source=str(path)``.
     """
     try:
         return parse(load_yaml(path))
@@ -88,7 +117,23 @@ def parse_yaml_file(path: str | Path, parse: Callable[[Any], T]) -> T:
 
 
 def deep_merge(base: Mapping, overlay: Mapping) -> dict:
-    """Return ``base`` with ``overlay`` merged in; nested mappings merge, other values replace."""
+    """Return ``base`` with ``overlay`` merged in.
+
+    Nested mappings merge key by key; any other value of ``overlay`` replaces the value
+    of ``base``. Neither input is modified (the result is a deep copy).
+
+    Parameters
+    ----------
+    base : Mapping
+        The defaults.
+    overlay : Mapping
+        The values that win.
+
+    Returns
+    -------
+    dict
+        The merged mapping.
+    """
     out = copy.deepcopy(dict(base))
     for key, value in overlay.items():
         if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
@@ -103,8 +148,31 @@ def _join(prefix: str, key: str) -> str:
 
 
 def check_keys(data: object, allowed: Iterable[str], prefix: str = "") -> Mapping[str, Any]:
-    """Refuse a non-mapping, and keys that are not in ``allowed`` (typos must not be silently
-    ignored); returns ``data`` (so ``sec = check_keys(sec, ...)`` types it as a mapping)."""
+    """Refuse a non-mapping section and any key not in ``allowed``.
+
+    Typos must not be silently ignored. Returns ``data`` so that
+    ``sec = check_keys(sec, ...)`` types it as a mapping.
+
+    Parameters
+    ----------
+    data : object
+        The section to check.
+    allowed : iterable of str
+        The keys the section may hold.
+    prefix : str
+        Dotted path of the section, used to name it in errors.
+
+    Returns
+    -------
+    Mapping
+        ``data`` itself.
+
+    Raises
+    ------
+    ConfigError
+        If ``data`` is not a mapping (field ``prefix`` or ``"<root>"``), or on the first
+        key not in ``allowed`` (field ``prefix.key``, the allowed keys listed).
+    """
     if not isinstance(data, Mapping):
         raise ConfigError(prefix or "<root>", f"expected a mapping, got {type(data).__name__}")
     names = set(allowed)
@@ -138,7 +206,34 @@ def _as_float(value: Any, field: str) -> float:
 def get_number(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING, *,
                minimum: float | None = None, maximum: float | None = None,
                exclusive_minimum: bool = False) -> float:
-    """A finite float in ``[minimum, maximum]`` (or ``(minimum, ...`` if ``exclusive_minimum``)."""
+    """A finite float within optional bounds.
+
+    Parameters
+    ----------
+    data : Mapping
+        The configuration section holding the key.
+    key : str
+        Name of the field in ``data``.
+    prefix : str
+        Dotted path of ``data`` in the file, used to name the field in errors.
+    default : optional
+        Value used when ``key`` is absent (validated like a given value); without it
+        the field is required.
+    minimum, maximum : float, optional
+        Inclusive bounds.
+    exclusive_minimum : bool
+        Make ``minimum`` exclusive (value must be ``> minimum``).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ConfigError
+        If the field is missing (and no default), is not an int or float (a bool is
+        refused), is not finite, or lies outside the bounds.
+    """
     field = _join(prefix, key)
     value = _as_float(_fetch(data, key, prefix, default), field)
     if minimum is not None:
@@ -153,6 +248,32 @@ def get_number(data: Mapping, key: str, prefix: str = "", default: Any = _MISSIN
 
 def get_int(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING, *,
             minimum: int | None = None, maximum: int | None = None) -> int:
+    """An integer within optional inclusive bounds.
+
+    Parameters
+    ----------
+    data : Mapping
+        The configuration section holding the key.
+    key : str
+        Name of the field in ``data``.
+    prefix : str
+        Dotted path of ``data`` in the file, used to name the field in errors.
+    default : optional
+        Value used when ``key`` is absent (validated like a given value); without it
+        the field is required.
+    minimum, maximum : int, optional
+        Inclusive bounds.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ConfigError
+        If the field is missing (and no default), is not an ``int`` (a bool or a float
+        such as ``2.0`` is refused), or lies outside the bounds.
+    """
     field = _join(prefix, key)
     value = _fetch(data, key, prefix, default)
     if isinstance(value, bool) or not isinstance(value, int):
@@ -165,6 +286,30 @@ def get_int(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING, 
 
 
 def get_bool(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING) -> bool:
+    """A boolean.
+
+    Parameters
+    ----------
+    data : Mapping
+        The configuration section holding the key.
+    key : str
+        Name of the field in ``data``.
+    prefix : str
+        Dotted path of ``data`` in the file, used to name the field in errors.
+    default : optional
+        Value used when ``key`` is absent (validated like a given value); without it
+        the field is required.
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ConfigError
+        If the field is missing (and no default) or is not ``true``/``false`` (0 and 1
+        are refused).
+    """
     field = _join(prefix, key)
     value = _fetch(data, key, prefix, default)
     if not isinstance(value, bool):
@@ -173,6 +318,29 @@ def get_bool(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING)
 
 
 def get_str(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING) -> str:
+    """A non-empty string.
+
+    Parameters
+    ----------
+    data : Mapping
+        The configuration section holding the key.
+    key : str
+        Name of the field in ``data``.
+    prefix : str
+        Dotted path of ``data`` in the file, used to name the field in errors.
+    default : optional
+        Value used when ``key`` is absent (validated like a given value); without it
+        the field is required.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ConfigError
+        If the field is missing (and no default), is not a string, or is empty.
+    """
     field = _join(prefix, key)
     value = _fetch(data, key, prefix, default)
     if not isinstance(value, str) or not value:
@@ -182,6 +350,32 @@ def get_str(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING) 
 
 def get_choice(data: Mapping, key: str, choices: Iterable[str], prefix: str = "",
                default: Any = _MISSING) -> str:
+    """A string that is one of ``choices``.
+
+    Parameters
+    ----------
+    data : Mapping
+        The configuration section holding the key.
+    key : str
+        Name of the field in ``data``.
+    choices : iterable of str
+        The accepted values.
+    prefix : str
+        Dotted path of ``data`` in the file, used to name the field in errors.
+    default : optional
+        Value used when ``key`` is absent (validated like a given value); without it
+        the field is required.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ConfigError
+        If the field is missing (and no default), is not a non-empty string, or is not
+        one of ``choices``.
+    """
     field = _join(prefix, key)
     value = get_str(data, key, prefix, default)
     choices = tuple(choices)
@@ -192,6 +386,35 @@ def get_choice(data: Mapping, key: str, choices: Iterable[str], prefix: str = ""
 
 def get_number_list(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING, *,
                     length: int | None = None, minimum: float | None = None) -> list[float]:
+    """A list of finite floats, of optional fixed length and lower bound.
+
+    Parameters
+    ----------
+    data : Mapping
+        The configuration section holding the key.
+    key : str
+        Name of the field in ``data``.
+    prefix : str
+        Dotted path of ``data`` in the file, used to name the field in errors.
+    default : optional
+        Value used when ``key`` is absent (validated like a given value); without it
+        the field is required.
+    length : int, optional
+        Required number of entries.
+    minimum : float, optional
+        Inclusive lower bound of every entry.
+
+    Returns
+    -------
+    list of float
+
+    Raises
+    ------
+    ConfigError
+        If the field is missing (and no default), is not a list or tuple, has the wrong
+        length, or an entry (named ``field[i]``) is not a finite number or is below
+        ``minimum``.
+    """
     field = _join(prefix, key)
     value = _fetch(data, key, prefix, default)
     if not isinstance(value, (list, tuple)):
@@ -208,6 +431,34 @@ def get_number_list(data: Mapping, key: str, prefix: str = "", default: Any = _M
 
 def get_name_list(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING, *,
                   length: int | None = None, unique: bool = True) -> list[str]:
+    """A list of non-empty strings, of optional fixed length, unique by default.
+
+    Parameters
+    ----------
+    data : Mapping
+        The configuration section holding the key.
+    key : str
+        Name of the field in ``data``.
+    prefix : str
+        Dotted path of ``data`` in the file, used to name the field in errors.
+    default : optional
+        Value used when ``key`` is absent (validated like a given value); without it
+        the field is required.
+    length : int, optional
+        Required number of names.
+    unique : bool
+        Refuse repeated names.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    ConfigError
+        If the field is missing (and no default), is not a list or tuple of non-empty
+        strings, has the wrong length, or (``unique``) repeats a name.
+    """
     field = _join(prefix, key)
     value = _fetch(data, key, prefix, default)
     if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) and v for v in value):
@@ -220,7 +471,30 @@ def get_name_list(data: Mapping, key: str, prefix: str = "", default: Any = _MIS
 
 
 def get_matrix(data: Mapping, key: str, shape: tuple[int, int], prefix: str = "") -> np.ndarray:
-    """A numeric matrix of exactly ``shape``; the first bad row or entry is named."""
+    """A numeric matrix of exactly ``shape``, given as a list of rows.
+
+    Parameters
+    ----------
+    data : Mapping
+        The configuration section holding the key.
+    key : str
+        Name of the field in ``data`` (required: there is no default).
+    shape : tuple of int
+        ``(rows, columns)``.
+    prefix : str
+        Dotted path of ``data`` in the file, used to name the field in errors.
+
+    Returns
+    -------
+    ndarray, shape ``shape``, float
+
+    Raises
+    ------
+    ConfigError
+        If the field is missing, is not a list or tuple, has the wrong number of rows,
+        or on the first row (``field[i]``) that is not a list of ``shape[1]`` entries or
+        entry (``field[i][j]``) that is not a finite number.
+    """
     field = _join(prefix, key)
     rows = _fetch(data, key, prefix, _MISSING)
     if not isinstance(rows, (list, tuple)):

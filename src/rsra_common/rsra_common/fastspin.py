@@ -18,9 +18,22 @@ __all__ = ["SubscriptionSpinner"]
 
 
 class SubscriptionSpinner:
-    """Wait on ``subscriptions`` (rclpy Subscription objects) and run their callbacks.
+    """Wait on a fixed set of rclpy subscriptions and run their callbacks.
 
-    ``fallback_executor``: used instead if the pybind wait set is unavailable.
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node that owns the subscriptions (its context makes the wait set).
+    subscriptions : iterable of rclpy.subscription.Subscription
+        The subscriptions to wait on, in the order :meth:`drain` indexes them.
+    fallback_executor : rclpy.executors.Executor, optional
+        Spun instead when rclpy's pybind wait set cannot be built.
+
+    Raises
+    ------
+    Exception
+        Whatever rclpy's pybind layer raised while building the wait set, when no
+        ``fallback_executor`` is given.
     """
 
     def __init__(self, node, subscriptions, fallback_executor=None):
@@ -38,7 +51,19 @@ class SubscriptionSpinner:
                 raise
 
     def spin_once(self, timeout_sec: float) -> int:
-        """Wait up to ``timeout_sec`` (<0: forever) for messages; run callbacks; return count."""
+        """Wait for messages, take every ready one and run its subscription's callback.
+
+        Parameters
+        ----------
+        timeout_sec : float
+            Longest wait [s]; negative waits forever.
+
+        Returns
+        -------
+        int
+            The number of callbacks run (0 on a timeout, and always 0 on the fallback
+            executor, whose callbacks are not counted).
+        """
         ws = self._ws
         if ws is None:
             self._fallback.spin_once(timeout_sec=max(timeout_sec, 0.0))
@@ -63,11 +88,26 @@ class SubscriptionSpinner:
         return n
 
     def drain(self, index: int) -> int:
-        """Take every message waiting on subscription ``index`` now (no wait) and run its
-        callback; return the count (0 without the pybind wait set).
+        """Take every message waiting on one subscription now, without waiting, and run its callback.
 
-        For a callback that needs another topic's message of the same step before it acts
-        (one topic's backlog is drained before the next's)."""
+        For a callback that needs another topic's message of the same step before it acts:
+        one topic's backlog is drained before the next one's.
+
+        Parameters
+        ----------
+        index : int
+            Position of the subscription in the ``subscriptions`` given at construction.
+
+        Returns
+        -------
+        int
+            The number of messages taken (0 when the pybind wait set is unavailable).
+
+        Raises
+        ------
+        IndexError
+            If ``index`` is not a position of ``subscriptions``.
+        """
         if self._ws is None:
             return 0
         handle, _ptr, msg_type, raw, cb = self._entries[index]

@@ -136,11 +136,19 @@ def harmonic_fit(t, y, omega: float, harmonics: Sequence[float] = (1,), *,
     phase0 : float
         Phase of the reference at ``t = 0`` [rad].
     se : bool
-        Estimate ``amplitude_se`` (an FFT of the residual; off for speed).
+        Estimate ``amplitude_se`` (an FFT of the residual; off for speed). It is left
+        ``None`` also when ``n`` is not larger than the parameter count plus 2.
 
     Returns
     -------
     HarmonicFit
+        Amplitudes and phases of shape ``(len(harmonics),) + y.shape[1:]``.
+
+    Raises
+    ------
+    ValueError
+        If there are fewer samples than fitted parameters
+        (``n < 1 + trend + 2 * len(harmonics)``).
     """
     t = np.asarray(t, float)
     y = np.asarray(y, float)
@@ -185,15 +193,58 @@ SAMPLE_OFFSETS = {"at_step": 0.0, "step_mean": 0.5, "after_step": 1.0}
 
 
 def sample_times(t_k, dt: float, kind: str) -> np.ndarray:
-    """The times samples recorded at steps ``t_k`` represent (see the module docstring):
-    ``at_step`` (an instantaneous value at t_k), ``step_mean`` (mean over [t_k, t_k + dt)),
-    ``after_step`` (a state after the step's integration)."""
+    """The times that samples recorded at steps ``t_k`` represent (see the module docstring).
+
+    Parameters
+    ----------
+    t_k : array_like
+        Step start times [s].
+    dt : float
+        Step length [s].
+    kind : {"at_step", "step_mean", "after_step"}
+        ``at_step``: an instantaneous value at ``t_k``; ``step_mean``: the mean over
+        ``[t_k, t_k + dt)``; ``after_step``: a state after the step's integration.
+
+    Returns
+    -------
+    ndarray, shape of ``t_k``
+        ``t_k + SAMPLE_OFFSETS[kind] * dt`` [s].
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is not a key of :data:`SAMPLE_OFFSETS`.
+    """
     if kind not in SAMPLE_OFFSETS:
         raise ValueError(f"sample kind must be one of {', '.join(SAMPLE_OFFSETS)}, got {kind!r}")
     return np.asarray(t_k, float) + SAMPLE_OFFSETS[kind] * dt
 
 
 def response(t, y, omega: float, amp: float) -> np.ndarray:
-    """Complex response ``C / amp`` of ``y`` (n,) or (n, m) at ``omega`` to ``amp cos(omega t)``
-    (a constant and a ramp fitted alongside; ``t`` from :func:`sample_times`)."""
+    """Complex response of ``y`` at ``omega`` to an input ``amp cos(omega t)``.
+
+    A constant and a ramp are fitted alongside the first harmonic.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s], from :func:`sample_times`.
+    y : array_like, shape (n,) or (n, m)
+        Output signal(s).
+    omega : float
+        Input frequency [rad/s].
+    amp : float
+        Input amplitude [unit of the input], nonzero.
+
+    Returns
+    -------
+    ndarray, complex, shape y.shape[1:]
+        ``C / amp`` [unit of y per unit of input], ``C`` the fitted coefficient of
+        ``Re[C e^{i omega t}]``.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 4`` (fewer samples than the fit's parameters).
+    """
     return harmonic_fit(t, y, omega, (1,), trend=True, se=False).coef[0] / amp

@@ -33,7 +33,24 @@ def _check_n(n_blades: int) -> int:
 
 
 def mbc_names(n_blades: int) -> list[str]:
-    """Names of the N multiblade coordinates in MBC order, e.g. ``['beta_0', 'beta_1c', ...]``."""
+    """Names of the N multiblade coordinates in MBC order.
+
+    Parameters
+    ----------
+    n_blades : int
+        Number of blades N >= 2.
+
+    Returns
+    -------
+    list of str, length N
+        ``['beta_0', 'beta_1c', 'beta_1s', ..., ['beta_N/2']]``, e.g. for N = 4
+        ``['beta_0', 'beta_1c', 'beta_1s', 'beta_2']``.
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
+    """
     n = _check_n(n_blades)
     names = ["beta_0"]
     for h in range(1, (n - 1) // 2 + 1):
@@ -44,7 +61,25 @@ def mbc_names(n_blades: int) -> list[str]:
 
 
 def blade_azimuths(n_blades: int, psi1: float) -> np.ndarray:
-    """Blade azimuths ``psi_i = psi1 + 2 pi (i-1)/N`` [rad], shape (N,)."""
+    """Blade azimuths ``psi_i = psi1 + 2 pi (i - 1) / N``, i = 1..N.
+
+    Parameters
+    ----------
+    n_blades : int
+        Number of blades N >= 2.
+    psi1 : float
+        Azimuth of blade 1 [rad].
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Azimuths [rad], not wrapped.
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
+    """
     n = _check_n(n_blades)
     return psi1 + 2.0 * np.pi * np.arange(n) / n
 
@@ -64,6 +99,11 @@ def mbc_matrix(n_blades: int, psi1: float) -> np.ndarray:
     L : ndarray, shape (N, N)
         Row i: ``[1, cos psi_i, sin psi_i, ..., cos K psi_i, sin K psi_i, [(-1)^i]]``
         with blades numbered i = 1..N.
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
     """
     n = _check_n(n_blades)
     psi = blade_azimuths(n, psi1)
@@ -78,7 +118,25 @@ def mbc_matrix(n_blades: int, psi1: float) -> np.ndarray:
 
 
 def mbc_matrix_derivative(n_blades: int, psi1: float) -> np.ndarray:
-    """Azimuth derivative ``dL/dpsi`` [1/rad], shape (N, N); zero in the beta_0 and beta_N/2 columns."""
+    """Azimuth derivative ``dL/dpsi`` of :func:`mbc_matrix`.
+
+    Parameters
+    ----------
+    n_blades : int
+        Number of blades N >= 2.
+    psi1 : float
+        Azimuth of blade 1 [rad].
+
+    Returns
+    -------
+    ndarray, shape (N, N)
+        ``dL/dpsi`` [1/rad]; zero in the ``beta_0`` and ``beta_N/2`` columns.
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
+    """
     n = _check_n(n_blades)
     psi = blade_azimuths(n, psi1)
     out = np.zeros((n, n))
@@ -97,19 +155,72 @@ def _inverse_weights(n: int) -> np.ndarray:
 
 
 def mbc_inverse_matrix(n_blades: int, psi1: float) -> np.ndarray:
-    """Closed-form ``L^-1 = diag(1/N, 2/N, ..., [1/N]) L^T``, shape (N, N): ``mbc = L^-1 @ blade``."""
+    """Closed-form inverse ``L^-1 = diag(1/N, 2/N, ..., 2/N, [1/N]) L^T``: ``mbc = L^-1 @ blade``.
+
+    Parameters
+    ----------
+    n_blades : int
+        Number of blades N >= 2.
+    psi1 : float
+        Azimuth of blade 1 [rad].
+
+    Returns
+    -------
+    ndarray, shape (N, N)
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
+    """
     n = _check_n(n_blades)
     return _inverse_weights(n)[:, None] * mbc_matrix(n, psi1).T
 
 
 def mbc_to_blades(mbc, psi1: float) -> np.ndarray:
-    """Blade flap angles [rad], shape (N,), from the MBC vector ``mbc`` [rad], shape (N,)."""
+    """Blade flap angles from the MBC vector: ``blade = L(psi1) @ mbc``.
+
+    Parameters
+    ----------
+    mbc : array_like, shape (N,)
+        Multiblade coordinates in MBC order [rad]; N is taken from its length.
+    psi1 : float
+        Azimuth of blade 1 [rad].
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Blade flap angles [rad], blade 1 first.
+
+    Raises
+    ------
+    ValueError
+        If the vector has fewer than 2 entries.
+    """
     mbc = np.asarray(mbc, dtype=float)
     return mbc_matrix(mbc.shape[0], psi1) @ mbc
 
 
 def blades_to_mbc(blade, psi1: float) -> np.ndarray:
-    """MBC vector [rad], shape (N,), from blade flap angles ``blade`` [rad], shape (N,)."""
+    """MBC vector from blade flap angles: ``mbc = L^-1(psi1) @ blade``.
+
+    Parameters
+    ----------
+    blade : array_like, shape (N,)
+        Blade flap angles [rad], blade 1 first; N is taken from its length.
+    psi1 : float
+        Azimuth of blade 1 [rad].
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Multiblade coordinates in MBC order [rad].
+
+    Raises
+    ------
+    ValueError
+        If the vector has fewer than 2 entries.
+    """
     blade = np.asarray(blade, dtype=float)
     return mbc_inverse_matrix(blade.shape[0], psi1) @ blade
 
@@ -130,6 +241,11 @@ def mbc_to_blades_rates(mbc, mbc_rate, psi1: float, omega: float):
     -------
     blade, blade_rate : ndarray, shape (N,)
         ``blade = L mbc``; ``blade_rate = L mbc_rate + omega dL/dpsi mbc`` [rad, rad/s].
+
+    Raises
+    ------
+    ValueError
+        If the vector has fewer than 2 entries.
     """
     mbc = np.asarray(mbc, dtype=float)
     n = mbc.shape[0]
@@ -141,10 +257,24 @@ def mbc_to_blades_rates(mbc, mbc_rate, psi1: float, omega: float):
 def blades_to_mbc_rates(blade, blade_rate, psi1: float, omega: float):
     """MBC angles and rates from blade angles and rates (inverse of :func:`mbc_to_blades_rates`).
 
+    Parameters
+    ----------
+    blade, blade_rate : array_like, shape (N,)
+        Blade flap angles [rad] and their time derivatives [rad/s].
+    psi1 : float
+        Azimuth of blade 1 [rad].
+    omega : float
+        Rotor speed ``d psi1/dt`` [rad/s].
+
     Returns
     -------
     mbc, mbc_rate : ndarray, shape (N,)
         ``mbc = L^-1 blade``; ``mbc_rate = L^-1 (blade_rate - omega dL/dpsi mbc)`` [rad, rad/s].
+
+    Raises
+    ------
+    ValueError
+        If the vector has fewer than 2 entries.
     """
     blade = np.asarray(blade, dtype=float)
     n = blade.shape[0]

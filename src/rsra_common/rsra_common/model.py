@@ -61,26 +61,77 @@ class RotorcraftModel:
 
     @property
     def n_states(self) -> int:
+        """Number of states n (rows of ``F``)."""
         return self.F.shape[0]
 
     @property
     def n_controls(self) -> int:
+        """Number of controls m (columns of ``G``)."""
         return self.G.shape[1]
 
     def state_index(self, name: str) -> int:
+        """Position of a state in ``state_names`` (row and column of ``F``).
+
+        Parameters
+        ----------
+        name : str
+            State name, e.g. ``'beta_1c'``.
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        KeyError
+            If ``name`` is not a state of the model (the message lists the states).
+        """
         try:
             return self.state_names.index(name)
         except ValueError:
             raise KeyError(f"unknown state {name!r}; states are {', '.join(self.state_names)}") from None
 
     def control_index(self, name: str) -> int:
+        """Position of a control in ``control_names`` (column of ``G``).
+
+        Parameters
+        ----------
+        name : str
+            Control name.
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        KeyError
+            If ``name`` is not a control of the model.
+        """
         try:
             return self.control_names.index(name)
         except ValueError:
             raise KeyError(f"unknown control {name!r}") from None
 
     def accel_row(self, channel: str) -> int:
-        """Row of F and G whose product with (x, u) is the acceleration ``channel`` (e.g. ``'q_dot'``)."""
+        """Row of F and G whose product with (x, u) is the acceleration ``channel``.
+
+        Parameters
+        ----------
+        channel : str
+            An acceleration channel of :data:`ACCEL_CHANNELS`, e.g. ``'q_dot'``.
+
+        Returns
+        -------
+        int
+            Index of the state that ``channel`` differentiates (``q`` for ``q_dot``).
+
+        Raises
+        ------
+        KeyError
+            If ``channel`` is not in :data:`ACCEL_CHANNELS`, or the model has no state it
+            differentiates.
+        """
         if channel not in ACCEL_CHANNELS:
             raise KeyError(f"unknown acceleration channel {channel!r}; "
                            f"channels are {', '.join(ACCEL_CHANNELS)}")
@@ -88,16 +139,27 @@ class RotorcraftModel:
 
     @property
     def rotor_state_indices(self) -> np.ndarray:
-        """Indices of the rotor (multiblade-coordinate) states."""
+        """Indices of the rotor (multiblade-coordinate, ``beta*``) states, shape (k,)."""
         return np.array([i for i, s in enumerate(self.state_names) if s.startswith("beta")], dtype=int)
 
     @property
     def fuselage_state_indices(self) -> np.ndarray:
-        """Indices of the fuselage rigid-body states."""
+        """Indices of the fuselage rigid-body (non-``beta``) states, shape (n - k,)."""
         return np.array([i for i, s in enumerate(self.state_names) if not s.startswith("beta")],
                         dtype=int)
 
     def with_omega(self, omega: float) -> "RotorcraftModel":
+        """A copy of the model with another rotor speed; ``F`` and ``G`` are unchanged.
+
+        Parameters
+        ----------
+        omega : float
+            Rotor speed Omega [rad/s]; not validated.
+
+        Returns
+        -------
+        RotorcraftModel
+        """
         return replace(self, omega=float(omega))
 
 
@@ -179,7 +241,34 @@ def _parse_design(d: Mapping, model: RotorcraftModel, prefix: str = "design") ->
 
 
 def model_from_dict(d: Mapping, source: str | None = None) -> tuple[RotorcraftModel, DesignSpec]:
-    """Build and validate the model and design spec from a parsed YAML mapping."""
+    """Build and validate the model and design spec from a parsed YAML mapping.
+
+    Parameters
+    ----------
+    d : Mapping
+        The model file's top-level mapping (schema of ``config/rsra_hover_model.yaml``).
+    source : str, optional
+        File name put into a ConfigError that names no file.
+
+    Returns
+    -------
+    model : RotorcraftModel
+    design : DesignSpec
+
+    Raises
+    ------
+    ConfigError
+        Naming the field, for: an unknown key; missing or non-unique ``state_names``
+        or ``control_names``; state names without every fuselage state of
+        :data:`ACCEL_CHANNELS`; ``state_units``/``control_units`` of the wrong length;
+        ``F`` not n x n or ``G`` not n x m; ``n_blades`` not an integer in [2, 12];
+        ``omega_rad_s`` not > 0; and in the ``design`` section: an unknown key, both
+        ``harmonic`` and ``harmonics``, an empty, non-positive or repeated harmonic,
+        ``harmonic_weight_scale`` of the wrong length or negative, ``channels`` missing,
+        empty or naming an unknown channel or a negative weight, ``filter_damping``
+        outside [0, 1], ``filter_input_gain`` not in :data:`FILTER_INPUT_GAINS`, and
+        ``control_weights`` not m entries all > 0.
+    """
     try:
         check_keys(d, {"name", "description", "n_blades", "omega_rad_s", "state_names",
                        "state_units", "control_names", "control_units", "F", "G", "design"})
@@ -213,5 +302,22 @@ def model_from_dict(d: Mapping, source: str | None = None) -> tuple[RotorcraftMo
 
 
 def load_model(path: str | Path) -> tuple[RotorcraftModel, DesignSpec]:
-    """Load and validate a model file. Raises :class:`ConfigError` naming the bad field."""
+    """Load and validate a model file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A model YAML file.
+
+    Returns
+    -------
+    model : RotorcraftModel
+    design : DesignSpec
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or parsed (:func:`~rsra_common.config.load_yaml`), or
+        a field is invalid (:func:`model_from_dict`); the error names the file and field.
+    """
     return model_from_dict(load_yaml(path), source=str(path))

@@ -17,7 +17,23 @@ __all__ = ["model_yaml_text", "write_model", "template_design"]
 
 
 def template_design(path: str | Path) -> dict:
-    """The raw ``design`` section of a model file (copied into a new model)."""
+    """The raw ``design`` section of a model file, to be copied into a new model.
+
+    Parameters
+    ----------
+    path : str or Path
+        A model YAML file.
+
+    Returns
+    -------
+    dict
+        The unvalidated ``design`` mapping (``{}`` if the file has none).
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read, is not YAML or is not a mapping.
+    """
     from .config import load_yaml
     return dict(load_yaml(path).get("design") or {})
 
@@ -27,7 +43,28 @@ def _row(values) -> str:
 
 
 def model_yaml_text(model: RotorcraftModel, design: Mapping, header: str = "") -> str:
-    """YAML text of ``model`` with the ``design`` section ``design``; validated by re-parsing."""
+    """YAML text of ``model`` with the design section ``design``, validated by re-parsing.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+        The model; matrices are written with 6 significant digits.
+    design : Mapping
+        The raw ``design`` section to write.
+    header : str
+        Comment lines put at the top of the file (each prefixed ``# ``).
+
+    Returns
+    -------
+    str
+        The file text.
+
+    Raises
+    ------
+    ConfigError
+        If the text does not parse back into a valid model and design
+        (:func:`~rsra_common.model.model_from_dict`): a bad file is never returned.
+    """
     out = []
     for line in header.strip("\n").splitlines():
         out.append(f"# {line}".rstrip())
@@ -58,7 +95,30 @@ def model_yaml_text(model: RotorcraftModel, design: Mapping, header: str = "") -
 
 
 def write_model(path: str | Path, model: RotorcraftModel, design: Mapping, header: str = "") -> Path:
-    """Write ``model`` to ``path`` (see :func:`model_yaml_text`)."""
+    """Write ``model`` to ``path`` (see :func:`model_yaml_text`), creating parent directories.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write (overwritten).
+    model : RotorcraftModel
+    design : Mapping
+        The raw ``design`` section.
+    header : str
+        Comment lines for the top of the file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ConfigError
+        If the text does not validate (nothing is written).
+    OSError
+        If the directory or file cannot be written.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)   # `--out runs/new/x.yaml` just works
     path.write_text(model_yaml_text(model, design, header))

@@ -27,12 +27,34 @@ EXIT_STARTUP = 4     # peers not discovered within startup_timeout_s
 
 
 def config_path(name: str) -> str:
-    """The installed config file (see :func:`rsra_common.paths.config_path`)."""
+    """The installed config file, as a string (see :func:`rsra_common.paths.config_path`).
+
+    Parameters
+    ----------
+    name : str
+        File name under ``config/``, e.g. ``"rsra_hover_model.yaml"``.
+
+    Returns
+    -------
+    str
+        Its path; the file itself is not checked to exist.
+
+    Raises
+    ------
+    FileNotFoundError
+        If no ``config/`` tree is found (:func:`rsra_common.paths.config_dir`).
+    """
     return str(_config_path(name))
 
 
 class ParamError(ValueError):
-    """A parameter the node refuses; ``name`` is the parameter, the message says why."""
+    """A parameter value the node refuses.
+
+    Attributes
+    ----------
+    name : str
+        The parameter; the message says why it is refused.
+    """
 
     def __init__(self, name: str, reason: str):
         self.name = name
@@ -41,10 +63,39 @@ class ParamError(ValueError):
 
 def declare(node, name: str, default, *, minimum=None, maximum=None, choices=None,
             exclusive_minimum=False):
-    """Declare ``name`` with ``default`` and check type and range (ints accepted for floats).
+    """Declare a ROS 2 parameter with a default and check its type and range.
 
-    Declared with dynamic typing so that a wrongly typed override reaches this check and is
-    reported by name instead of as an rclpy exception.
+    Declared with dynamic typing, so that a wrongly typed override reaches this check and
+    is reported by name instead of as an rclpy exception. The type is the default's:
+    ``bool``, ``float`` (an int override is accepted and converted), ``int``, ``str`` or a
+    list of strings (``[]`` when unset).
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node to declare the parameter on.
+    name : str
+        Parameter name.
+    default : bool, float, int, str or list of str
+        Default value; its type is the parameter's type.
+    minimum, maximum : float, optional
+        Inclusive bounds (``minimum`` exclusive with ``exclusive_minimum``).
+    choices : collection, optional
+        The values accepted.
+    exclusive_minimum : bool
+        Refuse a value equal to ``minimum``.
+
+    Returns
+    -------
+    bool, float, int, str or list of str
+        The checked value.
+
+    Raises
+    ------
+    ParamError
+        Naming the parameter, if rclpy cannot declare or read it, its value has the wrong
+        type (a bool is not a number; a float is refused for an int), a float is not
+        finite, it lies outside ``[minimum, maximum]``, or it is not in ``choices``.
     """
     from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.parameter import Parameter
@@ -88,7 +139,19 @@ def declare(node, name: str, default, *, minimum=None, maximum=None, choices=Non
 
 
 class StopFlag:
-    """A signal handler that only records the signal: ``set`` (bool) and ``signum``."""
+    """A signal handler that only records the signal (no exception mid-publish).
+
+    Calling it sets the flag and then ignores further stop signals
+    (:func:`rsra_common.procwatch.ignore_stop_signals`), so the bounded stop cannot be cut
+    short by a repeat.
+
+    Attributes
+    ----------
+    set : bool
+        True once a stop signal arrived.
+    signum : int or None
+        The signal that set it.
+    """
 
     def __init__(self) -> None:
         self.set = False
@@ -102,7 +165,18 @@ class StopFlag:
 
 
 def install_stop_handlers() -> StopFlag:
-    """A :class:`StopFlag` set by SIGINT/SIGTERM/SIGHUP or by the death of the parent."""
+    """Route SIGINT, SIGTERM and SIGHUP to a :class:`StopFlag` and start the parent watch.
+
+    Returns
+    -------
+    StopFlag
+        Set by the first stop signal, or by the death of the parent process
+        (:func:`rsra_common.procwatch.watch_parent` sends SIGTERM).
+
+    Notes
+    -----
+    Must be called from the main thread (Python's :func:`signal.signal` rule).
+    """
     from .procwatch import STOP_SIGNALS, watch_parent
     flag = StopFlag()
     for sig in STOP_SIGNALS:

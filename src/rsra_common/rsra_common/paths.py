@@ -15,12 +15,21 @@ CONFIG_PACKAGE = "rsra_bringup"
 
 
 def config_dir() -> Path:
-    """The ``config/`` tree, first found of:
+    """The ``config/`` tree: the first found of three places.
 
-    1. ``$RSRA_CONFIG_DIR``;
-    2. ``share/rsra_bringup/config`` of the ament prefix that has it (``AMENT_PREFIX_PATH``,
-       as ``ament_index_python.get_package_share_directory`` searches it);
+    1. ``$RSRA_CONFIG_DIR`` (used as given, not checked to exist);
+    2. ``share/rsra_bringup/config`` of the first ``AMENT_PREFIX_PATH`` prefix that has
+       it (as ``ament_index_python.get_package_share_directory`` searches);
     3. the source checkout's ``config/`` (running from the tree without an install).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    FileNotFoundError
+        If none of the three exists.
     """
     env = os.environ.get("RSRA_CONFIG_DIR")
     if env:
@@ -38,5 +47,21 @@ def config_dir() -> Path:
 
 
 def config_path(name: str) -> Path:
-    """Path of a shipped config file, e.g. ``config_path("rsra_hover_model.yaml")``."""
+    """Path of a shipped config file, e.g. ``config_path("rsra_hover_model.yaml")``.
+
+    Parameters
+    ----------
+    name : str
+        File name (or relative path) under ``config/``.
+
+    Returns
+    -------
+    Path
+        ``config_dir() / name``; the file itself is not checked to exist.
+
+    Raises
+    ------
+    FileNotFoundError
+        If no ``config/`` tree is found (:func:`config_dir`).
+    """
     return config_dir() / name

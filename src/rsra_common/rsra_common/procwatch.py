@@ -24,20 +24,39 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def ignore_stop_signals() -> None:
-    """Ignore further stop signals (main thread): call once the node is stopping.
+    """Ignore further stop signals (:data:`STOP_SIGNALS`); call once the node is stopping.
 
     A Ctrl-C under ``ros2 launch`` reaches every node twice (the terminal signals the whole
     process group, then launch signals each node). A Python handler does not outlive the
     interpreter's finalization (CPython resets it to SIG_DFL), so a second SIGINT arriving
     while the node exits would kill it (exit code -2, "process has died"); SIG_IGN stays.
     SIGKILL still ends a node whose bounded stop hangs.
+
+    Raises
+    ------
+    ValueError
+        If called from a thread other than the main thread (:func:`signal.signal`).
     """
     for sig in STOP_SIGNALS:
         signal.signal(sig, signal.SIG_IGN)
 
 
 def watch_parent(period_s: float = 0.25, sig: int = signal.SIGTERM) -> threading.Thread | None:
-    """Send ``sig`` to this process once its parent has gone; returns the watcher thread."""
+    """Send ``sig`` to this process once its parent has gone.
+
+    Parameters
+    ----------
+    period_s : float
+        Poll period of ``os.getppid()`` [s].
+    sig : int
+        Signal sent to this process when the parent pid changes.
+
+    Returns
+    -------
+    threading.Thread or None
+        The started daemon watcher thread; ``None`` (nothing watched) if the parent is
+        init (pid <= 1) or ``RSRA_NO_PARENT_WATCH`` is set to anything but ``""``/``"0"``.
+    """
     parent = os.getppid()
     if parent <= 1 or os.environ.get("RSRA_NO_PARENT_WATCH", "") not in ("", "0"):
         return None

@@ -134,8 +134,10 @@ def derive_flap_parameters(model, omega: float | None = None) -> FlapParameters:
     Raises
     ------
     ValueError
-        If a cyclic row has the wrong signs for the blade form (non-positive damping,
-        cross-stiffness or gyroscopic magnitude), naming the row.
+        If ``omega`` is not > 0, or a cyclic row has the wrong signs for the blade form
+        (non-positive damping, cross-stiffness or gyroscopic magnitude), naming the row.
+    KeyError
+        If the model lacks one of the six rotor states.
     """
     W = float(model.omega if omega is None else omega)
     if not W > 0:
