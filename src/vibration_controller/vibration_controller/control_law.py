@@ -59,10 +59,31 @@ def _discrete_filter(w: float, zeta: float, g: float, T: float) -> tuple[np.ndar
 
 
 def filter_response_error(w: float, zeta: float, T: float, omegas: np.ndarray) -> np.ndarray:
-    """Complex ratio of discrete to continuous response ``a -> z2`` at ``omegas`` [rad/s].
+    """Complex ratio of the discrete to the continuous filter response ``a -> z2``.
 
-    1 means no gain or phase error; the value at ``omegas == w`` is exactly 1
-    in exact arithmetic (prewarping) and is computed here from the limit.
+    1 means no gain or phase error. At ``omegas == w`` the ratio is exactly 1 in exact
+    arithmetic (prewarping); for an undamped filter it is computed there from the limit.
+
+    Parameters
+    ----------
+    w : float
+        Filter tuning [rad/s], > 0.
+    zeta : float
+        Damping ratio of the filter.
+    T : float
+        Control period [s], > 0 (``w T < pi``).
+    omegas : array_like
+        Frequencies to evaluate [rad/s] (a scalar is taken as one frequency).
+
+    Returns
+    -------
+    ndarray, complex, shape (len(omegas),)
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``exp(j omega T)`` is a pole of the discrete filter for a given frequency
+        other than ``w`` itself.
     """
     Phi, Gamma = _discrete_filter(w, zeta, 1.0, T)
     out = []
@@ -79,15 +100,21 @@ def filter_response_error(w: float, zeta: float, T: float, omegas: np.ndarray) -
 
 
 class FilterBank:
-    """All N/rev filters of a gains set, stepped together.
+    """All N/rev filters of a gains set in the time domain, stepped together.
 
     Parameters
     ----------
     gains : Gains
+        Its ``filters`` give each filter's channel, tuning [rad/s], damping and input gain.
     period_s : float
-        Control period T [s].
+        Control period T [s]; the filters are discretised at it (prewarped trapezoid).
 
-    :meth:`step` takes the full acceleration vector in :data:`ACCEL_FIELDS`.
+    Attributes
+    ----------
+    z : ndarray, shape (2 nf,)
+        Filter states ``(z1, z2)`` per filter, in ``gains.filters`` order.
+    primed : bool
+        False until the first sample after construction or :meth:`reset`.
     """
 
     def __init__(self, gains: Gains, period_s: float):
@@ -110,10 +137,23 @@ class FilterBank:
         self.primed = False
 
     def step(self, accel: np.ndarray, dpsi: float | None = None) -> np.ndarray:
-        """Advance one period with the accelerations ``accel`` (shape (6,), :data:`ACCEL_FIELDS`).
+        """Advance the filters one control period.
 
-        ``dpsi`` is not used: the time-domain filters are discretised at the fixed period
-        (the parameter keeps one call for both banks).
+        The first sample after a reset starts at rest with ``a_{-1} = a_0`` (the trapezoid of
+        a signal switched on at ``t_0``).
+
+        Parameters
+        ----------
+        accel : ndarray, shape (6,)
+            Measured accelerations in :data:`ACCEL_FIELDS` order [ft/s^2, rad/s^2].
+        dpsi : float, optional
+            Not used: the time-domain filters are discretised at the fixed period (the
+            parameter keeps one call for both banks).
+
+        Returns
+        -------
+        ndarray, shape (2 nf,)
+            The filter states :attr:`z` (the same array, updated in place).
         """
         if not self.primed:
             # First sample after a reset: the filter starts at rest with a_{-1} = a_0,
@@ -126,20 +166,42 @@ class FilterBank:
 
 def azimuth_filter_matrices(harmonic: float, zeta: float, g: float, omega0: float,
                             dpsi: float) -> tuple[float, float, float, float, float, float]:
-    """Trapezoidal (prewarped) step of one azimuth-domain filter over ``dpsi`` [rad].
+    """Trapezoidal (prewarped) step of one azimuth-domain filter over ``dpsi``.
 
     The filter is the time filter of the design rewritten with blade azimuth ``psi`` as the
-    independent variable, its states scaled so that at the design speed ``omega0`` [rad/s]
-    they are exactly the design's ``z1``, ``z2 = dz1/dt``::
+    independent variable, its states scaled so that at the design speed ``omega0`` they
+    are exactly the design's ``z1``, ``z2 = dz1/dt``::
 
         dz1/dpsi = z2 / omega0
         dz2/dpsi = -h^2 omega0 z1 - 2 zeta h z2 + (g / omega0) a
 
     (frequency ``h`` rad/rad = h/rev). The step is prewarped at ``h``, so the poles of an
-    undamped filter lie exactly at ``exp(+-i h dpsi)`` whatever the rotor speed. Closed form of
-    ``Phi = (I - q L)^-1 (I + q L)``, ``Gamma = (I - q L)^-1 D q`` with ``q = tan(h dpsi/2)/h``.
+    undamped filter lie exactly at ``exp(+-i h dpsi)`` whatever the rotor speed. Closed form
+    of ``Phi = (I - q L)^-1 (I + q L)``, ``Gamma = (I - q L)^-1 D q`` with
+    ``q = tan(h dpsi/2)/h``.
 
-    Returns ``(p11, p12, p21, p22, g1, g2)``: ``z_k = Phi z_{k-1} + Gamma (a_{k-1} + a_k)``.
+    Parameters
+    ----------
+    harmonic : float
+        Filter tuning ``h`` [per rev], > 0.
+    zeta : float
+        Damping ratio.
+    g : float
+        Input gain of the filter.
+    omega0 : float
+        Design rotor speed [rad/s], > 0.
+    dpsi : float
+        Azimuth increment of the step [rad], > 0 with ``h dpsi < pi``.
+
+    Returns
+    -------
+    tuple of 6 float
+        ``(p11, p12, p21, p22, g1, g2)``: ``z_k = Phi z_{k-1} + Gamma (a_{k-1} + a_k)``.
+
+    Raises
+    ------
+    ZeroDivisionError
+        If ``harmonic`` or ``omega0`` is 0. Nothing else is validated.
     """
     q = math.tan(0.5 * harmonic * dpsi) / harmonic
     b = 1.0 / omega0
@@ -155,10 +217,16 @@ def azimuth_filter_matrices(harmonic: float, zeta: float, g: float, omega0: floa
 class AzimuthFilterBank:
     """The N/rev filters in the azimuth domain, discretised every step with the measured ``dpsi``.
 
-    Same states, input and interface as :class:`FilterBank` plus :meth:`step` taking the azimuth
-    increment. At ``dpsi = omega0 T`` it equals the time-domain bank (same prewarped
-    trapezoid); at another rotor speed its poles follow the rotor. Plain Python floats: a few
-    2x2 filters per step are cheaper than numpy calls.
+    Same states, input and interface as :class:`FilterBank` plus :meth:`step` taking the
+    azimuth increment. At ``dpsi = omega0 T`` it equals the time-domain bank (same
+    prewarped trapezoid); at another rotor speed its poles follow the rotor. Plain Python
+    floats: a few 2x2 filters per step are cheaper than numpy calls.
+
+    Parameters
+    ----------
+    gains : Gains
+        Its ``filters`` (channel, harmonic, damping, input gain) and ``omega_rad_s``
+        (the design speed ``omega0`` [rad/s]).
     """
 
     def __init__(self, gains: Gains):
@@ -174,12 +242,25 @@ class AzimuthFilterBank:
         self.primed = False
 
     def reset(self) -> None:
+        """Zero the filter states; the next sample starts the trapezoid afresh."""
         self.z[:] = 0.0
         self._zl = [0.0] * len(self._zl)
         self.primed = False
 
     def matrices(self, dpsi: float) -> list[tuple[float, ...]]:
-        """Per filter ``(p11, p12, p21, p22, g1, g2)`` for the step ``dpsi`` [rad] (cached)."""
+        """Per filter ``(p11, p12, p21, p22, g1, g2)`` for the step ``dpsi`` (cached).
+
+        Parameters
+        ----------
+        dpsi : float
+            Azimuth increment [rad]; the matrices are recomputed only when it changes.
+
+        Returns
+        -------
+        list of tuple of 6 float
+            One per filter, in ``gains.filters`` order (see :func:`azimuth_filter_matrices`);
+            the list is reused by the next call.
+        """
         if dpsi != self._cache_dpsi:
             memo = {}
             for i, sp in enumerate(self._spec):
@@ -190,7 +271,25 @@ class AzimuthFilterBank:
         return self._mats
 
     def step(self, accel: np.ndarray, dpsi: float | None = None) -> np.ndarray:
-        """Advance over the azimuth increment ``dpsi`` [rad] (> 0, checked by the caller)."""
+        """Advance the filters over the azimuth increment ``dpsi``.
+
+        Parameters
+        ----------
+        accel : ndarray, shape (6,)
+            Measured accelerations in :data:`ACCEL_FIELDS` order [ft/s^2, rad/s^2].
+        dpsi : float
+            Azimuth increment since the last step [rad], > 0 (checked by the caller).
+
+        Returns
+        -------
+        ndarray, shape (2 nf,)
+            The filter states :attr:`z` (the same array, updated in place).
+
+        Raises
+        ------
+        ValueError
+            If ``dpsi`` is None.
+        """
         if dpsi is None:
             raise ValueError("azimuth-domain filters need the azimuth increment dpsi")
         mats = self.matrices(dpsi)
@@ -213,7 +312,27 @@ class AzimuthFilterBank:
 
 
 def mode_mask(gains: Gains, mode: str, rotor_idx, fuselage_idx) -> np.ndarray:
-    """Boolean mask over the gains' states that ``mode`` feeds back."""
+    """Boolean mask over the gains' states that ``mode`` feeds back.
+
+    The servo states of a servo-augmented design are fed back in every mode.
+
+    Parameters
+    ----------
+    gains : Gains
+    mode : str
+        A key of :data:`MODES`.
+    rotor_idx, fuselage_idx : array_like of int
+        Indices of the rotor and fuselage states among the model states.
+
+    Returns
+    -------
+    ndarray of bool, shape (len(gains.state_names),)
+
+    Raises
+    ------
+    ValueError
+        If ``mode`` is not in :data:`MODES`.
+    """
     if mode not in MODES:
         raise ValueError(f"mode: unknown feedback mode {mode!r} (known: {', '.join(MODES)})")
     n = len(gains.state_names)
@@ -230,24 +349,30 @@ def mode_mask(gains: Gains, mode: str, rotor_idx, fuselage_idx) -> np.ndarray:
 def phase_compensate(K: np.ndarray, gains: Gains, lead_s: float) -> np.ndarray:
     """Filter-state gains rotated to lead by ``w lead_s`` at each filter's tuning w.
 
-    At its tuning frequency a filter's states are in quadrature, ``z2 = j w z1``, so a pair of
-    gains (c1, c2) acts as the complex gain ``C = c1 + j w c2`` on z1. Multiplying C by
-    ``exp(j w lead_s)`` advances the command's phase at w by that angle and leaves its gain
-    there unchanged: it cancels a pure loop delay ``lead_s`` at N/rev (half a step of zero-order
-    hold, half a step of the accelerometer's averaging, and its transport delay), which the
-    continuous design did not see. Away from N/rev the filter states are small (undamped
-    resonators driven at N/rev), so the low-frequency loop is barely touched; the discrete
-    closed-loop eigenvalues (``rsra design --sample``) check that.
-
     Parameters
     ----------
-    K : ndarray (m, n_aug)    gains, columns in ``gains.state_names`` order
-    gains : Gains             gives the filters' frequencies and the filter columns
-    lead_s : float            delay to compensate [s]; 0 returns K unchanged
+    K : ndarray, shape (m, n_aug)
+        Gains, columns in ``gains.state_names`` order.
+    gains : Gains
+        Gives the filters' frequencies and the filter columns.
+    lead_s : float
+        Delay to compensate [s]; 0 returns a copy of K unchanged.
 
     Returns
     -------
-    ndarray (m, n_aug), a new array.
+    ndarray, shape (m, n_aug)
+        A new array; only the filter columns differ from ``K``.
+
+    Notes
+    -----
+    At its tuning frequency a filter's states are in quadrature, ``z2 = j w z1``, so a pair
+    of gains (c1, c2) acts as the complex gain ``C = c1 + j w c2`` on z1. Multiplying C by
+    ``exp(j w lead_s)`` advances the command's phase at w by that angle and leaves its gain
+    there unchanged: it cancels a pure loop delay ``lead_s`` at N/rev (half a step of
+    zero-order hold, half a step of the accelerometer's averaging, and its transport
+    delay), which the continuous design did not see. Away from N/rev the filter states are
+    small (undamped resonators driven at N/rev), so the low-frequency loop is barely
+    touched; the discrete closed-loop eigenvalues (``rsra design --sample``) check that.
     """
     Kc = np.array(K, dtype=float)
     if lead_s == 0.0:
@@ -274,12 +399,23 @@ class ControlLaw:
         One of :data:`MODES`.
     rotor_idx, fuselage_idx : array of int
         Indices of the rotor and fuselage states among the model states.
+    filter_domain : {"time", "azimuth"}
+        :class:`FilterBank` (discretised at ``period_s``) or :class:`AzimuthFilterBank`
+        (discretised each step at the measured azimuth increment).
     loop_delay_steps : float
-        Loop delay at N/rev [control periods] that the filter gains are rotated to compensate
-        (:func:`phase_compensate`); 0 = the continuous design's gains as they are.
+        Loop delay at N/rev [control periods] that the filter gains are rotated to
+        compensate (:func:`phase_compensate`); 0 = the continuous design's gains as they are.
 
-    The fuselage and rotor state vectors passed to :meth:`step` are in the
-    model's state order restricted to those indices.
+    Raises
+    ------
+    ValueError
+        If ``filter_domain`` is not in :data:`FILTER_DOMAINS` or ``mode`` not in
+        :data:`MODES`.
+
+    Notes
+    -----
+    The fuselage and rotor state vectors passed to :meth:`step` are in the model's state
+    order restricted to those indices.
     """
 
     def __init__(self, gains: Gains, period_s: float, mode: str,
@@ -306,21 +442,52 @@ class ControlLaw:
         self.set_mode(mode)
 
     def set_mode(self, mode: str) -> None:
+        """Switch the feedback mode: the gains ``K`` become ``-K_design`` masked by :func:`mode_mask`.
+
+        Parameters
+        ----------
+        mode : str
+            One of :data:`MODES`.
+
+        Raises
+        ------
+        ValueError
+            If ``mode`` is not in :data:`MODES` (the law is left unchanged).
+        """
         mask = mode_mask(self.gains, mode, self.rotor_idx, self.fuselage_idx)
         self.mode = mode
         self.K = -self.K_design * mask[None, :]  # folded sign: u = K x
         self.needs_fuselage = "fuselage" in MODES[mode]
 
     def reset(self) -> None:
+        """Reset the filter bank (zero states; the next sample primes it)."""
         self.filters.reset()
 
     def step(self, accel: np.ndarray, rotor: np.ndarray,
              fuselage: np.ndarray | None = None, dpsi: float | None = None) -> np.ndarray:
-        """One control period; returns ``u`` (an array reused on the next call) [rad].
+        """One control period: step the filters and return ``u = K x``.
 
-        ``accel`` shape (6,) in :data:`ACCEL_FIELDS` [ft/s^2, rad/s^2]; ``rotor``
-        the rotor states, ``fuselage`` the fuselage states (model order); ``dpsi`` the
-        azimuth increment since the last step [rad] (azimuth-domain filters only).
+        Parameters
+        ----------
+        accel : ndarray, shape (6,)
+            Measured accelerations in :data:`ACCEL_FIELDS` order [ft/s^2, rad/s^2].
+        rotor : ndarray, shape (len(rotor_idx),)
+            The rotor MBC states [rad, rad/s], model order.
+        fuselage : ndarray, shape (len(fuselage_idx),), optional
+            The fuselage states, model order; None leaves the fuselage entries of the state
+            vector as they were (zero unless set before).
+        dpsi : float, optional
+            Azimuth increment since the last step [rad] (azimuth-domain filters only).
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            ``u`` [rad], an array reused on the next call.
+
+        Raises
+        ------
+        ValueError
+            If the filters are azimuth-domain and ``dpsi`` is None.
         """
         z = self.filters.step(accel, dpsi)
         use_fus = fuselage is not None

@@ -66,7 +66,7 @@ __all__ = ["ControllerSettings", "StepResult", "VibrationController", "parse_con
 def estimator_noise(est: dict, period_s: float, sensors: Mapping | None = None) -> EstimatorNoise:
     """Noise of the estimator from the sensor model's settings (``est`` from the settings).
 
-    The sensor file's ``sensors`` section is read if it exists: the issue-10 accelerometer model
+    The sensor file's ``sensors`` section is read if it exists: the accelerometer model
     (``sensors.accelerometer.noise_density.<ch>`` [unit/sqrt(Hz)] -> variance
     ``density^2 * rate / 2``; ``sensors.accelerometer.sampling``) when present, else the
     per-sample ``sensors.accel_noise_std.<ch>``; gyros from ``sensors.fuselage_noise_std.{p,q,r}``.
@@ -141,6 +141,20 @@ class VibrationController(SupervisedCounters):
     settings : ControllerSettings
     period_s : float
         Control period T [s] (the simulator step in lockstep).
+    sensors : Mapping, optional
+        The simulator's ``sensors`` section, for the estimator's noise (default: read
+        from the sensor file named by the settings, or ``config/simulator.yaml``).
+
+    Raises
+    ------
+    GainsError
+        If the gains do not match the model or the rate (:meth:`Gains.check_against`).
+    EstimatorError
+        In mode ``estimated_rotor``, if the estimator cannot be designed (its noise
+        settings or the design itself, :class:`~.estimator.RotorEstimator`).
+    ValueError
+        If ``settings.filter_domain`` or ``settings.mode`` is unknown (settings built
+        by :func:`parse_controller_settings` never are).
     """
 
     def __init__(self, gains: Gains, model: RotorcraftModel, settings: ControllerSettings,
@@ -209,6 +223,20 @@ class VibrationController(SupervisedCounters):
 
     # -- run-time changes (the node maps parameters onto these) -------------------------
     def set_mode(self, mode: str) -> None:
+        """Switch the feedback mode at run time (building the estimator on first use).
+
+        Parameters
+        ----------
+        mode : str
+            One of :data:`~.control_law.MODES`.
+
+        Raises
+        ------
+        ValueError
+            If ``mode`` is unknown (nothing is changed).
+        EstimatorError
+            If ``mode`` is ``estimated_rotor`` and the estimator cannot be designed.
+        """
         if mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         if mode == "estimated_rotor":
@@ -217,7 +245,19 @@ class VibrationController(SupervisedCounters):
         self.settings = replace(self.settings, mode=mode)
 
     def update_settings(self, settings: ControllerSettings) -> None:
-        """Apply validated settings that may change at run time (not gains or period)."""
+        """Apply validated settings that may change at run time (not gains or period).
+
+        Parameters
+        ----------
+        settings : ControllerSettings
+            From :func:`parse_controller_settings`; the filter domain and loop delay are
+            fixed at construction and not re-read.
+
+        Raises
+        ------
+        ValueError, EstimatorError
+            As :meth:`set_mode`, when the mode changes.
+        """
         if settings.mode != self.settings.mode:
             self.set_mode(settings.mode)
         self.settings = settings
@@ -225,7 +265,7 @@ class VibrationController(SupervisedCounters):
 
     @property
     def needs_fuselage(self) -> bool:
-        """The fuselage state is an input: full-state feedback or the estimator's rate gyros."""
+        """Whether the fuselage state is an input: full-state feedback or the estimator's rate gyros."""
         return self.law.needs_fuselage or self.settings.mode == "estimated_rotor"
 
     # -- the step -----------------------------------------------------------------------
@@ -237,19 +277,39 @@ class VibrationController(SupervisedCounters):
 
         Parameters
         ----------
+        t : float
+            Sim time of this step [s].
         accel : ndarray, shape (6,)
             Latest accelerations in :data:`~rsra_common.interfaces.ACCEL_FIELDS` order
-            [ft/s^2, rad/s^2], stamped ``accel_stamp`` [s].
+            [ft/s^2, rad/s^2].
+        accel_stamp : float
+            Their stamp [s]; the watchdog judges the input's age by it.
         rotor : ndarray, shape (6,)
-            Latest rotor states (beta_0, beta_1c, beta_1s [rad] and their rates [rad/s]).
+            Latest rotor states (beta_0, beta_1c, beta_1s [rad] and their rates [rad/s]);
+            not read in mode ``estimated_rotor``.
+        rotor_stamp : float
+            Their stamp [s].
         fuselage : ndarray, shape (8,), optional
             Fuselage states in model order, needed by ``full_state`` and ``estimated_rotor``
             (its p, q, r are the rate gyros).
+        fuselage_stamp : float
+            Its stamp [s] (judged only when the fuselage is needed).
         azimuth : float
             Blade-1 azimuth of this step [rad] (RotorState.azimuth); used by
             ``filter_domain: azimuth``.
         u_applied : ndarray, shape (m,), optional
             Swashplate input applied over the previous step [rad] (estimator input).
+
+        Returns
+        -------
+        StepResult
+            The command ``u`` [rad] and the step's flags; the same object (and array) is
+            reused on the next call.
+
+        Notes
+        -----
+        Nothing is refused by exception: a non-finite or missing input, a stale stamp or an
+        azimuth fault holds the filters and fades the output, and is flagged in the result.
         """
         t0 = time.perf_counter()
         s = self.settings
@@ -309,9 +369,37 @@ class VibrationController(SupervisedCounters):
 
 def build_controller(model_file: str, settings: ControllerSettings, period_s: float,
                      sensors: Mapping | None = None):
-    """``(VibrationController, model)`` for ``settings``: gains from its file or designed now.
+    """The controller for ``settings`` and its model: gains from its file or designed now.
 
     The controller node, the in-process runner and replay-check all build it here.
+
+    Parameters
+    ----------
+    model_file : str
+        Model YAML file.
+    settings : ControllerSettings
+        ``gains_file`` (if set) is loaded; else ``design`` overrides (if any) are merged
+        into the model's design, else the model file's design is used at
+        ``1 / period_s``.
+    period_s : float
+        Control period [s].
+    sensors : Mapping, optional
+        The simulator's ``sensors`` section, for the estimator.
+
+    Returns
+    -------
+    controller : VibrationController
+    model : RotorcraftModel
+
+    Raises
+    ------
+    ConfigError
+        If the model file is invalid, or (converted from EstimatorError) the estimator
+        cannot be designed.
+    GainsError
+        If the gains file is malformed or does not match the model and rate.
+    DesignError
+        If the design (with the settings' overrides) is ill-posed.
     """
     from rsra_common.model import load_model
     from .design import design_from_file

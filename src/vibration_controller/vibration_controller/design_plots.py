@@ -23,7 +23,20 @@ def _pyplot():
 
 
 def plot_penalty(result: DesignResult, path: Path) -> Path:
-    """Fig. 1: magnitude and phase of the frequency-shaped penalty against omega / (h Omega)."""
+    """Fig. 1: magnitude and phase of the frequency-shaped penalty against ``omega / (h Omega)``.
+
+    Parameters
+    ----------
+    result : DesignResult
+        Gives the filter damping and the primary harmonic ``h``.
+    path : Path
+        PNG file to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     plt = _pyplot()
     ratio = np.logspace(-1, 1, 2001)
     zeta = result.aug.spec.filter_damping
@@ -48,7 +61,26 @@ def plot_penalty(result: DesignResult, path: Path) -> Path:
 
 
 def plot_roots(result: DesignResult, path: Path) -> Path:
-    """Fig. 3: fuselage, rotor and filter roots for the open and closed loop cases."""
+    """Fig. 3: fuselage, rotor and filter roots for the open- and closed-loop cases.
+
+    Parameters
+    ----------
+    result : DesignResult
+        Its ``roots`` must hold ``open_loop``, ``closed_loop``, ``no_rotor_feedback`` and
+        ``no_fuselage_feedback``.
+    path : Path
+        PNG file to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    KeyError
+        If a root case is missing from ``result.roots``.
+    """
     plt = _pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(15, 5))
     for ax, group, title in zip(axes, ("fuselage", "rotor", "filter"),
@@ -73,6 +105,19 @@ def plot_roots(result: DesignResult, path: Path) -> Path:
 
 
 def write_design_plots(result: DesignResult, directory: str | Path) -> list[Path]:
+    """Write Fig. 1 and Fig. 3 (``fig1_penalty.png``, ``fig3_roots.png``) into ``directory``.
+
+    Parameters
+    ----------
+    result : DesignResult
+    directory : str or Path
+        Created if missing.
+
+    Returns
+    -------
+    list of Path
+        The two files written.
+    """
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     return [plot_penalty(result, d / "fig1_penalty.png"), plot_roots(result, d / "fig3_roots.png")]

@@ -19,7 +19,8 @@ Accelerations (channels u_dot..r_dot = rows ``c`` of F, G):
 * ``mean_over_step``: ``y = F_c (I1 s + I2 u) / T + G_c u`` with ``I1 = int_0^T e^{F s} ds``,
   ``I2 = int_0^T int_0^s e^{F r} dr G ds`` (exact mean of ``F_c x(t) + G_c u`` over the step);
 * ``instantaneous``: ``y = F_c x_k + G_c u_{k-1} = F_c (Phi s + Gam u) + G_c u`` (the sample at
-  ``t_k`` with the previous input: this branch's sensor model).
+  ``t_k`` with the previous input: the simulator's sensor model without an accelerometer
+  section).
 
 Rate gyros: ``y = x_k[p, q, r] = (Phi s + Gam u)[p, q, r]``.
 
@@ -62,7 +63,15 @@ _ROTOR_RATES = tuple(f"{s}_dot" for s in ROTOR_MODEL_FIELDS)
 
 
 class EstimatorError(ValueError):
-    """The estimator design failed; the message names the cause (and the config key)."""
+    """The estimator design failed.
+
+    Attributes
+    ----------
+    field : str
+        The config key to change (``"estimator.measurement"``, ``"period_s"``, ...).
+    reason : str
+        The cause.
+    """
 
     def __init__(self, field: str, reason: str):
         self.field = field
@@ -106,8 +115,36 @@ def doubling_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray,
                   tol: float = 1e-13, max_iter: int = 200) -> np.ndarray:
     """Stabilising solution of the filter DARE by the structured doubling algorithm.
 
-    ``P = A P A' - A P C' (C P C' + R)^-1 C P A' + Q`` (the steady-state prediction covariance).
-    Quadratic convergence when the stabilising solution exists; raises EstimatorError if not.
+    ``P = A P A' - A P C' (C P C' + R)^-1 C P A' + Q``, the steady-state prediction
+    covariance; quadratic convergence when the stabilising solution exists.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State transition.
+    C : ndarray, shape (p, n)
+        Measurement matrix.
+    Q : ndarray, shape (n, n)
+        Process noise covariance (symmetric, >= 0).
+    R : ndarray, shape (p, p)
+        Measurement noise covariance (symmetric, > 0).
+    tol : float
+        Relative change of the iterate at which it has converged.
+    max_iter : int
+        Most doubling steps.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        ``P``, symmetrised.
+
+    Raises
+    ------
+    EstimatorError
+        If the iterate becomes non-finite (no stabilising solution) or has not converged
+        in ``max_iter`` steps.
+    numpy.linalg.LinAlgError
+        If ``R`` or an intermediate ``I + G_k H_k`` is singular.
     """
     n = A.shape[0]
     Ak = A.T.copy()
@@ -150,21 +187,33 @@ class RotorEstimator:
     model : RotorcraftModel
         Design model (F, G).
     period_s : float
-        Control period T [s].
+        Control period T [s], > 0.
     noise : EstimatorNoise
 
     Raises
     ------
     EstimatorError
-        Non-positive covariances, an undetectable mode (named by its eigenvalue and states),
-        or a Riccati equation without a stabilising solution.
+        If ``period_s`` is not > 0; ``noise.measurement`` is not in :data:`MEASUREMENTS`;
+        a sensor variance or a process density is not positive and finite; a mode of
+        ``Phi`` on or outside the unit circle is undetectable (named by its eigenvalue
+        and states); the Riccati equation has no stabilising solution; or the error
+        dynamics are not stable.
+    KeyError
+        If the model lacks a state the estimator needs (the fuselage velocities and
+        rates, the rotor rates).
 
     Attributes
     ----------
-    L : ndarray (n, 9)     steady-state filter gain
-    P : ndarray (n, n)     steady-state prediction error covariance (of ``x_{k-1}`` given y up to k-1)
-    Ae, By, Bu : ndarray   the folded one-step recursion
-    x_hat : ndarray (n,)   current estimate of the model state at ``t_k``
+    L : ndarray, shape (n, 9)
+        Steady-state filter gain.
+    P : ndarray, shape (n, n)
+        Steady-state prediction error covariance (of ``x_{k-1}`` given y up to k-1).
+    Ae, By, Bu : ndarray
+        The folded one-step recursion.
+    x_hat : ndarray, shape (n,)
+        Current estimate of the model state at ``t_k``.
+    spectral_radius : float
+        Of ``Ae`` (< 1).
     """
 
     def __init__(self, model: RotorcraftModel, period_s: float, noise: EstimatorNoise):
@@ -265,12 +314,33 @@ class RotorEstimator:
                                      "the accelerometers and rate gyros")
 
     def reset(self, x0: np.ndarray | None = None) -> None:
+        """Set the estimate to ``x0`` (zero if None).
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (n,), optional
+            Model state [model units].
+        """
         self.x_hat[:] = 0.0 if x0 is None else x0
 
     def step(self, accel: np.ndarray, gyro: np.ndarray, u_prev: np.ndarray) -> np.ndarray:
-        """Update with step k's sensed ``accel`` (6,), ``gyro`` (3,: p, q, r [rad/s]) and the
-        input applied over the previous step ``u_prev`` (m,) [rad]; returns ``x_hat_k`` (n,)
-        (an array reused on the next call)."""
+        """One estimator update with step k's measurements.
+
+        Parameters
+        ----------
+        accel : ndarray, shape (6,)
+            Sensed accelerations in ACCEL_FIELDS order [ft/s^2, rad/s^2].
+        gyro : ndarray, shape (3,)
+            Rate gyros p, q, r [rad/s].
+        u_prev : ndarray, shape (m,)
+            Input applied over the previous step [rad].
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            ``x_hat_k``, the model-state estimate at ``t_k`` (an array reused on the next
+            call).
+        """
         self._x[:] = self.x_hat
         self._y[:6] = accel
         self._y[6:] = gyro

@@ -34,7 +34,19 @@ FORMAT = "rsra-gains/1"
 
 
 def plant_hash(F, G) -> str:
-    """SHA-256 (hex) of the plant matrices: shapes, then F and G as little-endian float64."""
+    """SHA-256 of the plant matrices, identifying the plant a design used.
+
+    Parameters
+    ----------
+    F : array_like, shape (n, n)
+    G : array_like, shape (n, m)
+
+    Returns
+    -------
+    str
+        64 hex digits over the shape of F, F as little-endian float64, the shape of G,
+        then G.
+    """
     h = hashlib.sha256()
     for M in (F, G):
         a = np.ascontiguousarray(M, dtype="<f8")
@@ -44,7 +56,15 @@ def plant_hash(F, G) -> str:
 
 
 class GainsError(ValueError):
-    """A gains file is malformed or does not match the model; names the field."""
+    """A gains file is malformed or does not match the model.
+
+    Attributes
+    ----------
+    field : str
+        The offending field of the gains file (``"K"``, ``"filters[0].channel"``, ...).
+    reason : str
+        What is wrong with it.
+    """
 
     def __init__(self, field: str, reason: str):
         self.field = field
@@ -54,7 +74,21 @@ class GainsError(ValueError):
 
 @dataclass(frozen=True)
 class FilterSpec:
-    """One second-order filter ``z1'' + 2 zeta w z1' + w^2 z1 = g a_channel``."""
+    """One second-order filter ``z1'' + 2 zeta w z1' + w^2 z1 = g a_channel``.
+
+    Attributes
+    ----------
+    channel : str
+        Acceleration channel, e.g. ``"q_dot"``.
+    harmonic : float
+        Multiple of Omega the filter is tuned to.
+    omega_rad_s : float
+        Tuning ``w = harmonic * Omega`` [rad/s].
+    input_gain : float
+        ``g`` [1, 1/s or 1/s^2 by the design's scaling].
+    damping : float
+        ``zeta``.
+    """
 
     channel: str          # acceleration channel, e.g. "q_dot"
     harmonic: float       # multiple of Omega the filter is tuned to
@@ -91,12 +125,27 @@ class Gains:
 
     @property
     def n_model_states(self) -> int:
+        """Number of model states (servo states included): all states but the 2 nf filter states."""
         return len(self.state_names) - 2 * len(self.filters)
 
     @classmethod
     def from_design(cls, result, sample_rate_hz: float | None = None) -> "Gains":
-        """From a :class:`vibration_controller.design.DesignResult`, for control at
-        ``sample_rate_hz`` [Hz] (None: any rate)."""
+        """Gains from a design result, for control at ``sample_rate_hz``.
+
+        For a servo-augmented model (states ``srv_*``) the servo natural frequency and damping
+        are read off its F, and the plant hash is taken over the plant behind the servos.
+
+        Parameters
+        ----------
+        result : vibration_controller.design.DesignResult
+            The design (gains ``K``, augmented model and filter channels).
+        sample_rate_hz : float, optional
+            Control rate the gains are meant for [Hz]; None: any rate.
+
+        Returns
+        -------
+        Gains
+        """
         spec = result.aug.spec
         filters = tuple(FilterSpec(ch, float(h), float(w), float(g), float(spec.filter_damping))
                         for ch, h, w, g in result.aug.filter_channels)
@@ -120,9 +169,17 @@ class Gains:
 
     @property
     def n_servo_states(self) -> int:
+        """Number of servo states (2 per control for a servo-augmented design, else 0)."""
         return 0 if self.servo is None else 2 * len(self.servo)
 
     def to_dict(self) -> dict:
+        """The JSON object of the gains file (schema in the module docstring).
+
+        Returns
+        -------
+        dict
+            Plain Python types only (lists, floats, strings, None).
+        """
         return {
             "format": FORMAT,
             "convention": self.convention,
@@ -142,11 +199,38 @@ class Gains:
         }
 
     def save(self, path: str | Path) -> None:
+        """Write the gains file (JSON of :meth:`to_dict`), overwriting ``path``.
+
+        Parameters
+        ----------
+        path : str or Path
+
+        Raises
+        ------
+        OSError
+            If the file cannot be written.
+        """
         Path(path).write_text(json.dumps(self.to_dict(), indent=1) + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> "Gains":
-        """Read and structurally validate a gains file (shape, names, numbers)."""
+        """Read and structurally validate a gains file (shape, names, numbers).
+
+        Parameters
+        ----------
+        path : str or Path
+            A JSON gains file.
+
+        Returns
+        -------
+        Gains
+
+        Raises
+        ------
+        GainsError
+            With field ``"file"`` if the file cannot be read or is not JSON; else as
+            :meth:`from_dict`.
+        """
         try:
             d = json.loads(Path(path).read_text())
         except OSError as exc:
@@ -157,6 +241,29 @@ class Gains:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Gains":
+        """Structurally validate a parsed gains file.
+
+        Parameters
+        ----------
+        d : dict
+            The JSON object of a gains file.
+
+        Returns
+        -------
+        Gains
+
+        Raises
+        ------
+        GainsError
+            Naming the field, if ``d`` is not a dict; ``format`` is not :data:`FORMAT`;
+            ``convention`` is not ``"u = -K x"``; ``state_names``/``control_names`` are not
+            lists of strings; ``K`` is not a finite numeric matrix of shape
+            (controls, states); a filter entry is malformed or names an unknown channel;
+            there is no filter, or no more states than 2 per filter; ``omega_rad_s`` is not
+            a positive number; ``sample_rate_hz`` is neither null nor positive; a ``servo``
+            entry is malformed or their count is not the control count; ``plant_sha256`` is
+            neither null nor a 64-character string.
+        """
         if not isinstance(d, dict):
             raise GainsError("file", "expected a JSON object")
         if d.get("format") != FORMAT:
@@ -218,7 +325,27 @@ class Gains:
 
     def check_against(self, model: RotorcraftModel, sample_rate_hz: float | None = None,
                       omega_rtol: float = 1e-9) -> None:
-        """Refuse gains designed for another model (names, F and G), rotor speed or sample rate."""
+        """Refuse gains designed for another model, rotor speed or sample rate.
+
+        Parameters
+        ----------
+        model : RotorcraftModel
+            The model the controller runs with.
+        sample_rate_hz : float, optional
+            The controller's rate [Hz]; None (or gains with no rate) skips that check.
+        omega_rtol : float
+            Relative tolerance of the rotor-speed and filter-tuning comparisons.
+
+        Raises
+        ------
+        GainsError
+            Naming the field, if: the servo states are not ``srv_<c>`` then ``srv_dot_<c>``
+            for the model's controls; the model states or control names differ from the
+            model's; ``omega_rad_s`` differs from ``model.omega``; ``n_blades`` (when
+            nonzero) differs; ``plant_sha256`` (when given) is not the hash of the model's F
+            and G; ``sample_rate_hz`` differs from the given rate; or a filter's tuning is
+            not its harmonic times Omega.
+        """
         n = self.n_model_states - self.n_servo_states
         if self.servo is not None:
             expect = tuple(f"srv_{c}" for c in model.control_names) + \

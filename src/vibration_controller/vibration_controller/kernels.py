@@ -17,11 +17,26 @@ __all__ = ["warm_up", "filter_step", "law_output", "limit_output", "all_finite"]
 
 @njit(cache=True)
 def filter_step(accel, src, a_prev, Phi, Gamma, z, tmp):
-    """Trapezoidal step of the filter bank: z <- Phi z + Gamma (a_prev + a_now), in place.
+    """Trapezoidal step of the filter bank: ``z <- Phi z + Gamma (a_prev + a_now)``, in place.
 
-    accel (6,) accelerations; src (nf,) their indices feeding each filter; a_prev (nf,) the
-    previous inputs (overwritten with the new ones); Phi (2nf, 2nf); Gamma (2nf, nf);
-    z (2nf,) state; tmp (2nf,) scratch.
+    Parameters
+    ----------
+    accel : ndarray, shape (6,)
+        Accelerations [ft/s^2, rad/s^2].
+    src : ndarray of int, shape (nf,)
+        Index into ``accel`` of the input of each filter.
+    a_prev : ndarray, shape (nf,)
+        The previous inputs; overwritten with the new ones.
+    Phi : ndarray, shape (2 nf, 2 nf)
+    Gamma : ndarray, shape (2 nf, nf)
+    z : ndarray, shape (2 nf,)
+        Filter state, updated in place.
+    tmp : ndarray, shape (2 nf,)
+        Scratch.
+
+    Returns
+    -------
+    None
     """
     nz = z.shape[0]
     nf = src.shape[0]
@@ -41,9 +56,33 @@ def filter_step(accel, src, a_prev, Phi, Gamma, z, tmp):
 
 @njit(cache=True)
 def law_output(K, x, rotor, rotor_idx, fuselage, fuselage_idx, use_fuselage, z, n_model, u):
-    """u = K x with x = [model states; filter states]: the rotor (and, if ``use_fuselage``,
-    fuselage) entries of x are overwritten from ``rotor``/``fuselage`` at their indices, the
-    filter part from ``z``; the other model entries (e.g. servo states) are left as they are."""
+    """``u = K x`` with ``x = [model states; filter states]``, in place.
+
+    The rotor (and, if ``use_fuselage``, fuselage) entries of ``x`` are overwritten from
+    ``rotor``/``fuselage`` at their indices, the filter part from ``z``; the other model
+    entries (e.g. servo states) are left as they are.
+
+    Parameters
+    ----------
+    K : ndarray, shape (m, n_aug)
+    x : ndarray, shape (n_aug,)
+        State vector, written in place.
+    rotor : ndarray, shape (len(rotor_idx),)
+    rotor_idx : ndarray of int
+    fuselage : ndarray, shape (len(fuselage_idx),)
+    fuselage_idx : ndarray of int
+    use_fuselage : bool
+    z : ndarray, shape (n_aug - n_model,)
+        Filter states.
+    n_model : int
+        Number of model states (offset of the filter states in ``x``).
+    u : ndarray, shape (m,)
+        Output, written in place.
+
+    Returns
+    -------
+    None
+    """
     for i in range(rotor_idx.shape[0]):
         x[rotor_idx[i]] = rotor[i]
     if use_fuselage:
@@ -60,9 +99,29 @@ def law_output(K, x, rotor, rotor_idx, fuselage, fuselage_idx, use_fuselage, z, 
 
 @njit(cache=True)
 def limit_output(u_raw, mask, fade, rate_step, authority, u):
-    """u <- clip(u + clip(fade mask u_raw - u, +-rate_step), +-authority), in place.
+    """Rate- and authority-limit the command, in place.
 
-    Returns (rate_limited, saturated): whether any channel hit its rate or authority limit.
+    ``u <- clip(u + clip(fade mask u_raw - u, +-rate_step), +-authority)``.
+
+    Parameters
+    ----------
+    u_raw : ndarray, shape (m,)
+        The law's command [rad].
+    mask : ndarray, shape (m,)
+        Per-channel multiplier (0 or 1: channels switched off).
+    fade : float
+        Fade-in factor in [0, 1].
+    rate_step : ndarray, shape (m,)
+        Largest change per period [rad].
+    authority : ndarray, shape (m,)
+        Largest magnitude [rad].
+    u : ndarray, shape (m,)
+        The previous output, overwritten with the new one.
+
+    Returns
+    -------
+    rate_limited, saturated : bool
+        Whether any channel hit its rate or its authority limit.
     """
     rate_limited = False
     saturated = False
@@ -80,7 +139,16 @@ def limit_output(u_raw, mask, fade, rate_step, authority, u):
 
 @njit(cache=True)
 def all_finite(a):
-    """True when no entry of ``a`` (1-D) is NaN or infinite."""
+    """Whether no entry of a 1-D array is NaN or infinite.
+
+    Parameters
+    ----------
+    a : ndarray, shape (n,)
+
+    Returns
+    -------
+    bool
+    """
     for i in range(a.shape[0]):
         if not math.isfinite(a[i]):
             return False
@@ -89,8 +157,15 @@ def all_finite(a):
 
 @functools.cache   # once per process
 def warm_up() -> None:
-    """Compile (or load from the on-disk cache) every kernel for the argument types the
-    controller passes, so that the first control period is not late by the compile time."""
+    """Compile (or load from numba's on-disk cache) every kernel for the controller's types.
+
+    Called once per process (cached), so that the first control period is not late by the
+    compile time.
+
+    Returns
+    -------
+    None
+    """
     f = np.zeros
     i = np.zeros(1, dtype=np.int64)
     filter_step(f(6), i, f(1), f((2, 2)), f((2, 1)), f(2), f(2))

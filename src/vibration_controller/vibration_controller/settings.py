@@ -24,7 +24,42 @@ FILTER_POLICIES = ("reset", "warm")
 
 @dataclass(frozen=True)
 class ControllerSettings:
-    """Validated controller settings (``config/controller.yaml``, section ``controller``)."""
+    """Validated controller settings (``config/controller.yaml``, section ``controller``).
+
+    Built by :func:`parse_controller_settings`; the defaults here are the fallbacks of
+    that parser, not the shipped configuration.
+
+    Attributes
+    ----------
+    mode : str
+        Feedback mode, one of :data:`~.control_law.MODES`.
+    enabled : bool
+        Output switched on at all.
+    switch_on_time_s : float
+        Sim time the output switches on [s]; 0 = on from the start.
+    fade_time_s : float
+        Duration of every linear fade of the output [s].
+    filter_policy : {"reset", "warm"}
+        Filters zeroed on switch-on and resume, or run all the time.
+    outputs : tuple of str
+        Controls driven; the others are held at zero.
+    authority_rad : tuple of float
+        ``|u|`` limit per control [rad].
+    rate_limit_rad_s : tuple of float
+        ``|du/dt|`` limit per control [rad/s].
+    stale_after_periods : int
+        Input age [control periods] that trips the watchdog.
+    gains_file : str
+        Gains file; empty: design at start-up from the model file.
+    loop_delay_steps : float
+        N/rev delay compensated [control periods] (:func:`~.control_law.phase_compensate`).
+    filter_domain : {"time", "azimuth"}
+        Independent variable of the N/rev filters.
+    estimator : dict or None
+        The validated ``estimator`` mapping (every key present), None = defaults.
+    design : dict or None
+        Overrides merged into the model file's ``design`` section.
+    """
 
     mode: str = "rotor_and_filter"
     enabled: bool = True
@@ -49,7 +84,7 @@ _KEYS = {"mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_policy", 
 _EST_KEYS = {"sensor_file", "measurement", "rotor_process_density", "fuselage_process_density",
              "accel_noise_density", "gyro_noise_density"}
 #: Fallback sensor noise densities when the sensor file gives none [unit/sqrt(Hz)]: the
-#: issue-10 realistic defaults (3 ug/sqrt(Hz) quartz-flexure accelerometers; angular
+#: realistic defaults (3 ug/sqrt(Hz) quartz-flexure accelerometers; angular
 #: accelerations from pairs 10 ft (roll) and 40 ft (pitch, yaw) apart; rate gyros of
 #: 0.001 rad/s per sample at 500 Hz).
 DEFAULT_ACCEL_DENSITY = {"u_dot": 9.7e-5, "v_dot": 9.7e-5, "w_dot": 9.7e-5,
@@ -86,8 +121,32 @@ def _parse_estimator(d, prefix: str) -> dict:
 def parse_output_limits(d: Mapping, control_names, prefix: str, base) -> tuple:
     """``(outputs, authority_rad, rate_limit_rad_s)`` of a controller section, validated.
 
-    Shared by every controller (FS-LQR, HHC): the outputs must be known controls and each
-    limit, one per control, > 0. ``base`` supplies the defaults (its fields of those names).
+    Shared by every controller (FS-LQR, HHC).
+
+    Parameters
+    ----------
+    d : Mapping
+        The controller section.
+    control_names : sequence of str
+        The model's controls (m of them).
+    prefix : str
+        Dotted path of the section, for errors.
+    base : object
+        Supplies the defaults: its ``outputs``, ``authority_rad``, ``rate_limit_rad_s``.
+
+    Returns
+    -------
+    outputs : tuple of str
+    authority_rad : list of float, length m
+        [rad]
+    rate_limit_rad_s : list of float, length m
+        [rad/s]
+
+    Raises
+    ------
+    ConfigError
+        If ``outputs`` is not a list of unique names or names an unknown control, or a
+        limit list is not m finite numbers, each > 0.
     """
     m = len(control_names)
     outputs = tuple(get_name_list(d, "outputs", prefix, list(base.outputs)))
@@ -106,7 +165,36 @@ def parse_output_limits(d: Mapping, control_names, prefix: str, base) -> tuple:
 
 def parse_controller_settings(d: Mapping, control_names, prefix: str = "controller",
                               base: ControllerSettings | None = None) -> ControllerSettings:
-    """Validate a mapping of controller settings; unknown keys and bad values raise ConfigError."""
+    """Validate a mapping of controller settings.
+
+    Parameters
+    ----------
+    d : Mapping
+        The ``controller`` section.
+    control_names : sequence of str
+        The model's controls.
+    prefix : str
+        Dotted path of the section, for errors.
+    base : ControllerSettings, optional
+        Defaults for the keys ``d`` does not give (default ``ControllerSettings()``).
+
+    Returns
+    -------
+    ControllerSettings
+
+    Raises
+    ------
+    ConfigError
+        Naming the field, for: an unknown key; bad outputs or limits
+        (:func:`parse_output_limits`); ``gains_file`` not a string; ``mode``,
+        ``filter_policy`` or ``filter_domain`` not one of its choices; ``enabled`` not a
+        bool; ``switch_on_time_s`` < 0; ``fade_time_s`` outside [0, 10];
+        ``stale_after_periods`` not an integer in [1, 100000]; ``loop_delay_steps``
+        outside [0, 20]; ``design`` not a mapping; and in ``estimator``: an unknown key,
+        ``sensor_file`` not a string, ``measurement`` not ``auto`` or one of
+        :data:`~.estimator.MEASUREMENTS`, a process or noise density not > 0, or an
+        unknown channel.
+    """
     base = base or ControllerSettings()
     check_keys(d, _KEYS, prefix)
     outputs, authority, rate = parse_output_limits(d, control_names, prefix, base)
@@ -141,7 +229,27 @@ def parse_controller_settings(d: Mapping, control_names, prefix: str = "controll
 
 def load_controller_settings(path, control_names, overrides: Mapping | None = None
                              ) -> ControllerSettings:
-    """Read the ``controller`` section of a YAML file, with ``overrides`` merged on top."""
+    """Read the ``controller`` section of a YAML file, with ``overrides`` merged on top.
+
+    Parameters
+    ----------
+    path : str or Path
+        A YAML file whose only top-level key may be ``controller``.
+    control_names : sequence of str
+        The model's controls.
+    overrides : Mapping, optional
+        Deep-merged over the section before validation.
+
+    Returns
+    -------
+    ControllerSettings
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or is not a YAML mapping, has a top-level key other
+        than ``controller``, or a setting is invalid (:func:`parse_controller_settings`).
+    """
     from rsra_common.config import deep_merge, load_yaml
     d = load_yaml(path)
     check_keys(d, {"controller"})
@@ -152,7 +260,17 @@ def load_controller_settings(path, control_names, overrides: Mapping | None = No
 
 
 def settings_to_dict(s: ControllerSettings) -> dict:
-    """Plain-data form (the ``controller`` section of a run record)."""
+    """Plain-data form of the settings (the ``controller`` section of a run record).
+
+    Parameters
+    ----------
+    s : ControllerSettings
+
+    Returns
+    -------
+    dict
+        Every field, tuples as lists.
+    """
     return {"mode": s.mode, "enabled": s.enabled, "switch_on_time_s": s.switch_on_time_s,
             "fade_time_s": s.fade_time_s, "filter_policy": s.filter_policy,
             "outputs": list(s.outputs), "authority_rad": list(s.authority_rad),

@@ -28,8 +28,24 @@ __all__ = ["StepResult", "Supervisor", "AzimuthCheck", "faded"]
 
 
 def faded(fade: float, target: float, period_s: float, fade_time_s: float) -> float:
-    """One control period of the linear output fade toward ``target`` (0 or 1) over
-    ``fade_time_s`` [s]; 0 switches at once."""
+    """One control period of the linear output fade toward ``target``.
+
+    Parameters
+    ----------
+    fade : float
+        Current fade factor in [0, 1].
+    target : float
+        0 (fade out) or 1 (fade in).
+    period_s : float
+        Control period [s].
+    fade_time_s : float
+        Duration of a full fade [s]; <= 0 switches at once.
+
+    Returns
+    -------
+    float
+        ``fade`` moved by ``period_s / fade_time_s`` toward ``target``, not past it.
+    """
     if fade_time_s <= 0.0:
         return target
     if fade < target:
@@ -41,7 +57,31 @@ def faded(fade: float, target: float, period_s: float, fade_time_s: float) -> fl
 
 @dataclass
 class StepResult:
-    """One controller step. Arrays are reused between steps: copy to keep them."""
+    """One controller step. Arrays are reused between steps: copy to keep them.
+
+    Attributes
+    ----------
+    u : ndarray, shape (m,)
+        Commanded increments [rad].
+    fade : float
+        Output fade factor in [0, 1].
+    switched_on : bool
+        Enabled and past the switch-on time.
+    active : bool
+        Output target is on (switched on, inputs fresh, no azimuth fault).
+    saturated, rate_limited : bool
+        A channel hit its authority or rate limit this step.
+    stale : bool
+        The watchdog found an input too old.
+    nonfinite_input : bool
+        An input held NaN or inf (it was not used).
+    compute_time_us : float
+        Wall time of the step [us].
+    filter_states : ndarray
+        The law's states (FS-LQR filters; HHC harmonics).
+    azimuth_fault : bool
+        The azimuth increment was refused (:class:`AzimuthCheck`).
+    """
 
     u: np.ndarray              # commanded increments [rad], shape (m,)
     fade: float                # output fade factor 0..1
@@ -73,10 +113,23 @@ class AzimuthCheck:
         self.jump_events = 0
 
     def step(self, azimuth: float) -> float | None:
-        """The increment since the last finite sample [rad], or None (fault, or first sample).
+        """Check one blade-1 azimuth sample and return its increment.
 
-        A missing (non-finite) sample keeps the last good one; a backward, zero or jumping
-        increment is counted and the new sample becomes the reference."""
+        A missing (non-finite) sample keeps the last good one as reference; a backward, zero
+        or jumping increment (outside ``0.5..1.5 x dpsi_nominal``) is counted and the new
+        sample becomes the reference.
+
+        Parameters
+        ----------
+        azimuth : float
+            Blade-1 azimuth [rad], any branch (the increment is wrapped to [-pi, pi]).
+
+        Returns
+        -------
+        float or None
+            The increment since the last finite sample [rad], in
+            ``[0.5, 1.5] x dpsi_nominal``; None on a fault or on the first sample.
+        """
         prev = self._psi_prev
         if not math.isfinite(azimuth):
             self.missing_events += 1
@@ -138,14 +191,50 @@ class Supervisor:
         return self._out_mask
 
     def configure(self, settings) -> None:
-        """Apply run-time settings: outputs, limits (switching and watchdog are read per step)."""
+        """Apply run-time settings: outputs and limits (switching and watchdog are read per step).
+
+        Parameters
+        ----------
+        settings : object
+            With ``outputs``, ``authority_rad`` (m,) [rad] and ``rate_limit_rad_s`` (m,)
+            [rad/s].
+
+        Raises
+        ------
+        ValueError
+            If a limit has not m entries (numpy broadcasting).
+        """
         self.settings = settings
         self._out_mask[:] = [c in settings.outputs for c in self.control_names]
         self._authority[:] = settings.authority_rad
         self._rate_step[:] = np.asarray(settings.rate_limit_rad_s) * self.period_s
 
     def watch(self, t: float, finite: bool, stamps: Mapping[str, float]) -> bool:
-        """Refresh the stamps of ``stamps`` (if the inputs are ``finite``); True when stale."""
+        """Judge the inputs by their stamps; refresh the stamps if the inputs are finite.
+
+        Parameters
+        ----------
+        t : float
+            Sim time of this step [s].
+        finite : bool
+            Whether every input is finite; if not, the stamps are not refreshed and the
+            non-finite event is counted.
+        stamps : Mapping of str to float
+            Stamp [s] of each watched input (names given to the constructor as ``inputs``).
+
+        Returns
+        -------
+        bool
+            True when any watched input is older than ``stale_after_periods`` periods (a
+            new stale episode is counted once).
+
+        Raises
+        ------
+        KeyError
+            If ``stamps`` names an input the constructor was not given.
+        ValueError
+            If ``stamps`` is empty.
+        """
         limit = self.settings.stale_after_periods * self.period_s + 1e-9 * self.period_s
         last = self._last_valid
         if finite:
@@ -160,9 +249,12 @@ class Supervisor:
         return stale
 
     def outage(self) -> None:
-        """The inputs stopped for longer than a fade: the output is taken as faded out
-        (commands could not have reached the plant) and fades back in from the next step,
-        counted as one stale episode. The law keeps its state (no reset), so it re-locks."""
+        """Take the output as faded out after an input outage longer than a fade.
+
+        Commands could not have reached the plant, so the output fades back in from the next
+        step, and the outage is counted as one stale episode. The law keeps its state (no
+        reset), so it re-locks.
+        """
         self.fade = 0.0
         self._after_outage = True           # this step's output is still faded out
         if not self._stale:
@@ -170,15 +262,48 @@ class Supervisor:
         self._stale = True
 
     def switched_on(self, t: float) -> bool:
+        """Whether the output is switched on at ``t``: enabled and ``t >= switch_on_time_s``.
+
+        Parameters
+        ----------
+        t : float
+            Sim time [s] (a tolerance of 1e-9 periods is allowed).
+
+        Returns
+        -------
+        bool
+        """
         s = self.settings
         return s.enabled and t >= s.switch_on_time_s - 1e-9 * self.period_s
 
     def rising(self, active: bool) -> bool:
-        """True on the step the output target turns on (the law is reset there)."""
+        """Whether the output target turns on at this step (the law is reset there).
+
+        Parameters
+        ----------
+        active : bool
+            This step's output target.
+
+        Returns
+        -------
+        bool
+            ``active`` and not active at the previous :meth:`finish`.
+        """
         return active and not self._was_active
 
     def finish(self, active: bool) -> tuple[bool, bool]:
-        """Fade toward the target and limit into :attr:`u`; ``(rate_limited, saturated)``."""
+        """Fade toward the target and limit :attr:`u_raw` into :attr:`u`.
+
+        Parameters
+        ----------
+        active : bool
+            This step's output target.
+
+        Returns
+        -------
+        rate_limited, saturated : bool
+            Whether any channel hit its rate or authority limit.
+        """
         self._was_active = active
         if self._after_outage:
             self._after_outage = False      # faded out on this step, in from the next
