@@ -53,14 +53,44 @@ POWER_CONSTRAINT = math.sqrt(-2.0 * math.log(0.95))
 
 
 def se_factor(level: float = LEVEL, dof: float = SE_DOF) -> float:
-    """Student widening of an estimated se: ``t_{dof}(q) / z(q)``, ``q = (1 + level)/2``."""
+    """Student widening of an estimated standard error: ``t_dof(q) / z(q)``, ``q = (1 + level)/2``.
+
+    Parameters
+    ----------
+    level : float
+        Two-sided confidence level in (0, 1).
+    dof : float
+        Degrees of freedom of the se estimate (> 0).
+
+    Returns
+    -------
+    float
+        The factor (> 1) by which the se is multiplied; NaN for a level or dof outside
+        their ranges (scipy's quantiles).
+    """
     q = 0.5 * (1.0 + level)
     return float(stats.t.ppf(q, dof) / stats.norm.ppf(q))
 
 
 def rice_cdf(r, nu, se):
-    """``P(R <= r)`` for a Rice variable of parameters ``nu`` (amplitude) and ``se``:
-    ``1 - Q_1(nu/se, r/se)`` (Marcum Q as the non-central chi-square with 2 dof)."""
+    """``P(R <= r)`` of a Rice variable of amplitude ``nu`` and per-component deviation ``se``.
+
+    ``1 - Q_1(nu/se, r/se)`` (Marcum Q as the non-central chi-square with 2 dof); above
+    :data:`RICE_GAUSSIAN_ABOVE` se the Gaussian limit (mean ``nu + se^2/(2 nu)``, sd ``se``).
+
+    Parameters
+    ----------
+    r : array_like
+        Amplitude at which the CDF is taken [unit of the signal].
+    nu : array_like
+        Rice amplitude parameter (true amplitude), >= 0.
+    se : array_like
+        Standard deviation per quadrature component, > 0.
+
+    Returns
+    -------
+    ndarray, the broadcast shape of the inputs
+    """
     r, nu, se = np.broadcast_arrays(np.asarray(r, float), np.asarray(nu, float),
                                     np.asarray(se, float))
     b, q = nu / se, r / se
@@ -90,10 +120,27 @@ def _solve_nu(r, se, p, iters: int = 60):
 
 
 def amplitude_interval(r, se, level: float = LEVEL, widen: bool = True):
-    """95 % interval ``(lo, hi)`` of the true amplitude from fitted ``r`` and ``se``.
+    """95 % Neyman interval ``(lo, hi)`` of the true amplitude from a fitted ``r`` and ``se``.
 
-    Arrays broadcast; ``lo`` is 0 where the data cannot tell the amplitude from zero.
-    ``widen`` applies :func:`se_factor` (``se`` estimated from the data).
+    Arrays broadcast. The upper limit is power-constrained: it is taken no lower than the
+    one of the null outcome at :data:`POWER_CONSTRAINT` se (module docstring).
+
+    Parameters
+    ----------
+    r : array_like
+        Fitted amplitude(s) [unit of the signal], >= 0.
+    se : array_like
+        Their standard error(s) per quadrature component, > 0.
+    level : float
+        Two-sided confidence level.
+    widen : bool
+        Multiply ``se`` by :func:`se_factor` (``se`` estimated from the data).
+
+    Returns
+    -------
+    lo, hi : ndarray, the broadcast shape
+        Bounds [unit of the signal]; ``lo`` is 0 where the data cannot tell the
+        amplitude from zero.
     """
     r = np.asarray(r, float)
     se = np.asarray(se, float) * (se_factor(level) if widen else 1.0)
@@ -110,10 +157,32 @@ def amplitude_interval(r, se, level: float = LEVEL, widen: bool = True):
 
 
 def attenuation_interval(before, se_before, after, se_after, level: float = LEVEL):
-    """``(att_db, lo_db, hi_db or None, bound)`` of ``20 log10(before / after)``.
+    """Point estimate and 95 % interval of the attenuation ``20 log10(before / after)`` [dB].
 
-    Scalars or arrays (then ``hi`` is an array with NaN for one-sided entries and ``bound``
-    an array of str). None for any input that is missing or not positive.
+    Parameters
+    ----------
+    before, se_before : float or array_like
+        Before-window amplitude and its standard error [unit of the signal], > 0.
+    after, se_after : float or array_like
+        After-window amplitude and its standard error.
+    level : float
+        Confidence level.
+
+    Returns
+    -------
+    att_db : float or ndarray
+        The point estimate [dB].
+    lo_db : float or ndarray
+        Lower bound [dB].
+    hi_db : float, None or ndarray
+        Upper bound [dB]; None (scalar) or NaN (array) where only a lower bound exists.
+    bound : str or ndarray of str
+        ``"two_sided"``, or ``"lower_95"`` where the after level's interval reaches zero.
+
+    Notes
+    -----
+    Nothing is validated: zero or negative inputs give inf or NaN entries (and numpy
+    warnings are suppressed).
     """
     b, sb = np.asarray(before, float), np.asarray(se_before, float)
     a, sa = np.asarray(after, float), np.asarray(se_after, float)

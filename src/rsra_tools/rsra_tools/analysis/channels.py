@@ -52,7 +52,25 @@ def _sorted(t, ys):
 
 
 def sensed_series(run) -> Series:
-    """The accelerometer channel; raises ValueError with fewer than 16 samples."""
+    """The accelerometer channel (``/rsra/fuselage/accel``) as a series, sorted by stamp.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+        Must hold the accelerometer topic.
+
+    Returns
+    -------
+    Series
+        ``name='sensed'``, one sample per step, ``points=1``.
+
+    Raises
+    ------
+    KeyError
+        If the run has no accelerometer topic.
+    ValueError
+        With fewer than 16 samples.
+    """
     acc = run.topics[ACCEL]
     if len(acc.t) < 16:
         raise ValueError(f'only {len(acc.t)} acceleration samples')
@@ -61,7 +79,23 @@ def sensed_series(run) -> Series:
 
 
 def truth_series(run, warnings: list) -> Series | None:
-    """The truth channel flattened to ``n_steps * M`` samples, or None if absent/unusable."""
+    """The truth channel flattened to ``n_steps * M`` samples at the step midpoints.
+
+    Sample j of step k is at ``t_k + (j + 1/2) * sample_period_s``.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    warnings : list of str
+        Appended with why the channel is not used, when it is not.
+
+    Returns
+    -------
+    Series or None
+        ``name='truth'``, ``points=M``; None if the topic is absent or empty, its sample
+        arrays are missing or of varying length, it has no samples per step or no
+        ``sample_period_s``, has repeated stamps, or holds fewer than 16 samples.
+    """
     tr = run.topics.get(TRUTH)
     if tr is None or len(tr.t) == 0:
         return None
@@ -90,7 +124,32 @@ def truth_series(run, warnings: list) -> Series | None:
 
 
 def rotor_reference(run, warnings) -> tuple[float, int, float]:
-    """``(omega [rad/s], n_blades, psi0 [rad])`` from RotorState (median speed)."""
+    """The rotor reference of a run from RotorState: median speed, blade count, azimuth phase.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+        Must hold ``/rsra/rotor/state``.
+    warnings : list of str
+        Appended with a note when the speed varies by more than 1 %.
+
+    Returns
+    -------
+    omega : float
+        Median rotor speed [rad/s].
+    n_blades : int
+        Median blade count.
+    psi0 : float
+        Blade-1 azimuth at ``t = 0`` [rad], the circular mean of ``psi_1 - omega t``;
+        0 without azimuth data.
+
+    Raises
+    ------
+    KeyError
+        If the run has no RotorState topic.
+    ValueError
+        If the blade count is missing or not positive, or the median speed is not > 0.
+    """
     rs = run.topics[ROTOR]
     omega = float(np.median(rs['omega']))
     nb = rs.fields.get('n_blades')

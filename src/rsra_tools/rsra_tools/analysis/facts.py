@@ -9,7 +9,18 @@ from rsra_common.interfaces import CONTROLLER_STATUS as CTRL_STATUS, SIM_STATUS
 
 
 def clean(x):
-    """JSON-safe: numpy -> python, non-finite floats -> None."""
+    """A JSON-safe copy: numpy scalars to Python, non-finite floats to None.
+
+    Parameters
+    ----------
+    x : object
+        Nested dicts, lists and tuples of scalars (keys become str; tuples become lists).
+
+    Returns
+    -------
+    object
+        Other types (strings, None, arrays) are returned as they are.
+    """
     if isinstance(x, dict):
         return {str(k): clean(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -24,6 +35,20 @@ def clean(x):
 
 
 def sim_facts(run, warnings) -> dict | None:
+    """The simulator's last status: clock mode, rate and timing counters.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    warnings : list of str
+        Appended with a note if the status topic is missing or the divergence guard fired.
+
+    Returns
+    -------
+    dict or None
+        The fields of the last ``/rsra/sim/status`` message (None for a field the message
+        lacks); None without the topic.
+    """
     if SIM_STATUS not in run.topics:
         warnings.append('no /rsra/sim/status: clock mode and timing facts unknown')
         return None
@@ -38,6 +63,20 @@ def sim_facts(run, warnings) -> dict | None:
 
 
 def controller_facts(run) -> dict | None:
+    """The controller's status summary: mode, step counts of its flags, compute time.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+
+    Returns
+    -------
+    dict or None
+        ``mode``; ``<flag>_steps`` (count of steps with the flag set);
+        ``stale_events``/``nonfinite_events`` (last value); median and max
+        ``compute_time_us``; only the fields the topic has. None without the controller
+        status topic.
+    """
     if CTRL_STATUS not in run.topics:
         return None
     cs = run.topics[CTRL_STATUS]

@@ -23,25 +23,36 @@ def sliding_harmonic(t, y, omega: float, window_s: float, *, step: int = 1,
                      harmonics: Sequence[float] = (1, 2), phase0: float = 0.0):
     """Harmonic fit over sliding windows (vectorised through cumulative sums).
 
+    Each window fits the ``harmonics`` of ``omega``, a constant and a ramp.
+
     Parameters
     ----------
     t, y : array_like, shape (n,)
+        Sample times [s] (near uniform: the window length in samples is taken from the
+        median spacing) and the signal.
     omega : float
         Fundamental [rad/s]; the first harmonic's coefficient is returned.
     window_s : float
-        Window length [s] (a few cycles of ``omega``).
+        Window length [s] (a few cycles of ``omega``); at least ``2 K + 3`` samples.
     step : int
         Window start stride [samples].
     harmonics : sequence of float
-        Harmonics fitted in each window (the extra ones keep the first
-        unbiased when the window is not a whole number of their cycles).
+        Harmonics fitted in each window (the extra ones keep the first unbiased when the
+        window is not a whole number of their cycles).
+    phase0 : float
+        Phase of the reference at ``t = 0`` [rad].
 
     Returns
     -------
     t_center : ndarray, shape (n_win,)
-        Window mid times [s].
+        Window mid times [s]; empty if ``n < 2`` or ``n`` is shorter than a window.
     coef : ndarray, complex, shape (n_win,)
-        First-harmonic coefficient ``A exp(i phi)`` per window.
+        First-harmonic coefficient ``A exp(i phi)`` per window [unit of y].
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If a window's normal equations are singular (e.g. a constant ``t``).
     """
     t = np.asarray(t, float)
     y = np.asarray(y, float)
@@ -71,7 +82,21 @@ def sliding_harmonic(t, y, omega: float, window_s: float, *, step: int = 1,
 
 @dataclass
 class DecayFit:
-    """``c(t) = c_inf + (c0 - c_inf) exp(-(t - t_on)/tau)`` fitted to complex N/rev coefficients."""
+    """``c(t) = c_inf + (c0 - c_inf) exp(-(t - t_on)/tau)`` fitted to complex N/rev coefficients.
+
+    Attributes
+    ----------
+    tau : float
+        Time constant [s].
+    c0 : complex
+        Coefficient at ``t_on`` [unit of the signal].
+    c_inf : complex
+        Steady-state coefficient.
+    rms_residual : float
+        RMS of the fit's residual.
+    relative_change : float
+        ``|c0 - c_inf| / max(|c0|, |c_inf|)``.
+    """
     tau: float
     c0: complex
     c_inf: complex
@@ -82,19 +107,22 @@ class DecayFit:
 def fit_decay(tc, coef, t_on: float, *, tau_bounds=(0.005, 20.0)) -> DecayFit | None:
     """Fit a first-order approach to steady state to a coefficient trajectory.
 
-    The complex coefficient (not its magnitude) is fitted so that a phase
-    change between the initial and the residual vibration does not bend the
-    envelope. For fixed tau the model is linear in ``c_inf`` and ``c0``; tau
-    is found by a log-spaced grid search refined by golden-section search
-    (no scipy.optimize: importing it costs more than the whole analysis).
+    The complex coefficient (not its magnitude) is fitted so that a phase change between
+    the initial and the residual vibration does not bend the envelope. For fixed tau the
+    model is linear in ``c_inf`` and ``c0``; tau is found by a log-spaced grid search
+    refined by golden-section search (no scipy.optimize: importing it costs more than the
+    whole analysis).
 
     Parameters
     ----------
     tc : array_like, shape (n,)
         Times [s] (>= t_on).
     coef : array_like, complex, shape (n,)
+        Coefficients [unit of the signal].
     t_on : float
         Switch-on time [s].
+    tau_bounds : tuple of 2 float
+        Search range of tau [s], both > 0.
 
     Returns
     -------
@@ -150,14 +178,37 @@ def fit_decay(tc, coef, t_on: float, *, tau_bounds=(0.005, 20.0)) -> DecayFit | 
 
 
 def time_constant(t, y, t_on, w, *, cycles=2.0, phase0=0.0, t_end=None):
-    """Time constant [s] of the N/rev coefficient's approach to steady state after ``t_on``.
+    """Time constant of the N/rev coefficient's approach to steady state after ``t_on``.
 
-    Sliding harmonic fits over ``cycles`` N/rev cycles (window starts at or
-    after ``t_on``) followed by :func:`fit_decay`.
+    Sliding harmonic fits over ``cycles`` N/rev cycles (window starts at or after
+    ``t_on``, stride 1/8 window) followed by :func:`fit_decay`.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s], n >= 2.
+    y : ndarray, shape (n,)
+        Signal.
+    t_on : float
+        Switch-on time [s].
+    w : float
+        N/rev frequency [rad/s].
+    cycles : float
+        Sliding window length [N/rev cycles].
+    phase0 : float
+        Phase of the reference at ``t = 0`` [rad].
+    t_end : float, optional
+        Last sample time used [s].
 
     Returns
     -------
     DecayFit or None
+        None if fewer than 6 windows fit after ``t_on``.
+
+    Raises
+    ------
+    ValueError
+        If ``t`` has fewer than 2 samples (no sample spacing).
     """
     m = t >= t_on if t_end is None else (t >= t_on) & (t <= t_end)
     window = cycles * 2 * math.pi / w

@@ -30,20 +30,61 @@ CONTROLS = dict(zip(CONTROL_NAMES, COMMAND_FIELDS))
 
 
 def db(num, den):
-    """``20 log10(num/den)`` or None."""
+    """``20 log10(num / den)`` [dB], or None.
+
+    Parameters
+    ----------
+    num, den : float or None
+
+    Returns
+    -------
+    float or None
+        None if either is None or not > 0.
+    """
     if num is None or den is None or not (num > 0 and den > 0):
         return None
     return 20.0 * math.log10(num / den)
 
 
 def in_window(t, window):
+    """Mask of the samples in the half-open window ``[t0, t1)``.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s].
+    window : tuple of 2 float
+        ``(t0, t1)`` [s].
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
     return (t >= window[0]) & (t < window[1])
 
 
 def window_levels(t, y, window, w, phase0) -> dict | None:
-    """N/rev and 2N/rev amplitude, phase and standard errors over ``[t0, t1)``, or None.
+    """N/rev and 2N/rev amplitude, phase and standard errors over ``[t0, t1)``.
 
-    ``y`` may be (n,) or (n, m); values are then arrays over the m columns.
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times [s].
+    y : ndarray, shape (n,) or (n, m)
+        Signal(s); with m columns the values are arrays over the columns.
+    window : tuple of 2 float or None
+        ``(t0, t1)`` [s].
+    w : float
+        N/rev frequency [rad/s].
+    phase0 : float
+        Phase of the reference at ``t = 0`` [rad].
+
+    Returns
+    -------
+    dict or None
+        ``n_rev``, ``n_rev_se``, ``phase`` [rad], ``two_n_rev``, ``two_n_rev_se`` [unit
+        of y]; None if ``window`` is None or holds fewer than :data:`MIN_SAMPLES`
+        samples.
     """
     if window is None:
         return None
@@ -63,7 +104,23 @@ def _f(v):
 
 
 def axis_entry(before: dict | None, after: dict | None, unit: str) -> dict:
-    """One axis' JSON entry from the before/after levels of one channel (scalars)."""
+    """One axis' JSON entry from the before/after levels of one channel.
+
+    Parameters
+    ----------
+    before, after : dict or None
+        Scalar levels of :func:`window_levels` (None: the window is missing).
+    unit : str
+        Unit of the axis, reported as ``unit``.
+
+    Returns
+    -------
+    dict
+        Levels, standard errors and 95 % intervals before and after; the attenuation,
+        its interval and ``bound`` (None when either level is unusable or the before
+        level is below :data:`FLOOR_SIGMAS` se); ``floor_db`` (a diagnostic, not a
+        bound); the 2N/rev levels and change [dB]; phases [deg].
+    """
     g = (lambda d, k: None if d is None else _f(d[k]))
     b, sb, a, sa = g(before, 'n_rev'), g(before, 'n_rev_se'), g(after, 'n_rev'), g(after, 'n_rev_se')
     floor_db = db(b, None if sa is None else FLOOR_SIGMAS * sa)
@@ -106,7 +163,30 @@ def _column(levels: dict | None, i: int) -> dict | None:
 
 
 def channel_axes(series, windows, w, phase0, axes) -> dict:
-    """``{axis: axis_entry}`` of one channel; all axes fitted in one least-squares solve."""
+    """``{axis: axis_entry}`` of one channel; all axes fitted in one least-squares solve.
+
+    Parameters
+    ----------
+    series : Series
+        The channel (``t`` and ``y`` per axis).
+    windows : Windows
+        Gives the ``before`` and ``after`` windows.
+    w : float
+        N/rev frequency [rad/s].
+    phase0 : float
+        Phase reference [rad].
+    axes : sequence of str
+        Axes of :data:`AXIS_UNITS` to report.
+
+    Returns
+    -------
+    dict of str to dict
+
+    Raises
+    ------
+    KeyError
+        If an axis is not in ``series.y`` or :data:`AXIS_UNITS`.
+    """
     Y = np.column_stack([series.y[ax] for ax in axes])
     lb = window_levels(series.t, Y, windows.before, w, phase0)
     la = window_levels(series.t, Y, windows.after, w, phase0)
@@ -115,7 +195,30 @@ def channel_axes(series, windows, w, phase0, axes) -> dict:
 
 
 def control_levels(td, windows, w, phase0) -> dict:
-    """Swashplate N/rev and 2N/rev amplitudes [deg] of one command topic."""
+    """Swashplate N/rev and 2N/rev amplitudes and the after phase, in degrees, of one command topic.
+
+    Parameters
+    ----------
+    td : TopicData
+        A SwashplateCommand topic (the fields of :data:`CONTROLS`, in rad).
+    windows : Windows
+    w : float
+        N/rev frequency [rad/s].
+    phase0 : float
+        Phase reference [rad].
+
+    Returns
+    -------
+    dict of str to dict
+        Per control name: ``n_rev_before_deg``, ``n_rev_after_deg``,
+        ``two_n_rev_before_deg``, ``two_n_rev_after_deg``, ``phase_after_deg`` (None
+        where a window has too few samples).
+
+    Raises
+    ------
+    KeyError
+        If the topic lacks a command field.
+    """
     deg = (lambda v: None if v is None else math.degrees(float(v)))
     Y = np.column_stack([td[fld] for fld in CONTROLS.values()])
     lb = window_levels(td.t, Y, windows.before, w, phase0)

@@ -127,11 +127,13 @@ def link_returned(run, result: dict, hil: dict, *, delay_s: float = 1.0,
     run : RunData
         The recorded run.
     result : dict
-        ``analysis.analyze(run)``: its "before" window is the reference.
+        ``analysis.analyze(run)``: its "before" window is the reference, its
+        ``clock_mode``, ``judged_on`` and ``switch_on_s`` are read.
     hil : dict
         run.json ``hil`` (``link_events``, run time [s]).
     delay_s, length_s : float
-        The window starts ``delay_s`` after the link came up and lasts ``length_s`` [s].
+        The window starts ``delay_s`` after the link came up and lasts ``length_s`` [s]
+        (floored to whole revolutions).
     missed_command : {'hold', 'advance_nrev'}
         The simulator's stale-command policy (``actuation.missed_command``), named in
         ``during_outage``.
@@ -141,7 +143,18 @@ def link_returned(run, result: dict, hil: dict, *, delay_s: float = 1.0,
     dict
         ``window`` [t0, t1] [s] or None, ``link_down_s``, ``link_up_s``, ``delay_s``,
         ``axes`` {axis: {attenuation_db, n_rev_after, floor_limited, ...}} or None,
-        ``controller`` and ``during_outage`` (see module doc), ``note``.
+        ``controller`` and ``during_outage`` (see module doc), ``judged_on``, ``note``.
+        Without a down and an up event, or in lockstep, only the first five and a
+        ``note`` saying why there is no window.
+
+    Raises
+    ------
+    KeyError
+        If a link event lacks ``link`` or ``run_time_s``, or (realtime runs) the run lacks
+        the RotorState or accelerometer topic.
+    ValueError
+        If the rotor reference or the sensed channel is unusable
+        (:func:`.channels.rotor_reference`, :func:`.channels.sensed_series`).
     """
     t_down, t_up = _events(hil)
     clock = result.get("clock_mode")
@@ -180,7 +193,19 @@ def _seconds(v) -> str:
 
 
 def format_link_returned(entry: dict) -> str:
-    """One paragraph for the console and report.md."""
+    """One paragraph for the console and report.md.
+
+    Parameters
+    ----------
+    entry : dict
+        A result of :func:`link_returned`.
+
+    Returns
+    -------
+    str
+        The link times, then either the note (no window) or the headline attenuations,
+        the re-lock time, the minimum fade, the lost command steps and the outage.
+    """
     head = (f"link down at {entry['link_down_s']} s, up at {entry['link_up_s']} s (run time)")
     if entry.get("axes") is None:
         return f"{head}: {entry.get('note')}"

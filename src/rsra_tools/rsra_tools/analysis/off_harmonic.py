@@ -99,6 +99,14 @@ class OffHarmonic:
     detected: bool
 
     def as_dict(self) -> dict:
+        """The line as a JSON-ready dict (tuples as lists).
+
+        Returns
+        -------
+        dict
+            Keys ``freq_hz``, ``level``, ``level_se``, ``level_ci95``, ``growth_per_s``,
+            ``growth_ci95``, ``detection_threshold``, ``detected``.
+        """
         return {"freq_hz": self.freq_hz, "level": self.level, "level_se": self.level_se,
                 "level_ci95": list(self.level_ci95), "growth_per_s": self.growth_per_s,
                 "growth_ci95": list(self.growth_ci95),
@@ -107,10 +115,29 @@ class OffHarmonic:
 
 def search_band(f_hz: np.ndarray, nrev_hz: float, duration_s: float, fs: float,
                 spread: float = 0.0) -> np.ndarray:
-    """Mask of the frequencies searched: inside ``[SEARCH_MIN_HZ, SEARCH_MAX_NREV N/rev]``
-    (and below 0.45 fs), outside ``GUARD_BINS / T + k spread nrev_hz`` of every N/rev
-    harmonic k >= 0 (``spread``: the rotor speed's relative range in the window, which
-    smears the k-th harmonic over ``k spread nrev_hz``)."""
+    """Mask of the frequencies searched for an off-harmonic line.
+
+    Inside ``[SEARCH_MIN_HZ, SEARCH_MAX_NREV N/rev]`` (and at most 0.45 fs), outside
+    ``GUARD_BINS / T + k spread nrev_hz`` of every N/rev harmonic k >= 0.
+
+    Parameters
+    ----------
+    f_hz : ndarray
+        Frequencies [Hz].
+    nrev_hz : float
+        N/rev [Hz], > 0.
+    duration_s : float
+        Window length T [s].
+    fs : float
+        Sample rate [Hz].
+    spread : float
+        The rotor speed's relative range in the window, which smears the k-th harmonic
+        over ``k spread nrev_hz``.
+
+    Returns
+    -------
+    ndarray of bool, shape of ``f_hz``
+    """
     top = min(SEARCH_MAX_NREV * nrev_hz, 0.45 * fs)
     use = (f_hz >= SEARCH_MIN_HZ) & (f_hz <= top)
     for k in range(int(top / nrev_hz) + 2):
@@ -194,14 +221,39 @@ def _golden(cost, lo: float, hi: float, iters: int = 30) -> float:
 
 
 def growth_fit(t, resid, f_hz: float, fs: float, fitted_hz) -> tuple[float, float, float]:
-    """``(g [1/s], se_g [1/s], f [Hz])``: an exponential envelope fitted to ``resid`` near
-    ``f_hz`` (``g`` by a profiled search at ``f_hz``, then ``g`` and ``f`` together by
-    Gauss-Newton with the linear terms profiled out).
+    """An exponential envelope fitted to ``resid`` near ``f_hz``.
 
-    The harmonics are already removed from ``resid``; ``fitted_hz`` lists them for the
-    residual PSD. ``se_g`` is the estimated standard error (not yet widened); inf where the
-    growth is not resolved (the fit at its bound, :data:`GROWTH_MAX_E_FOLDS` / T, or a
-    degenerate Jacobian).
+    ``g`` by a profiled search at ``f_hz``, then ``g`` and ``f`` together by Gauss-Newton
+    with the linear terms (mean, trend, cos, sin) profiled out.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s].
+    resid : array_like, shape (n,)
+        Signal with the N/rev harmonics already removed.
+    f_hz : float
+        Starting frequency of the line [Hz].
+    fs : float
+        Sample rate [Hz].
+    fitted_hz : list of float
+        The frequencies removed from ``resid`` [Hz], left out of its residual PSD.
+
+    Returns
+    -------
+    g : float
+        Envelope growth rate [1/s] (> 0 grows).
+    se_g : float
+        Its estimated standard error [1/s], not yet widened; inf where the growth is not
+        resolved (the fit at its bound, :data:`GROWTH_MAX_E_FOLDS` / T, or a degenerate
+        Jacobian).
+    f : float
+        Refined frequency [Hz].
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If the envelope's normal equations are singular (e.g. all ``t`` equal).
     """
     s = np.asarray(t, float) - 0.5 * (t[0] + t[-1])
     env = _Envelope(s, np.asarray(resid, float))
@@ -300,13 +352,28 @@ def off_harmonic_line(t, y, nrev_hz: float, spread: float = 0.0) -> OffHarmonic 
 
 
 def judge_line(line: OffHarmonic | None, n_rev_level: float | None) -> dict | None:
-    """``line.as_dict()`` with ``grows``, ``dominant``, ``above_n_rev_db``, ``flagged`` and
-    ``cause``.
+    """The judged line: ``line.as_dict()`` with ``grows``, ``dominant``, ``above_n_rev_db``, ``flagged`` and ``cause``.
 
-    ``n_rev_level``: the N/rev amplitude fitted in the same window (None: not judged against
-    it). ``above_n_rev_db`` is the line's 95 % lower bound over it: the N/rev residual of a
-    working controller sits at the noise floor, where its own upper bound is the floor and
-    not the level, so the line's bound is set against the fitted N/rev level.
+    Parameters
+    ----------
+    line : OffHarmonic or None
+    n_rev_level : float or None
+        The N/rev amplitude fitted in the same window [unit of the signal]; None (or not
+        > 0): the line is not judged against it.
+
+    Returns
+    -------
+    dict or None
+        None for no line. ``grows``: detected and the growth's 95 % interval above 0;
+        ``above_n_rev_db``: the line's 95 % lower bound over ``n_rev_level`` [dB];
+        ``dominant``: detected and that above :data:`DOMINANT_DB`; ``flagged``: either;
+        ``cause``: the sentence saying why, or None.
+
+    Notes
+    -----
+    The N/rev residual of a working controller sits at the noise floor, where its own
+    upper bound is the floor and not the level, so the line's lower bound is set against
+    the fitted N/rev point estimate.
     """
     if line is None:
         return None
@@ -362,8 +429,29 @@ def speed_spread(run, t0: float, t1: float) -> float:
 
 def window_off_harmonic(series, t0: float, t1: float, nrev_hz: float, axes,
                         n_rev: dict, run=None) -> dict:
-    """``{axis: judged line or None}`` of one window; ``n_rev`` {axis: N/rev level};
-    ``run`` (its RotorState) widens the guard bands by the rotor speed's range."""
+    """The judged off-harmonic line of each axis in one window, on step means.
+
+    Parameters
+    ----------
+    series : Series
+        The judged channel.
+    t0, t1 : float
+        The window ``[t0, t1)`` [s].
+    nrev_hz : float
+        N/rev [Hz].
+    axes : iterable of str
+        Axes to judge.
+    n_rev : dict
+        {axis: N/rev level in the same window}.
+    run : RunData, optional
+        Its RotorState widens the guard bands by the rotor speed's range.
+
+    Returns
+    -------
+    dict
+        {axis: :func:`judge_line` result or None}; ``flagged`` is forced False off
+        :data:`FLAG_AXES`.
+    """
     t, ys = step_means(series, t0, t1)
     spread = speed_spread(run, t0, t1)
     out = {ax: judge_line(off_harmonic_line(t, ys[ax], nrev_hz, spread) if ax in ys
@@ -385,7 +473,20 @@ def _display(ax: str, v: float) -> tuple[float, str]:
 
 
 def format_off_harmonic(axes: dict, title: str = "Off-harmonic lines") -> list[str]:
-    """Report lines: per axis the largest off-harmonic line, and the FLAGGED verdicts."""
+    """Report lines: per axis the largest off-harmonic line, and the FLAGGED verdicts.
+
+    Parameters
+    ----------
+    axes : dict
+        {axis: entry with an ``off_harmonic`` judged line or None}.
+    title : str
+        First line's title.
+
+    Returns
+    -------
+    list of str
+        Empty if no axis has a line.
+    """
     rows = [(ax, e.get("off_harmonic")) for ax, e in axes.items()]
     if not any(oh for _, oh in rows):
         return []

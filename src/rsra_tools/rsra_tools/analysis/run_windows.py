@@ -143,23 +143,39 @@ def run_windows(run, judged, win, w: float, phase0: float, *,
 
     Parameters
     ----------
-    run : RunData            the bag (status topics for the timing facts)
-    judged : Series          the judged channel (:mod:`.channels`)
-    win : Windows            the fixed windows (the "before" level is the reference)
-    w, phase0 : float        N/rev [rad/s] and its phase reference, as for the fixed windows
-    window_s : float         nominal window length [s], floored to whole revolutions
-    fall_db : float          a headline axis this far below the first window is flagged
+    run : RunData
+        The bag (status topics for the timing facts).
+    judged : Series
+        The judged channel (:mod:`.channels`).
+    win : Windows
+        The fixed windows (the "before" level is the reference).
+    w : float
+        N/rev frequency [rad/s].
+    phase0 : float
+        Its phase reference [rad], as for the fixed windows.
+    window_s : float
+        Nominal window length [s], floored to whole revolutions.
+    fall_db : float
+        A headline axis this far [dB] below the reference is flagged.
 
     Returns
     -------
     dict or None
-        None when the run is not longer than its fixed windows (or has no after window).
-        Else ``window_s`` (floored), ``fall_db``, ``windows`` [{``t0``, ``t1``,
-        ``attenuation_db`` {axis}, ``floor_limited`` {axis}, the timing facts of
-        :func:`_timing`, ``flagged``, ``fell_axes``, ``cause``, ``off_harmonic`` {axis:
-        :func:`.off_harmonic.judge_line`}, ``ringing_axes``}], ``median_db`` {axis},
-        ``worst_db`` {axis}, ``worst_window`` {axis: index}, ``flagged`` [indices of a fall],
-        ``ringing`` [indices of a flagged off-harmonic line].
+        None when the fixed windows lack a before or after window, the data after the
+        after window is shorter than that window, or fewer than two consecutive windows
+        fit. Else ``window_s`` (floored), ``fall_db``, ``windows`` [{``t0``, ``t1``,
+        ``attenuation_db`` {axis}, ``floor_limited`` {axis}, ``headline_db`` {axis},
+        the timing facts (command ages, deadline misses, stale events, ``late_commands``,
+        ``controller_stale_events``, ``compute_time_us_p99``), ``flagged``,
+        ``fell_axes``, ``cause``, ``off_harmonic`` {axis: :func:`.off_harmonic.judge_line`},
+        ``ringing_axes``}], ``reference_db`` {axis}, ``median_db`` {axis},
+        ``worst_db`` {axis}, ``worst_window`` {axis: index}, ``flagged`` [indices of a
+        fall], ``ringing`` [indices of a flagged off-harmonic line].
+
+    Raises
+    ------
+    ValueError
+        If ``window_s`` is shorter than one revolution.
     """
     if win.before is None or win.after is None:
         return None
@@ -222,7 +238,18 @@ def _fmt_db(v, floor) -> str:
 
 
 def format_run_windows(rw: dict | None) -> list[str]:
-    """Report lines: one row per window, the median and worst, the flagged windows."""
+    """Report lines of :func:`run_windows`: one row per window, the median, worst and reference, the flagged windows.
+
+    Parameters
+    ----------
+    rw : dict or None
+        A result of :func:`run_windows`.
+
+    Returns
+    -------
+    list of str
+        Empty for None or an empty result.
+    """
     if not rw:
         return []
     ax = HEADLINE_AXES

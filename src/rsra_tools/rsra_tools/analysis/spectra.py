@@ -16,7 +16,25 @@ def _psd(t, y, window, fs, nperseg):
 
 
 def series_psds(series, windows: dict) -> dict[str, dict]:
-    """``{axis: {'f', 'before', 'after'}}`` of one channel (one segment length, ~1 Hz)."""
+    """Welch PSDs of every acceleration axis of one channel over the before and after windows.
+
+    One segment length for both windows: the sample rate's worth of samples (a ~1 Hz
+    resolution), shortened to the shorter window, at least 16; linear detrend.
+
+    Parameters
+    ----------
+    series : Series
+        The channel.
+    windows : dict
+        ``{'before': (t0, t1) or None, 'after': (t0, t1) or None}`` [s].
+
+    Returns
+    -------
+    dict
+        ``{axis: {'f': (k,) [Hz] or None, 'before': (k,) or None, 'after': (k,) or
+        None}}``, one-sided PSD [unit^2/Hz]; None for a window that is missing or
+        shorter than the segment.
+    """
     fs = 1.0 / series.sample_period_s
     lengths = [int(in_window(series.t, w).sum()) for w in windows.values() if w is not None]
     nperseg = max(16, min([int(fs)] + lengths))
@@ -37,15 +55,24 @@ def compute_psds(run, result: dict, channel: str | None = None) -> dict[str, dic
     ----------
     run : RunData
     result : dict
-        :func:`analyze`'s result (its ``windows``).
+        :func:`analyze`'s result (its ``windows``, or ``segments_s`` of an older result).
     channel : {'truth', 'sensed'}, optional
-        Default: the judged channel (``result['judged_on']``).
+        Default: the judged channel (``result['judged_on']``); the sensed channel when
+        the truth channel is absent or unusable.
 
     Returns
     -------
     dict
         ``{axis: {'f': (m,) [Hz], 'before': (m,) or None, 'after': ...}}``,
         PSD in unit^2/Hz (one-sided).
+
+    Raises
+    ------
+    KeyError
+        If ``result`` has neither ``windows`` nor ``segments_s``, or the sensed channel
+        is needed and the run has no accelerometer topic.
+    ValueError
+        If the sensed channel is needed and has fewer than 16 samples.
     """
     from .channels import sensed_series, truth_series
     channel = channel or result.get('judged_on', 'sensed')

@@ -44,8 +44,21 @@ def _final_status(run):
 
 
 def completeness(run, warnings: list) -> dict | None:
-    """``{topic: {published, recorded, missing, counted_by}}``, or None when the bag carries
-    no published counts (in-process runs, bags recorded before the counts existed)."""
+    """Each topic's messages in the bag against the simulator's published or received count.
+
+    Parameters
+    ----------
+    run : RunData
+    warnings : list of str
+        Appended with every loss, and with why the counts are lower bounds or absent.
+
+    Returns
+    -------
+    dict or None
+        ``{topic: {published, recorded, missing, counted_by}}`` (a command source with 0
+        received is left out); None without a simulator status, for an in-process run,
+        or when the status carries no published counts.
+    """
     last = _final_status(run)
     if last is None or str(getattr(last, "clock_mode", "")).startswith("inproc"):
         return None
@@ -79,13 +92,40 @@ def completeness(run, warnings: list) -> dict | None:
 
 
 def is_short(result: dict) -> bool:
-    """True when the analysis found a topic short of what was published."""
+    """Whether the analysis found a topic short of what was published.
+
+    Parameters
+    ----------
+    result : dict
+        An analysis result (its ``completeness``).
+
+    Returns
+    -------
+    bool
+    """
     comp = result.get("completeness") or {}
     return any(e.get("missing") for e in comp.values())
 
 
 def realtime(run, run_windows: dict | None) -> dict | None:
-    """The real-time judgement of a ``clock_mode: realtime`` run (see module docstring)."""
+    """The real-time judgement of a ``clock_mode: realtime`` run (see module docstring).
+
+    Parameters
+    ----------
+    run : RunData
+    run_windows : dict or None
+        :func:`.run_windows.run_windows` result; its flagged windows make a run
+        "degraded".
+
+    Returns
+    -------
+    dict or None
+        ``rtf``, ``late_tick_fraction``, ``catch_up_wait_s`` [s], ``max_lag_s`` [s],
+        ``rebases``, ``stale_commands``, the two limits, ``missed_command``,
+        ``advanced_commands``, ``verdict`` ("real time", "degraded", "not real time" or
+        "unknown" for a status without lag figures) and ``reasons``; None unless the
+        last simulator status is of a real-time run.
+    """
     last = _final_status(run)
     if last is None or getattr(last, "clock_mode", "") != "realtime":
         return None
@@ -128,7 +168,14 @@ def realtime(run, run_windows: dict | None) -> dict | None:
 
 
 def add_verdict(run, result: dict) -> None:
-    """Put ``completeness`` and ``realtime`` into an analysis ``result`` (and its warnings)."""
+    """Put ``completeness`` and ``realtime`` into an analysis ``result``, and warn on a verdict other than "real time".
+
+    Parameters
+    ----------
+    run : RunData
+    result : dict
+        Modified in place (``completeness``, ``realtime``, ``warnings``).
+    """
     warnings = result.setdefault("warnings", [])
     result["completeness"] = completeness(run, warnings)
     rt = realtime(run, result.get("run_windows"))
@@ -138,7 +185,19 @@ def add_verdict(run, result: dict) -> None:
 
 
 def header_lines(result: dict) -> list[str]:
-    """The report header's verdict lines (Markdown), or []."""
+    """The report header's verdict lines (Markdown).
+
+    Parameters
+    ----------
+    result : dict
+        An analysis result with :func:`add_verdict` applied.
+
+    Returns
+    -------
+    list of str
+        The real-time line and the data-lost line where they apply, each followed by
+        an empty line; [] for neither.
+    """
     out = []
     rt = result.get("realtime")
     if rt is not None:
@@ -165,7 +224,18 @@ def _policy_text(rt: dict) -> str:
 
 
 def completeness_lines(result: dict) -> list[str]:
-    """One line per topic short of what was published."""
+    """One line per topic short of what was published.
+
+    Parameters
+    ----------
+    result : dict
+        An analysis result.
+
+    Returns
+    -------
+    list of str
+        ``"<topic> <missing> of <published> missing"``.
+    """
     comp = result.get("completeness") or {}
     return [f"{t} {e['missing']} of {e['published']} missing" for t, e in comp.items()
             if e["missing"]]

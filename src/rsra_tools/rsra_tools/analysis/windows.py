@@ -57,6 +57,15 @@ class Windows:
     after_s: float = 1.0
 
     def as_dict(self) -> dict:
+        """The windows as the JSON ``windows`` entry.
+
+        Returns
+        -------
+        dict
+            ``before``, ``after`` ([t0, t1] or None), ``switch_on_s``, ``settle_s``,
+            ``settle_rule``, ``revolution_s``, ``revolutions`` {before, after},
+            ``level_window``, ``before_s``, ``after_s``.
+        """
         return {'before': None if self.before is None else list(self.before),
                 'after': None if self.after is None else list(self.after),
                 'switch_on_s': self.t_on, 'settle_s': self.settle_s,
@@ -67,7 +76,18 @@ class Windows:
 
 
 def switch_on_time(run) -> float | None:
-    """Header stamp of the first ControllerStatus with ``enabled`` true, or None."""
+    """Header stamp of the first ControllerStatus with ``enabled`` true.
+
+    Parameters
+    ----------
+    run : RunData
+
+    Returns
+    -------
+    float or None
+        [s]; None without a controller status topic (or its ``enabled`` field), or if it
+        never is.
+    """
     st = run.topics.get(CTRL_STATUS)
     if st is None or 'enabled' not in st.fields:
         return None
@@ -101,10 +121,18 @@ def fixed_windows(t_first: float, t_end: float, t_on: float | None, omega: float
     warnings : list, optional
         Appended with what is missing when a window does not fit.
 
+    Returns
+    -------
+    Windows
+        ``before`` is None with less than one revolution of data before switch-on (or
+        the end, open loop); ``after`` is None for an open-loop run or when the data end
+        before it does.
+
     Raises
     ------
     ValueError
-        ``before_s`` or ``after_s`` shorter than one revolution, negative settle.
+        If ``omega`` is not > 0, ``before_s`` or ``after_s`` is shorter than one
+        revolution, or ``settle_s`` is negative.
     """
     warnings = [] if warnings is None else warnings
     if not omega > 0:
