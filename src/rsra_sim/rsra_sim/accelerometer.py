@@ -46,14 +46,23 @@ class AccelerometerSpec:
     Attributes
     ----------
     sampling : {'mean_over_step', 'anti_alias'}
-    anti_alias_cutoff_hz : float        low-pass natural frequency [Hz] (< Nyquist)
-    anti_alias_damping : float          its damping ratio
-    noise_density : tuple of 6 floats   [unit/sqrt(Hz)], rsra_common.interfaces.ACCEL_FIELDS order
-    bias : tuple of 6 floats            [unit]
-    quantisation : tuple of 6 floats    LSB [unit]; 0 = off
-    delay_steps : int                   transport delay [steps]
-    location_ft : tuple of 3 floats     sensor point relative to the c.g. [ft], body axes
-    frame_id : str                      name of that point (the messages' header.frame_id)
+        Output formation (module docstring).
+    anti_alias_cutoff_hz : float
+        Low-pass natural frequency [Hz] (< Nyquist).
+    anti_alias_damping : float
+        Its damping ratio.
+    noise_density : tuple of 6 float
+        [unit/sqrt(Hz)], :data:`rsra_common.interfaces.ACCEL_FIELDS` order.
+    bias : tuple of 6 float
+        [unit].
+    quantisation : tuple of 6 float
+        LSB [unit]; 0 = off.
+    delay_steps : int
+        Transport delay [steps].
+    location_ft : tuple of 3 float
+        Sensor point relative to the c.g. [ft], body axes.
+    frame_id : str
+        Name of that point (the messages' ``header.frame_id``).
     """
 
     sampling: str = "mean_over_step"
@@ -67,16 +76,38 @@ class AccelerometerSpec:
     frame_id: str = "cg"
 
     def noise_std(self, rate_hz: float) -> np.ndarray:
-        """Per-sample standard deviation [unit] at step rate ``rate_hz`` [Hz], shape (6,)."""
+        """Per-sample noise standard deviation at a step rate: ``noise_density * sqrt(rate_hz / 2)``.
+
+        Parameters
+        ----------
+        rate_hz : float
+            Step rate [Hz].
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            [unit], ACCEL_FIELDS order.
+        """
         return np.asarray(self.noise_density, float) * math.sqrt(0.5 * rate_hz)
 
 
 def lever_arm_matrix(location_ft) -> np.ndarray:
-    """6x6 map from c.g. quantities (u..w, p..r or their rates) to the point ``r`` [ft].
+    """6x6 map from c.g. quantities (u..w, p..r or their rates) to the point ``r``.
 
-    Linear (rigid-body) transfer: ``a_P = a_cg + omega_dot x r``, angular rates unchanged. The
-    same matrix moves velocities (``v_P = v_cg + omega x r``). Centripetal ``omega x (omega x r)``
-    is second order in the perturbation and left out, as in the linear model.
+    Linear (rigid-body) transfer: ``a_P = a_cg + omega_dot x r``, angular rates unchanged.
+    The same matrix moves velocities (``v_P = v_cg + omega x r``). Centripetal
+    ``omega x (omega x r)`` is second order in the perturbation and left out, as in the
+    linear model.
+
+    Parameters
+    ----------
+    location_ft : sequence of 3 float
+        ``r = (x, y, z)`` [ft], body axes (x forward, y right, z down).
+
+    Returns
+    -------
+    ndarray, shape (6, 6)
+        ``L`` with ``q_P = L @ q_cg``.
     """
     x, y, z = (float(c) for c in location_ft)
     L = np.eye(6)
@@ -114,6 +145,9 @@ def _foh_weights(wc: float, zeta: float, h: float, M: int):
 class Accelerometer:
     """Stateful accelerometer for one run (preallocated; the hot path allocates nothing).
 
+    :meth:`update` is called once per step with the plant's data for the step that ended;
+    :attr:`output` (6,) then holds the sensed value for the new step.
+
     Parameters
     ----------
     spec : AccelerometerSpec
@@ -122,8 +156,17 @@ class Accelerometer:
     truth_points : int
         M, the plant's truth samples per step.
 
-    :meth:`update` is called once per step with the plant's data for the step that ended;
-    :attr:`output` (6,) then holds the sensed value for the new step.
+    Raises
+    ------
+    ValueError
+        If ``spec.sampling`` is not one of ``mean_over_step``, ``anti_alias``.
+
+    Attributes
+    ----------
+    raw : ndarray, shape (6,)
+        Sensor-point value before bias, noise, quantisation and delay.
+    output : ndarray, shape (6,)
+        The sensed value [ft/s^2, rad/s^2].
     """
 
     def __init__(self, spec: AccelerometerSpec, dt: float, truth_points: int):
@@ -161,7 +204,20 @@ class Accelerometer:
         self._noise = np.zeros(6)
 
     def to_point(self, cg: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """c.g. quantities (..., 6) -> the sensor point (linear lever arm)."""
+        """Move c.g. quantities to the sensor point (linear lever arm).
+
+        Parameters
+        ----------
+        cg : ndarray, shape (..., 6)
+            c.g. values (accelerations or velocities, ACCEL_FIELDS order).
+        out : ndarray, shape (..., 6), optional
+            Written in place if given.
+
+        Returns
+        -------
+        ndarray, shape (..., 6)
+            ``out``, or a new array.
+        """
         if self._identity_lever:
             if out is None:
                 return np.array(cg, dtype=float)
@@ -170,8 +226,19 @@ class Accelerometer:
         return np.dot(cg, self._lever_T, out=out)
 
     def reset(self, accel_now: np.ndarray, rng: np.random.Generator) -> None:
-        """Start: no step has ended yet, so the history is the instantaneous c.g. acceleration at
-        t_0 (a steady start has no better estimate); an anti-alias filter starts settled on it."""
+        """Start the sensor before the first step.
+
+        No step has ended yet, so the history is the instantaneous c.g. acceleration at
+        ``t_0`` (a steady start has no better estimate); an anti-alias filter starts settled
+        on it, and the delay ring is filled with it.
+
+        Parameters
+        ----------
+        accel_now : ndarray, shape (6,)
+            c.g. acceleration at ``t_0`` [ft/s^2, rad/s^2].
+        rng : numpy.random.Generator
+            Noise source (one draw of 6 if noise is on).
+        """
         self.to_point(accel_now, out=self.raw)
         if self._aa:
             self._xf[0] = accel_now        # settled (filter runs on c.g. values; lever after)
@@ -183,14 +250,18 @@ class Accelerometer:
 
     def update(self, truth_accel: np.ndarray, mean_accel: np.ndarray, accel_end: np.ndarray,
                rng: np.random.Generator) -> None:
-        """Sense the step that just ended.
+        """Sense the step that just ended; :attr:`output` then holds the new value.
 
         Parameters
         ----------
-        truth_accel : ndarray (M, 6)   c.g. accelerations at the step's M points
-        mean_accel : ndarray (6,)      their exact mean over the step (c.g.)
-        accel_end : ndarray (6,)       c.g. acceleration at the end of the step (held command)
+        truth_accel : ndarray, shape (M, 6)
+            c.g. accelerations at the step's M points [ft/s^2, rad/s^2].
+        mean_accel : ndarray, shape (6,)
+            Their exact mean over the step (c.g.).
+        accel_end : ndarray, shape (6,)
+            c.g. acceleration at the end of the step (held command).
         rng : numpy.random.Generator
+            Noise source (one draw of 6 if noise is on).
         """
         if self._aa:
             p = self._pts

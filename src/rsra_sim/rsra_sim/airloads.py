@@ -40,8 +40,13 @@ __all__ = ["Harmonic", "AirloadSpec", "Exosystem", "higher_mbc_names", "higher_m
 class Harmonic:
     """One rotating-frame harmonic ``cos * cos(h psi) + sin * sin(h psi)``.
 
-    ``harmonic`` is h in per rev (integer >= 0); ``cos``/``sin`` amplitudes are in the unit of
-    the load (rad/s^2 for flap forcing, ft/s^2 for hub shear).
+    Attributes
+    ----------
+    harmonic : int
+        h [per rev], integer >= 0.
+    cos, sin : float
+        Amplitudes in the unit of the load (rad/s^2 for flap forcing, ft/s^2 for hub
+        shear).
     """
 
     harmonic: int
@@ -75,12 +80,52 @@ class AirloadSpec:
 
 
 def blade_flap_forcing(spec: AirloadSpec, n_blades: int, psi1: float) -> np.ndarray:
-    """Flap forcing of each blade [rad/s^2], shape (N,), at blade-1 azimuth ``psi1`` [rad]."""
+    """Flap forcing of each blade at a blade-1 azimuth.
+
+    Parameters
+    ----------
+    spec : AirloadSpec
+        Its ``flap`` harmonics.
+    n_blades : int
+        N.
+    psi1 : float
+        Blade-1 azimuth [rad].
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``f_i`` [rad/s^2], blade 1 first.
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
+    """
     return _blade_sum(spec.flap, blade_azimuths(n_blades, psi1))
 
 
 def blade_hub_shear(spec: AirloadSpec, n_blades: int, psi1: float) -> np.ndarray:
-    """Vertical hub shear of each blade [ft/s^2], shape (N,), at blade-1 azimuth ``psi1`` [rad]."""
+    """Vertical hub shear of each blade at a blade-1 azimuth.
+
+    Parameters
+    ----------
+    spec : AirloadSpec
+        Its ``hub_shear`` harmonics.
+    n_blades : int
+        N.
+    psi1 : float
+        Blade-1 azimuth [rad].
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``s_i`` [ft/s^2 into w_dot, positive down], blade 1 first.
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
+    """
     return _blade_sum(spec.hub_shear, blade_azimuths(n_blades, psi1))
 
 
@@ -92,27 +137,62 @@ def _blade_sum(harmonics, psi: np.ndarray) -> np.ndarray:
 
 
 def higher_mbc_names(n_blades: int) -> list[str]:
-    """MBC coordinates beyond beta_0, beta_1c, beta_1s (``[]`` for N = 3)."""
+    """MBC coordinates beyond beta_0, beta_1c, beta_1s.
+
+    Parameters
+    ----------
+    n_blades : int
+        N.
+
+    Returns
+    -------
+    list of str
+        ``mbc_names(N)[3:]``: ``[]`` for N = 3 (and N = 2).
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
+    """
     return mbc_names(n_blades)[3:]
 
 
 def higher_mbc_dynamics(n_blades: int, omega: float, damping: float, stiffness: float) -> np.ndarray:
     """State matrix of the higher MBC coordinates, state ``[q; q_dot]`` with q = higher_mbc_names.
 
-    From ``beta_i'' + c beta_i' + k beta_i = f_i`` with ``beta_i = ... + beta_nc cos(n psi_i) +
-    beta_ns sin(n psi_i)`` and ``psi_i' = Omega``:
+    From ``beta_i'' + c beta_i' + k beta_i = f_i`` with
+    ``beta_i = ... + beta_nc cos(n psi_i) + beta_ns sin(n psi_i)`` and ``psi_i' = Omega``::
 
         beta_nc'' = -(k - n^2 W^2) beta_nc - c n W beta_ns - c beta_nc' - 2 n W beta_ns' + f_nc
         beta_ns'' = -(k - n^2 W^2) beta_ns + c n W beta_nc - c beta_ns' + 2 n W beta_nc' + f_ns
         beta_N/2'' = -k beta_N/2 - c beta_N/2' + f_N/2
 
-    (n = 1 with the coning-row c = 35.5, k = 597 does not reproduce the model's cyclic rows: only
-    the kinematic 2 Omega agrees; the cyclic-row blade is c = 26.95, k = 533.8, see PHYSICS.md
-    and :func:`rsra_common.rotor_params.derive_flap_parameters`.)
+    Parameters
+    ----------
+    n_blades : int
+        N.
+    omega : float
+        Rotor speed W [rad/s].
+    damping : float
+        Blade flap c [1/s].
+    stiffness : float
+        Blade flap k [1/s^2].
 
     Returns
     -------
-    A : ndarray, shape (2 nh, 2 nh)   with nh = N - 3  [1/s, 1/s^2]
+    A : ndarray, shape (2 nh, 2 nh)
+        With nh = N - 3 (N >= 3) [1/s, 1/s^2].
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
+
+    Notes
+    -----
+    n = 1 with the coning-row c = 35.5, k = 597 does not reproduce the model's cyclic
+    rows: only the kinematic 2 Omega agrees; the cyclic-row blade is c = 26.95,
+    k = 533.8, see PHYSICS.md and :func:`rsra_common.rotor_params.derive_flap_parameters`.
     """
     names = higher_mbc_names(n_blades)
     nh = len(names)
@@ -169,10 +249,22 @@ class Exosystem:
 
     @property
     def n_exo(self) -> int:
+        """Number of exosystem states nw."""
         return self.S.shape[0]
 
     def state(self, t: float) -> np.ndarray:
-        """Exosystem state w(t) in closed form, shape (nw,)."""
+        """Exosystem state ``w(t)`` in closed form.
+
+        Parameters
+        ----------
+        t : float
+            Time since t = 0 [s].
+
+        Returns
+        -------
+        ndarray, shape (nw,)
+            1 for a constant column, ``cos``/``sin`` of ``h omega t`` for the others.
+        """
         out = np.empty(self.n_exo)
         for j, (h, kind) in enumerate(self.columns):
             ang = h * self.omega * t
@@ -192,13 +284,32 @@ def _mbc_forcing_direct(spec: AirloadSpec, n: int, omega: float, t: np.ndarray):
 
 
 def build_exosystem(spec: AirloadSpec, n_blades: int, omega: float, tol: float = 1e-12) -> Exosystem:
-    """Exosystem of the blade-summed airloads at rotor speed ``omega`` [rad/s].
+    """Exosystem of the blade-summed airloads at rotor speed ``omega``.
 
-    The MBC forcing is a trigonometric polynomial in t with integer per-rev frequencies up to
-    ``h_max + N/2``; it is sampled over one revolution with more points than the Nyquist count
-    and projected onto the (orthogonal) basis, which is exact to round-off. Frequencies whose
-    coefficients vanish (|.| < tol * max) are dropped, so the test of which harmonics reach the
-    fuselage reads directly off ``columns``.
+    The MBC forcing is a trigonometric polynomial in t with integer per-rev frequencies up
+    to ``h_max + N/2``; it is sampled over one revolution with more points than the
+    Nyquist count and projected onto the (orthogonal) basis, which is exact to round-off.
+    Frequencies whose coefficients vanish (``|.| < tol * max``) are dropped, so the test of
+    which harmonics reach the fuselage reads directly off ``columns``.
+
+    Parameters
+    ----------
+    spec : AirloadSpec
+    n_blades : int
+        N.
+    omega : float
+        Rotor speed [rad/s], nonzero (not checked).
+    tol : float
+        Relative threshold below which a coefficient is zero.
+
+    Returns
+    -------
+    Exosystem
+
+    Raises
+    ------
+    ValueError
+        If ``n_blades`` is not an integer >= 2.
     """
     n = int(n_blades)
     hmax = max([hm.harmonic for hm in spec.flap + spec.hub_shear] + [0])

@@ -23,7 +23,32 @@ __all__ = ["steady_state_phasors", "calibrate_airloads"]
 
 def steady_state_phasors(model: RotorcraftModel, airloads: AirloadSpec, gains: SasGains,
                          omega: float | None = None) -> dict:
-    """Steady-state acceleration phasors of plant + SAS: ``{(channel, h_per_rev): complex}``."""
+    """Steady-state acceleration phasors of plant + SAS under the airloads.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+    airloads : AirloadSpec
+    gains : SasGains
+        A disabled SAS is taken as zero gains (its roll-rate filter state stays).
+    omega : float, optional
+        Plant rotor speed [rad/s]; default the model's.
+
+    Returns
+    -------
+    dict
+        ``{(channel, h_per_rev): complex}`` over ACCEL_FIELDS and the exosystem's
+        harmonics (h = 0 for a constant), ``y(t) = Re(Y e^{j h W t})``
+        [ft/s^2, rad/s^2].
+
+    Raises
+    ------
+    ValueError
+        From :class:`LinearPlant` (fewer than 3 blades).
+    scipy.linalg.LinAlgError
+        If the Sylvester equation is singular (a closed-loop pole on a forcing
+        frequency).
+    """
     from .plant import RotorPerturbation
     pl = LinearPlant(model, airloads, dt=1e-3,
                      perturbation=RotorPerturbation(omega_rad_s=omega))
@@ -59,17 +84,32 @@ def calibrate_airloads(model: RotorcraftModel, gains: SasGains, targets: dict,
     """Solve the blade airload amplitudes that give target steady-state phasors.
 
     For each fixed-frame multiple j N/rev (j = 1, 2): the flap harmonics ``jN - 1`` and
-    ``jN + 1`` (4 real unknowns) are solved to give the ``p_dot`` and ``q_dot`` phasors, with the
-    given collective flap harmonic ``jN`` (``collective_flap[jN] = (cos, sin)``) present, and the
-    hub shear at ``jN`` (2 unknowns) then sets the ``w_dot`` phasor.
+    ``jN + 1`` (4 real unknowns) are solved to give the ``p_dot`` and ``q_dot`` phasors,
+    with the given collective flap harmonic ``jN`` present, and the hub shear at ``jN``
+    (2 unknowns) then sets the ``w_dot`` phasor.
 
     Parameters
     ----------
-    targets : dict (channel, h) -> complex phasor, for channels p_dot, q_dot, w_dot.
+    model : RotorcraftModel
+    gains : SasGains
+    targets : dict
+        ``(channel, h) -> complex phasor`` for channels p_dot, q_dot, w_dot at h = N
+        and 2N [ft/s^2, rad/s^2].
+    collective_flap : dict
+        ``h -> (cos, sin)`` of the collective flap harmonic at h = N and 2N [rad/s^2].
+    damping, stiffness : float
+        Blade flap c [1/s] and k [1/s^2] of the resulting spec.
 
     Returns
     -------
     AirloadSpec
+
+    Raises
+    ------
+    KeyError
+        If ``targets`` or ``collective_flap`` lacks an entry at N or 2N.
+    numpy.linalg.LinAlgError
+        If the response matrices are singular.
     """
     N = model.n_blades
     flap, shear = [], []

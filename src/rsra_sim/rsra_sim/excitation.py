@@ -130,7 +130,19 @@ class Excitation:
         self._out = np.zeros(self.m)
 
     def value(self, k: int) -> np.ndarray:
-        """Excitation increments [rad], shape (m,), held over step k (a reused buffer)."""
+        """Excitation increments held over step ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Step index (time ``k dt``).
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            [rad]; zero when disabled or before ``start_s``, raised-cosine ramp over
+            ``ramp_s``. A reused buffer: copy to keep it.
+        """
         t = k * self.dt
         s = self.spec
         out = self._out
@@ -145,11 +157,29 @@ class Excitation:
         return out
 
     def signal(self, n_steps: int) -> np.ndarray:
-        """The first ``n_steps`` values, shape (n_steps, m) [rad]."""
+        """The first ``n_steps`` values.
+
+        Parameters
+        ----------
+        n_steps : int
+
+        Returns
+        -------
+        ndarray, shape (n_steps, m)
+            [rad], a new array.
+        """
         return np.array([self.value(k).copy() for k in range(n_steps)])
 
     def peak_and_rate(self) -> tuple[np.ndarray, np.ndarray]:
-        """Peak |value| [rad] and peak step-to-step change / dt [rad/s] per channel over one period."""
+        """Peak value and peak slew per channel over one period after the ramp.
+
+        Returns
+        -------
+        peak : ndarray, shape (m,)
+            Largest ``|value|`` [rad].
+        rate : ndarray, shape (m,)
+            Largest step-to-step change / dt [rad/s].
+        """
         s = self.spec
         k0 = int(math.ceil((s.start_s + s.ramp_s) / self.dt))
         n = int(math.ceil(s.period_s / self.dt)) + 1
@@ -161,14 +191,32 @@ def check_excitation(spec: ExcitationSpec, dt: float, omega: float, authority_ra
                      control_names=CONTROL_NAMES) -> Excitation:
     """Build the excitation and check it against the actuation limits.
 
-    The excitation may use at most half of each channel's authority and rate limit, so the SAS
-    keeps the other half and the applied input stays the commanded one (an identification needs
-    an unclipped input).
+    The excitation may use at most half of each channel's authority and rate limit, so the
+    SAS keeps the other half and the applied input stays the commanded one (an
+    identification needs an unclipped input).
+
+    Parameters
+    ----------
+    spec : ExcitationSpec
+    dt : float
+        Step [s].
+    omega : float
+        Plant rotor speed [rad/s].
+    authority_rad, rate_limit_rad_s : sequence of float
+        Actuation limits per control [rad, rad/s].
+    control_names : sequence of str
+        Names used in the messages.
+
+    Returns
+    -------
+    Excitation
 
     Raises
     ------
     ConfigError
-        Naming the ``excitation`` key to change.
+        Naming the ``excitation`` key to change, if the rotor band reaches the Nyquist
+        frequency, a band holds fewer lines than channels, or a channel's peak exceeds
+        half its authority or its slew half its rate limit.
     """
     from rsra_common.config import ConfigError
     p = "excitation"

@@ -1,8 +1,8 @@
 """Bounded-memory distribution of tick lateness for long real-time runs (no rclpy).
 
-A real-time run of hours must not keep one float per step (the simulator did: 4.6 KB/s at
-500 Hz). :class:`LatencyHistogram` counts values in log-spaced bins between ``lo`` and
-``hi`` seconds (``bins_per_decade`` per factor 10), plus the exact count, sum and maximum:
+A real-time run of hours must not keep one float per step (4.6 KB/s at 500 Hz).
+:class:`LatencyHistogram` counts values in log-spaced bins between ``lo`` and ``hi``
+seconds (``bins_per_decade`` per factor 10), plus the exact count, sum and maximum:
 fixed memory, O(1) per value. Quantiles are read from the bins, exact to the bin width
 (200 bins per decade: within 1.2 % relative, or ``lo`` absolute at the bottom).
 :class:`WindowedLatency` keeps the whole run and a sliding window of the last
@@ -18,7 +18,32 @@ __all__ = ["LatencyHistogram", "WindowedLatency"]
 
 
 class LatencyHistogram:
-    """Counts of non-negative values [s] in log-spaced bins (see module docstring)."""
+    """Counts of non-negative values [s] in log-spaced bins (see module docstring).
+
+    Bin 0 holds ``[0, lo)``, bin i >= 1 ``[lo 10^((i-1)/bpd), lo 10^(i/bpd))``, the last
+    everything from ``hi`` up.
+
+    Parameters
+    ----------
+    lo, hi : float
+        Range of the log-spaced bins [s], ``0 < lo < hi``.
+    bins_per_decade : int
+        >= 1.
+
+    Raises
+    ------
+    ValueError
+        If not ``0 < lo < hi`` or ``bins_per_decade < 1``.
+
+    Attributes
+    ----------
+    count : int
+        Values added.
+    total : float
+        Their sum [s].
+    max : float
+        Their maximum [s] (0 when empty).
+    """
 
     def __init__(self, lo: float = 1e-7, hi: float = 100.0, bins_per_decade: int = 200):
         if not (0 < lo < hi) or bins_per_decade < 1:
@@ -33,6 +58,14 @@ class LatencyHistogram:
         self.max = 0.0
 
     def add(self, x: float) -> None:
+        """Count one value.
+
+        Parameters
+        ----------
+        x : float
+            [s], >= 0 (a negative value is counted in bin 0; NaN raises ValueError from
+            ``int``).
+        """
         self.count += 1
         self.total += x
         if x > self.max:
@@ -46,6 +79,7 @@ class LatencyHistogram:
         self.counts[i] += 1
 
     def reset(self) -> None:
+        """Zero every count, the sum and the maximum."""
         self.counts = [0] * self.n_bins
         self.count = 0
         self.total = 0.0
@@ -56,10 +90,27 @@ class LatencyHistogram:
         return np.concatenate([[0.0], self.lo * 10.0 ** (i / self.bpd)])   # lower edges
 
     def quantiles(self, qs, others=()) -> list[float]:
-        """Quantiles (``qs`` in [0, 1]) of this histogram merged with ``others`` [s].
+        """Quantiles of this histogram merged with ``others``.
 
-        Each is the geometric middle of the bin holding it (bin 0: ``lo / 2``), never
-        above the exact maximum. 0.0 when empty.
+        Each is the geometric middle of the bin holding it (bin 0: ``lo / 2``), never above the
+        exact maximum; the top rank is the exact maximum.
+
+        Parameters
+        ----------
+        qs : iterable of float
+            Probabilities in [0, 1].
+        others : iterable of LatencyHistogram
+            Histograms with the same bins, merged in.
+
+        Returns
+        -------
+        list of float
+            [s]; 0.0 for each when all are empty.
+
+        Raises
+        ------
+        ValueError
+            If another histogram has a different bin count (numpy broadcasting).
         """
         counts = np.array(self.counts, dtype=np.int64)
         mx = self.max
@@ -88,7 +139,25 @@ class LatencyHistogram:
 
 
 class WindowedLatency:
-    """The whole run's histogram plus a sliding window of recent values (status p99)."""
+    """The whole run's histogram plus a sliding window of recent values (status p99).
+
+    Parameters
+    ----------
+    window : int
+        Values per half of the sliding window.
+    **kw
+        :class:`LatencyHistogram` arguments.
+
+    Raises
+    ------
+    ValueError
+        From :class:`LatencyHistogram`.
+
+    Attributes
+    ----------
+    all : LatencyHistogram
+        Every value of the run.
+    """
 
     def __init__(self, window: int = 5000, **kw):
         self.all = LatencyHistogram(**kw)
@@ -97,6 +166,12 @@ class WindowedLatency:
         self.window = int(window)
 
     def add(self, x: float) -> None:
+        """Count one value [s] in the whole run and the current window.
+
+        Parameters
+        ----------
+        x : float
+        """
         self.all.add(x)
         cur = self._cur
         cur.add(x)
@@ -106,8 +181,20 @@ class WindowedLatency:
 
     @property
     def count(self) -> int:
+        """Values added over the whole run."""
         return self.all.count
 
     def recent_quantile(self, q: float) -> float:
-        """Quantile over the last ``window`` to ``2 window`` values [s]."""
+        """Quantile over the last ``window`` to ``2 window`` values.
+
+        Parameters
+        ----------
+        q : float
+            Probability in [0, 1].
+
+        Returns
+        -------
+        float
+            [s]; 0.0 before any value.
+        """
         return self._cur.quantiles([q], [self._prev])[0]

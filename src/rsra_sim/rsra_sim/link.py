@@ -51,10 +51,20 @@ class LinkSpec:
 
     Attributes
     ----------
-    latency_s : float   fixed delay added to every command [s] (>= 0)
-    jitter_s : float    extra delay, uniform in [0, jitter_s) per command [s] (>= 0)
-    loss : float        probability that a command is lost, in [0, 1)
-    seed : int          seed of the draws (independent of the simulator's noise seed)
+    latency_s : float
+        Fixed delay added to every command [s] (>= 0).
+    jitter_s : float
+        Extra delay, uniform in [0, jitter_s) per command [s] (>= 0).
+    loss : float
+        Probability that a command is lost, in [0, 1).
+    seed : int
+        Seed of the draws (independent of the simulator's noise seed).
+
+    Raises
+    ------
+    ValueError
+        On construction, if ``latency_s`` or ``jitter_s`` is not finite and >= 0, or
+        ``loss`` is not finite and in [0, 1).
     """
 
     latency_s: float = 0.0
@@ -72,6 +82,7 @@ class LinkSpec:
 
     @property
     def enabled(self) -> bool:
+        """Whether the link does anything: a latency, a jitter or a loss above zero."""
         return self.latency_s > 0.0 or self.jitter_s > 0.0 or self.loss > 0.0
 
 
@@ -84,12 +95,39 @@ def _mix64(z: int) -> int:
 
 
 def source_id(source: str) -> int:
-    """A fixed 32-bit id of a source name (CRC-32: the same in every process)."""
+    """A fixed 32-bit id of a source name (CRC-32: the same in every process).
+
+    Parameters
+    ----------
+    source : str
+
+    Returns
+    -------
+    int
+        In [0, 2**32).
+    """
     return zlib.crc32(source.encode())
 
 
 def link_uniform(seed: int, source: str, k: int, stream: int) -> float:
-    """Uniform draw in [0, 1) for ``(seed, source, step k, stream)`` (0: loss, 1: jitter)."""
+    """Uniform draw in [0, 1), a pure function of ``(seed, source, step k, stream)`` (SplitMix64).
+
+    Parameters
+    ----------
+    seed : int
+        Link seed (taken modulo 2**64).
+    source : str
+        Command source name.
+    k : int
+        Step the command answers.
+    stream : int
+        0: the loss draw, 1: the jitter draw.
+
+    Returns
+    -------
+    float
+        In [0, 1), 53-bit resolution.
+    """
     z = _mix64(_mix64(_mix64(seed & _M64) ^ source_id(source)) ^ (k & _M64))
     return (_mix64(z ^ stream) >> 11) * (1.0 / (1 << 53))
 
@@ -118,13 +156,30 @@ class LinkModel:
         self.reset()
 
     def reset(self) -> None:
+        """Empty every source's queue and zero the ``sent`` and ``lost`` counts."""
         self._queue: dict[str, deque] = {}
         self._last_due: dict[str, int] = {}
         self.sent = 0
         self.lost = 0
 
     def due_step(self, source: str, k: int, offset_s: float = 0.0) -> int | None:
-        """The step from which the command answering step k is applied, or None if lost."""
+        """The step from which the command answering step k is applied, or None if lost.
+
+        Parameters
+        ----------
+        source : str
+        k : int
+            Step the command answers.
+        offset_s : float
+            How long after tick k it reached the simulator [s].
+
+        Returns
+        -------
+        int or None
+            ``k + max(min_steps, floor(d / dt))`` with ``d = offset_s + latency + jitter``,
+            never before the source's last due step (in-order delivery); None if the loss
+            draw lost it.
+        """
         s = self.spec
         lost = self._uniform(source, k, 0) < s.loss if s.loss > 0.0 else False
         if lost:
@@ -135,10 +190,19 @@ class LinkModel:
         return max(due, self._last_due.get(source, due))   # in order: never before the last
 
     def send(self, source: str, k: int, u, offset_s: float = 0.0, now: int | None = None) -> None:
-        """Queue the command ``u`` (m,) answering step k of ``source``.
+        """Queue the command ``u`` answering step k of ``source`` (or count it lost).
 
-        ``offset_s``: how long after tick k it reached the simulator [s] (lockstep 0);
-        ``now``: the step being applied (a command is never due before it).
+        Parameters
+        ----------
+        source : str
+        k : int
+            Step the command answers.
+        u : array_like, shape (m,)
+            The command [rad] (copied).
+        offset_s : float
+            How long after tick k it reached the simulator [s] (lockstep 0).
+        now : int, optional
+            The step being applied: a command is never due before it.
         """
         self.sent += 1
         due = self.due_step(source, k, offset_s)
@@ -151,7 +215,19 @@ class LinkModel:
         self._queue.setdefault(source, deque()).append((due, k, np.array(u, dtype=float)))
 
     def receive(self, source: str, j: int):
-        """``(k, u)`` of the newest command due by step j (older ones dropped), or None."""
+        """The newest command of ``source`` due by step j; older due ones are dropped.
+
+        Parameters
+        ----------
+        source : str
+        j : int
+            The step being applied.
+
+        Returns
+        -------
+        tuple (int, ndarray) or None
+            ``(k, u)``: the step it answers and the command; None if none is due.
+        """
         q = self._queue.get(source)
         out = None
         while q and q[0][0] <= j:
@@ -159,10 +235,25 @@ class LinkModel:
         return None if out is None else (out[1], out[2])
 
     def sources(self) -> list:
-        """The sources that have sent at least one command."""
+        """The sources that have sent at least one command (lost ones included).
+
+        Returns
+        -------
+        list of str
+        """
         return list(self._queue)
 
     def pending(self, source: str) -> int:
+        """Number of commands of ``source`` queued and not yet received.
+
+        Parameters
+        ----------
+        source : str
+
+        Returns
+        -------
+        int
+        """
         q = self._queue.get(source)
         return len(q) if q else 0
 
@@ -172,6 +263,16 @@ class CommandAge:
 
     Lateness = age - ``nominal``: the age (applied step minus the step the oldest command
     in the mix answered) past the schedule (the pipeline's fixed delay, 0 without one).
+
+    Parameters
+    ----------
+    nominal : int
+        The scheduled age [steps].
+
+    Attributes
+    ----------
+    counts : list of 3 int
+        Steps on time, one step late, two or more late.
     """
 
     def __init__(self, nominal: int = 0):
@@ -179,14 +280,33 @@ class CommandAge:
         self.reset()
 
     def reset(self) -> None:
+        """Zero the counts and forget every source's held command."""
         self.counts = [0, 0, 0]
         self._held: dict[str, int] = {}     # source -> step its held command answered
 
     def delivered(self, source: str, k: int) -> None:
+        """Record that ``source``'s held command now answers step ``k``.
+
+        Parameters
+        ----------
+        source : str
+        k : int
+        """
         self._held[source] = k
 
     def count(self, j: int) -> int:
-        """Count step j (after its deliveries); returns its lateness (-1: nothing delivered)."""
+        """Count step j (after its deliveries).
+
+        Parameters
+        ----------
+        j : int
+            The applied step.
+
+        Returns
+        -------
+        int
+            Its lateness [steps] (>= 0), or -1 (not counted) when nothing has been delivered.
+        """
         if not self._held:
             return -1
         late = max(0, j - min(self._held.values()) - self.nominal)
@@ -201,14 +321,34 @@ class HeldPredictor:
     ``c1 <- c1 + alpha (u exp(-i w j dt) - c1)``, ``c <- c + alpha (c1 - c)`` (two
     first-order low-passes of time constant ``tau_s``: the image at -2 w is down by
     ``(alpha / |1 - (1 - alpha) exp(-2 i w dt)|)^2``, 6e-4 at 5/rev and 500 Hz), so
-    ``n_j = 2 Re(c exp(i w j dt))`` is its N/rev part. A command missed at
-    step j, the last one delivered at j0, is ``u_j0 + n_j - n_j0``: the held command with
-    its N/rev phase moved on by ``w dt`` per missed step, the rest (low frequency, noise)
-    held as before. (Extrapolating the whole command through a DC + N/rev recurrence would
-    also be exact for the N/rev part but amplifies broadband content such as sensor noise
-    carried through the rotor-state gains about 8 times near Nyquist.) Used once the
-    demodulator has seen ``5 tau_s`` of commands, for at most ``max_steps`` missed steps in a
-    row (the mixer's ``stale_after_steps``: then the source goes stale as usual).
+    ``n_j = 2 Re(c exp(i w j dt))`` is its N/rev part. A command missed at step j, the last
+    one delivered at j0, is ``u_j0 + n_j - n_j0``: the held command with its N/rev phase
+    moved on by ``w dt`` per missed step, the rest (low frequency, noise) held. Used once
+    the demodulator has seen ``5 tau_s`` of commands, for at most ``max_steps`` missed
+    steps in a row (the mixer's ``stale_after_steps``: then the source goes stale as
+    usual).
+
+    Parameters
+    ----------
+    omega_nrev_rad_s : float
+        N/rev frequency w [rad/s].
+    dt : float
+        Step [s].
+    max_steps : int
+        Most missed steps in a row that are predicted.
+    tau_s : float
+        Demodulator time constant [s], > 0.
+
+    Raises
+    ------
+    ZeroDivisionError
+        If ``tau_s`` or ``dt`` is 0.
+
+    Notes
+    -----
+    Extrapolating the whole command through a DC + N/rev recurrence would also be exact
+    for the N/rev part but amplifies broadband content such as sensor noise carried
+    through the rotor-state gains about 8 times near Nyquist.
     """
 
     def __init__(self, omega_nrev_rad_s: float, dt: float, max_steps: int, tau_s: float = 0.2):
@@ -220,6 +360,7 @@ class HeldPredictor:
         self.reset()
 
     def reset(self) -> None:
+        """Forget every source's demodulator and last command; zero ``predicted``."""
         self._c1: dict[str, np.ndarray] = {}     # source -> (m,) first low-pass stage
         self._c: dict[str, np.ndarray] = {}      # source -> (m,) complex N/rev phasor / 2
         self._last: dict[str, tuple] = {}        # source -> (j0, u_j0)
@@ -230,7 +371,16 @@ class HeldPredictor:
         return complex(math.cos(self.w * j * self.dt), math.sin(self.w * j * self.dt))
 
     def delivered(self, source: str, u, j: int) -> None:
-        """Command ``u`` (m,) delivered at step j."""
+        """Feed the command ``u`` delivered at step j to ``source``'s demodulator.
+
+        Parameters
+        ----------
+        source : str
+        u : array_like, shape (m,)
+            [rad]; the same m for every call of a source.
+        j : int
+            Step index.
+        """
         u = np.asarray(u, dtype=float)
         c = self._c.get(source)
         if c is None:
@@ -243,8 +393,20 @@ class HeldPredictor:
         self._seen[source] = self._seen.get(source, 0) + 1
 
     def advance(self, source: str, j: int):
-        """The last delivered command with its N/rev part moved on to step j, or None (not
-        warmed up, or nothing delivered). No bound on ``j - j0``: the caller bounds it."""
+        """The last delivered command with its N/rev part moved on to step j.
+
+        No bound on ``j - j0``: the caller bounds it.
+
+        Parameters
+        ----------
+        source : str
+        j : int
+
+        Returns
+        -------
+        ndarray, shape (m,) or None
+            [rad]; None if not warmed up or nothing delivered.
+        """
         last = self._last.get(source)
         if last is None or self._seen[source] < self.warm_steps:
             return None
@@ -252,8 +414,19 @@ class HeldPredictor:
         return u0 + 2.0 * (self._c[source] * (self._rot(j) - self._rot(j0))).real
 
     def predict(self, source: str, j: int):
-        """The command for missed step j of ``source`` (at most ``max_steps`` after the last
-        delivered one), or None (hold)."""
+        """The command for missed step j of ``source``, or None (hold).
+
+        Parameters
+        ----------
+        source : str
+        j : int
+
+        Returns
+        -------
+        ndarray, shape (m,) or None
+            :meth:`advance` for ``0 < j - j0 <= max_steps`` once warmed up (counted in
+            ``predicted``); else None.
+        """
         last = self._last.get(source)
         if last is None or not 0 < j - last[0] <= self.max_steps:
             return None
@@ -266,18 +439,20 @@ class HeldPredictor:
 class CommandPath:
     """Link model + pipeline + command age between the intake and the mixer.
 
+    The missed-command policy (``advance_nrev``) lives in the mixer
+    (:class:`rsra_sim.actuation.Actuation`), beside the hold and the staleness it replaces.
+
     Parameters
     ----------
     link : LinkSpec or None
-    dt : float                         step period [s]
+    dt : float
+        Step period [s].
     pipeline_steps : int
-        The two-tick pipeline (1): the command answering step k is applied from step k + 1
-        (at tick k + 2 of the real-time loop), so one that arrives up to a period late is
-        still on time; a fixed delay the controller's design compensates
-        (``controller.loop_delay_steps`` + 1). 0: applied at step k when it arrived in time.
-
-    The missed-command policy (``advance_nrev``) lives in the mixer
-    (:class:`rsra_sim.actuation.Actuation`), beside the hold and the staleness it replaces.
+        The two-tick pipeline (1): the command answering step k is applied from step
+        k + 1 (at tick k + 2 of the real-time loop), so one that arrives up to a period
+        late is still on time; a fixed delay the controller's design compensates
+        (``controller.loop_delay_steps`` + 1). 0: applied at step k when it arrived in
+        time.
     """
 
     def __init__(self, link: LinkSpec | None, dt: float, pipeline_steps: int = 0):
@@ -294,6 +469,7 @@ class CommandPath:
         self.meant: dict = {}
 
     def reset(self) -> None:
+        """Reset the link, the command age and :attr:`meant`."""
         if self.link is not None:
             self.link.reset()
         self.age.reset()
@@ -303,10 +479,26 @@ class CommandPath:
                 offsets_s: Mapping | None = None) -> Mapping:
         """The commands mixed into step j, from the ones that reached the intake for it.
 
-        ``sent``: source -> step each command answers (default j); ``offsets_s``: source ->
-        arrival after its step's tick [s] (default 0). Counts step j's command age and
-        records in :attr:`meant` the step each delivered command was meant for (a late one,
-        e.g. from a stalled node's backlog, is meant for an earlier step than j).
+        Counts step j's command age and records in :attr:`meant` the step each delivered
+        command was meant for (a late one, e.g. from a stalled node's backlog, is meant for
+        an earlier step than j).
+
+        Parameters
+        ----------
+        j : int
+            The step being applied.
+        cmds : Mapping
+            source -> command (m,) [rad] or None (nothing new).
+        sent : Mapping, optional
+            source -> step each command answers (default j).
+        offsets_s : Mapping, optional
+            source -> arrival after its step's tick [s] (default 0).
+
+        Returns
+        -------
+        Mapping
+            source -> command delivered for step j. Without a link or pipeline it is ``cmds``
+            itself (None entries included); else a new dict of the commands due.
         """
         link = self.link
         age = self.age

@@ -20,9 +20,25 @@ def load_settings_param(simulator_file: str, overrides_yaml: str,
                         step_rate_hz: float) -> SimulatorSettings:
     """Simulator settings from the node parameters; a bad value names its parameter.
 
-    ``overrides_yaml`` (a YAML mapping) is merged into ``simulator_file``; a
-    ``step_rate_hz`` > 0 overrides the file's rate. A ConfigError is reported against
-    the parameter that supplied the offending field.
+    Parameters
+    ----------
+    simulator_file : str
+        The simulator YAML file.
+    overrides_yaml : str
+        A YAML mapping merged into the file's settings (empty or blank: none).
+    step_rate_hz : float
+        Overrides the file's rate when > 0 [Hz].
+
+    Returns
+    -------
+    SimulatorSettings
+
+    Raises
+    ------
+    ParamError
+        ``overrides_yaml`` if it is not valid YAML or not a mapping; and any ConfigError
+        of the settings, reported against the parameter that supplied the offending
+        field (``step_rate_hz``, ``overrides_yaml`` or ``simulator_file``).
     """
     import yaml
     from rsra_common.config import ConfigError

@@ -27,8 +27,21 @@ __all__ = ["SasGains", "Sas", "sas_closed_loop_matrix", "sas_closed_loop_eigenva
 
 @dataclass(frozen=True)
 class SasGains:
-    """SAS gains and filter. Units: rad of swashplate per rad/s (rate) or per rad (attitude),
-    per ft/s for k_w."""
+    """SAS gains and filter (signed, increments about trim).
+
+    Attributes
+    ----------
+    k_p, k_q, k_r : float
+        Rate gains [rad of swashplate per rad/s] (roll on the low-passed rate p_f).
+    k_phi, k_theta : float
+        Attitude gains [rad per rad].
+    k_w : float
+        Collective gain [rad per ft/s] (0 by default).
+    roll_rate_lowpass_hz : float
+        Cut-off f_c of the roll-rate low-pass [Hz], > 0.
+    enabled : bool
+        False: the SAS commands zero.
+    """
 
     k_p: float = 0.0
     k_phi: float = 0.0
@@ -61,7 +74,28 @@ def _gain_matrices(model: RotorcraftModel, g: SasGains):
 
 def sas_closed_loop_matrix(model: RotorcraftModel, gains: SasGains,
                            F: np.ndarray | None = None, G: np.ndarray | None = None) -> np.ndarray:
-    """Continuous plant + SAS, state ``[x (n); p_f]``, shape (n+1, n+1)."""
+    """Continuous plant + SAS, state ``[x (n); p_f]``.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+    gains : SasGains
+        A disabled SAS is taken as zero gains (the filter state stays).
+    F, G : ndarray, optional
+        Plant matrices to use instead of the model's (a perturbed plant), shapes
+        (n, n), (n, m).
+
+    Returns
+    -------
+    ndarray, shape (n + 1, n + 1)
+        [1/s and mixed units].
+
+    Raises
+    ------
+    KeyError
+        If the model lacks a SAS control (B1s, theta_C, A1s, theta_TR) or state
+        (p, q, r, phi, theta, w).
+    """
     F = model.F if F is None else F
     G = model.G if G is None else G
     n = model.n_states
@@ -78,7 +112,24 @@ def sas_closed_loop_matrix(model: RotorcraftModel, gains: SasGains,
 
 
 def sas_closed_loop_eigenvalues(model: RotorcraftModel, gains: SasGains) -> np.ndarray:
-    """Eigenvalues [1/s] of plant + SAS (low-pass as a state), sorted by real part."""
+    """Eigenvalues of plant + SAS (low-pass as a state), sorted by real part.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+    gains : SasGains
+
+    Returns
+    -------
+    ndarray, complex, shape (n + 1,)
+        [1/s].
+
+    Raises
+    ------
+    KeyError
+        If the model lacks a SAS control (B1s, theta_C, A1s, theta_TR) or state
+        (p, q, r, phi, theta, w).
+    """
     ev = np.linalg.eigvals(sas_closed_loop_matrix(model, gains))
     return ev[np.argsort(ev.real)]
 
@@ -88,8 +139,32 @@ def sas_vibration_closed_loop(model: RotorcraftModel, gains: SasGains, K: np.nda
                               mode: str = "rotor_and_filter") -> np.ndarray:
     """Continuous plant + SAS + vibration controller, state ``[x_aug; p_f]``.
 
-    ``mode``: 'rotor_and_filter' zeroes K's fuselage columns, 'filter_only' rotor and fuselage
-    columns, 'full_state' keeps all.
+    The SAS acts on the model states (enabled or not: ``gains.enabled`` is not read
+    here); the vibration controller ``u = -K x_aug`` on the state groups its mode feeds back.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+    gains : SasGains
+    K : ndarray, shape (m, na)
+        Vibration-controller gains, ``u = -K x_aug``.
+    A_aug, B_aug : ndarray, shapes (na, na), (na, m)
+        Filter-augmented plant.
+    groups : dict
+        Group name (``fuselage``, ``rotor``, ``filter``) -> indices into ``x_aug``.
+    mode : str
+        A key of :data:`rsra_common.feedback.FEEDBACK_MODES`: which groups K feeds back
+        (the others' columns are zeroed).
+
+    Returns
+    -------
+    ndarray, shape (na + 1, na + 1)
+
+    Raises
+    ------
+    KeyError
+        If ``mode`` is unknown or ``groups`` lacks one of its groups, or as
+        :func:`sas_closed_loop_matrix` for the model.
     """
     from rsra_common.feedback import FEEDBACK_MODES
     keep = FEEDBACK_MODES[mode]
@@ -112,10 +187,25 @@ def sas_vibration_closed_loop(model: RotorcraftModel, gains: SasGains, K: np.nda
 
 
 class Sas:
-    """Discrete SAS at step ``dt`` [s].
+    """Discrete SAS at step ``dt``.
 
-    ``command(p, q, r, phi, theta, w)`` returns the increments ``[B1s, theta_C, A1s, theta_TR]``
-    [rad] (a preallocated array, overwritten on the next call).
+    Parameters
+    ----------
+    gains : SasGains
+    dt : float
+        Step [s].
+    control_names : sequence of str
+        Order of the command vector; must contain B1s, theta_C, A1s, theta_TR.
+
+    Raises
+    ------
+    ValueError
+        If ``control_names`` lacks one of the four SAS controls.
+
+    Attributes
+    ----------
+    p_f : float
+        Low-passed roll rate [rad/s].
     """
 
     def __init__(self, gains: SasGains, dt: float, control_names=CONTROL_NAMES):
@@ -128,11 +218,32 @@ class Sas:
         self.p_f = 0.0
 
     def reset(self) -> None:
+        """Zero the roll-rate filter state and the command."""
         self.p_f = 0.0
         self._u[:] = 0.0
 
     def command(self, p: float, q: float, r: float, phi: float, theta: float,
                 w: float = 0.0) -> np.ndarray:
+        """The SAS command for this step, then one step of the roll-rate filter.
+
+        The output uses the filter state at ``t_k`` (as the continuous model), then the
+        filter steps with ``p``.
+
+        Parameters
+        ----------
+        p, q, r : float
+            Body rates [rad/s].
+        phi, theta : float
+            Roll and pitch attitude [rad].
+        w : float
+            Vertical velocity [ft/s].
+
+        Returns
+        -------
+        ndarray, shape (len(control_names),)
+            Increments [rad] in ``control_names`` order (zero when disabled); a
+            preallocated array overwritten on the next call.
+        """
         g = self.gains
         u = self._u
         if not g.enabled:

@@ -19,11 +19,22 @@ __all__ = ["warm_up", "mbc_matrices", "fuselage_sensing", "blade_sensing", "acce
 
 @njit(cache=True)
 def mbc_matrices(psi1, L, dL):
-    """Fill the MBC transform for blade-1 azimuth ``psi1`` [rad].
+    """Fill the MBC transform and its azimuth derivative for blade-1 azimuth ``psi1``, in place.
 
-    ``L`` (N, N): blade_j = sum_i L[j, i] mbc_i with columns 1, cos psi_j, sin psi_j, ...,
-    cos K psi_j, sin K psi_j and, for even N, (-1)^(j+1); psi_j = psi1 + 2 pi j / N.
-    ``dL`` (N, N) = dL/dpsi.
+    Parameters
+    ----------
+    psi1 : float
+        Blade-1 azimuth [rad].
+    L : ndarray, shape (N, N)
+        Output: ``blade_j = sum_i L[j, i] mbc_i`` with columns 1, cos psi_j, sin psi_j,
+        ..., cos K psi_j, sin K psi_j and, for even N, ``(-1)^(j+1)``;
+        ``psi_j = psi1 + 2 pi j / N``, j = 0..N-1.
+    dL : ndarray, shape (N, N)
+        Output: ``dL/dpsi`` [1/rad].
+
+    Returns
+    -------
+    None
     """
     n = L.shape[0]
     K = (n - 1) // 2
@@ -45,8 +56,27 @@ def mbc_matrices(psi1, L, dL):
 
 @njit(cache=True)
 def fuselage_sensing(x, state_idx, yaw, noise, at, out):
-    """The fuselage state sensors: ``out`` (9,) <- [x[state_idx] (8,), yaw] plus
-    ``noise[at:at + 9]`` (already scaled; ``at`` = -1: noise-free)."""
+    """The fuselage state sensors: ``out <- [x[state_idx], yaw]`` plus noise, in place.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Model state.
+    state_idx : ndarray of int, shape (8,)
+        Indices of u, v, w, p, q, r, phi, theta in ``x``.
+    yaw : float
+        psi [rad].
+    noise : ndarray
+        The step's scaled noise block.
+    at : int
+        Offset of the 9 fuselage noise values in ``noise``; -1: noise-free.
+    out : ndarray, shape (9,)
+        Output, FUSELAGE_FIELDS order [ft/s x3, rad/s x3, rad x3].
+
+    Returns
+    -------
+    None
+    """
     for i in range(state_idx.shape[0]):
         out[i] = x[state_idx[i]]
     out[state_idx.shape[0]] = yaw
@@ -60,19 +90,35 @@ def blade_sensing(psi1, omega, mbc_true, mbc_rate_true, noise, at_flap, at_rate,
                   L, dL, tmp, blade_flap, blade_flap_rate, mbc, mbc_rate):
     """The blade flap sensors and the MBC coordinates the aircraft computes from them.
 
-    blade = L mbc + n_b; blade' = L mbc' + Omega dL mbc + n_r (the rotating-frame derivative);
-    then mbc = L^-1 blade and mbc' = L^-1 (blade' - Omega dL mbc), with L^-1 = diag(winv) L^T.
+    ``blade = L mbc + n_b``; ``blade' = L mbc' + Omega dL mbc + n_r`` (the rotating-frame
+    derivative); then ``mbc = L^-1 blade`` and ``mbc' = L^-1 (blade' - Omega dL mbc)``,
+    with ``L^-1 = diag(winv) L^T``.
 
     Parameters
     ----------
-    psi1 : float  blade-1 azimuth [rad];  omega : float  rotor speed [rad/s]
-    mbc_true, mbc_rate_true : (N,)  true MBC coordinates [rad] and rates [rad/s]
-    noise : (k,)  the step's scaled noise block; the blade flap noise [rad] is
-        ``noise[at_flap:at_flap + N]``, the rate noise [rad/s] ``noise[at_rate:at_rate + N]``
-        (an offset of -1: that noise is off)
-    winv : (N,)  1/N, 2/N, ..., (1/N for the last column of an even N)
-    L, dL : (N, N)  scratch for the transform;  tmp : (N,)  scratch
-    blade_flap, blade_flap_rate, mbc, mbc_rate : (N,)  outputs
+    psi1 : float
+        Blade-1 azimuth [rad].
+    omega : float
+        Rotor speed [rad/s].
+    mbc_true, mbc_rate_true : ndarray, shape (N,)
+        True MBC coordinates [rad] and rates [rad/s].
+    noise : ndarray, shape (k,)
+        The step's scaled noise block.
+    at_flap, at_rate : int
+        Offsets of the blade flap noise [rad] and the rate noise [rad/s], N values each,
+        in ``noise``; -1: that noise is off.
+    winv : ndarray, shape (N,)
+        1/N, 2/N, ..., (1/N for the last column of an even N).
+    L, dL : ndarray, shape (N, N)
+        Scratch for the transform.
+    tmp : ndarray, shape (N,)
+        Scratch.
+    blade_flap, blade_flap_rate, mbc, mbc_rate : ndarray, shape (N,)
+        Outputs [rad, rad/s, rad, rad/s].
+
+    Returns
+    -------
+    None
     """
     n = L.shape[0]
     mbc_matrices(psi1, L, dL)
@@ -103,10 +149,25 @@ def blade_sensing(psi1, omega, mbc_true, mbc_rate_true, noise, at_flap, at_rate,
 
 @njit(cache=True)
 def accel_errors(raw, bias, noise, lsb, ring, head):
-    """Bias, noise and quantisation on ``raw`` (6,), into the delay ring; returns the new head.
+    """Bias, noise and quantisation on ``raw``, into the delay ring.
 
-    ``lsb`` [unit] 0 = no quantisation (round half to even, as numpy's round). The ring has
-    d + 1 rows for a delay of d steps: the output is ``ring[new_head]``.
+    Parameters
+    ----------
+    raw : ndarray, shape (6,)
+        Sensor-point value.
+    bias, noise : ndarray, shape (6,)
+        [unit]; ``noise`` already scaled.
+    lsb : ndarray, shape (6,)
+        Quantisation step [unit]; 0 = none (round half to even, as numpy's round).
+    ring : ndarray, shape (d + 1, 6)
+        Delay ring for a delay of d steps; row ``head`` is written.
+    head : int
+        Row to write.
+
+    Returns
+    -------
+    int
+        The new head; the delayed output is ``ring[new_head]``.
     """
     for i in range(raw.shape[0]):
         v = raw[i] + bias[i] + noise[i]
@@ -118,8 +179,15 @@ def accel_errors(raw, bias, noise, lsb, ring, head):
 
 @functools.cache   # once per process
 def warm_up() -> None:
-    """Compile (or load from the on-disk cache) every kernel for the argument types the
-    simulator passes, so that the first real step is not late by the compile time."""
+    """Compile (or load from numba's on-disk cache) every kernel for the simulator's types.
+
+    Called once per process (cached), so that the first real step is not late by the
+    compile time.
+
+    Returns
+    -------
+    None
+    """
     f = np.zeros
     i = np.zeros(1, dtype=np.int64)
     n = 3

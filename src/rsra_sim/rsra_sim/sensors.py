@@ -22,8 +22,21 @@ __all__ = ["SensorSpec", "SensorModel", "encoder_azimuth"]
 
 
 def encoder_azimuth(psi: float, counts_per_rev: int) -> float:
-    """The azimuth a ``counts_per_rev`` encoder reports for ``psi`` [rad]: the centre of the
-    count ``psi`` is in (``psi`` itself with 0 counts). Not wrapped."""
+    """The azimuth an encoder of ``counts_per_rev`` counts reports for ``psi``.
+
+    Parameters
+    ----------
+    psi : float
+        True azimuth [rad].
+    counts_per_rev : int
+        Encoder counts per revolution; <= 0 means an exact azimuth.
+
+    Returns
+    -------
+    float
+        The centre of the count ``psi`` is in [rad] (``psi`` itself for 0 counts); not
+        wrapped.
+    """
     if counts_per_rev <= 0:
         return psi
     q = 2.0 * math.pi / counts_per_rev
@@ -59,8 +72,21 @@ class SensorSpec:
 class SensorModel:
     """Preallocated sensor path for one plant.
 
-    ``measure(...)`` overwrites the arrays ``fuselage`` (9,), ``blade_flap`` (N,),
-    ``blade_flap_rate`` (N,), ``mbc`` (N,), ``mbc_rate`` (N,).
+    :meth:`measure` overwrites the arrays :attr:`fuselage` (9,), :attr:`blade_flap` (N,),
+    :attr:`blade_flap_rate` (N,), :attr:`mbc` (N,) and :attr:`mbc_rate` (N,).
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+        Gives the indices of the fuselage states.
+    spec : SensorSpec
+    n_blades : int
+        N.
+
+    Raises
+    ------
+    KeyError
+        If the model lacks a fuselage state of ``FUSELAGE_FIELDS`` (psi excepted).
     """
 
     def __init__(self, model: RotorcraftModel, spec: SensorSpec, n_blades: int):
@@ -101,7 +127,10 @@ class SensorModel:
     def measure(self, x: np.ndarray, yaw: float, mbc_true: np.ndarray,
                 mbc_rate_true: np.ndarray, psi1: float, omega: float,
                 rng: np.random.Generator) -> None:
-        """Fill the sensor arrays.
+        """Fill the sensor arrays for one step.
+
+        One block of noise is drawn in the order fuselage (9), blade flap (N), blade flap
+        rate (N), each part only when its noise is on.
 
         Parameters
         ----------
@@ -112,7 +141,9 @@ class SensorModel:
         mbc_true, mbc_rate_true : ndarray, shape (N,)
             All MBC coordinates and rates [rad, rad/s].
         psi1 : float
-            Blade-1 azimuth [rad].  omega : rotor speed [rad/s].
+            Blade-1 azimuth [rad].
+        omega : float
+            Rotor speed [rad/s].
         rng : numpy.random.Generator
         """
         if self._noise.size:

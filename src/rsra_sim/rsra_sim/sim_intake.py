@@ -76,7 +76,14 @@ class CommandIntake:
         self._last_reject_log = -1e9
 
     def subscribe(self, node, qos) -> None:
-        """One subscription per command topic (:data:`rsra_common.interfaces.SOURCES`)."""
+        """Create one subscription per command topic (:data:`rsra_common.interfaces.SOURCES`).
+
+        Parameters
+        ----------
+        node : rclpy.node.Node
+        qos : rclpy.qos.QoSProfile
+            Profile of every command subscription.
+        """
         from rsra_common.interfaces import SOURCES
         from rsra_msgs.msg import SwashplateCommand
         for topic, source in SOURCES.items():
@@ -147,15 +154,30 @@ class CommandIntake:
 
     # -- lockstep bookkeeping --------------------------------------------------------------
     def missing(self) -> list:
-        """Waited-for sources that have not answered the current step."""
+        """Waited-for sources that have not answered the current step.
+
+        Returns
+        -------
+        list of str
+        """
         return [s for s in self.waiting if not self.got.get(s)]
 
     def drop_vanished(self, k: int) -> bool:
         """Stop waiting for a lockstep source whose publisher has gone (the node died).
 
-        Its last command then goes stale and decays (the actuation's stale path); the
-        source is waited for again as soon as a publisher reappears (see :meth:`readd`).
-        Returns True when nothing is left to wait for in this step.
+        Its last command then goes stale and decays (the actuation's stale path); the source
+        is waited for again as soon as a publisher reappears (see :meth:`readd`). Each drop is
+        logged.
+
+        Parameters
+        ----------
+        k : int
+            The step being waited for (named in the log).
+
+        Returns
+        -------
+        bool
+            True when a source was dropped and nothing is left to wait for in this step.
         """
         dropped = False
         for source in list(self.waiting):
@@ -169,7 +191,13 @@ class CommandIntake:
         return dropped and self.need <= 0
 
     def readd(self, k: int) -> None:
-        """Wait again for the dropped sources whose publisher is back."""
+        """Wait again for the dropped sources whose publisher is back (logged).
+
+        Parameters
+        ----------
+        k : int
+            The current step (named in the log).
+        """
         for source in list(self.gone):
             if self.subs[source].get_publisher_count() > 0:
                 self.gone.discard(source)

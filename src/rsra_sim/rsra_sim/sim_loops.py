@@ -43,7 +43,13 @@ class StartupTimeout(RuntimeError):
 
 
 class Diverged(Exception):
-    """The core's divergence guard fired while applying a step (``exc``: its exception)."""
+    """The core's divergence guard fired while applying a step.
+
+    Parameters
+    ----------
+    exc : rsra_sim.simulation.Diverged
+        The core's exception, kept as :attr:`exc`.
+    """
 
     def __init__(self, exc):
         self.exc = exc
@@ -96,8 +102,25 @@ class ClockLoop:
               offsets_s: dict | None = None) -> None:
         """Mix ``cmds`` into step k and advance; the applied command goes out with step k+1.
 
-        ``sent``, ``offsets_s``: the steps the commands answer and when they arrived after
-        their tick [s] (real time; see :meth:`rsra_sim.simulation.SimulatorCore.apply`).
+        Every ``status_period_steps`` steps it also publishes a status, feeds the node's time
+        source and spins the executor once.
+
+        Parameters
+        ----------
+        k : int
+            The step applied.
+        cmds : dict
+            source -> command (4,) [rad].
+        sent : dict, optional
+            source -> step each command answers (real time).
+        offsets_s : dict, optional
+            source -> arrival after its tick [s] (real time with a link model); see
+            :meth:`rsra_sim.simulation.SimulatorCore.apply`.
+
+        Raises
+        ------
+        Diverged
+            If the core's divergence guard fired.
         """
         try:
             u = self.core.apply(k, cmds, sent, offsets_s)
@@ -112,6 +135,17 @@ class ClockLoop:
 
     def publish_status(self, diverged: bool = False, message: str = "",
                        final: bool = False) -> None:
+        """Publish a SimulatorStatus with the loop's counters and timing.
+
+        Parameters
+        ----------
+        diverged : bool
+            The divergence guard fired.
+        message : str
+            Free text for the status.
+        final : bool
+            The run's last status: the p99 is over the whole run, not the recent window.
+        """
         from rsra_common.interfaces import SOURCES
         received = {t: self.intake.received_steps[s] for t, s in SOURCES.items()}
         self.out.publish_status(self.core.k, self.clock_mode, self.rate_hz, self.timeouts,
@@ -121,22 +155,56 @@ class ClockLoop:
                                 received=received, timing=self.timing())
 
     def timing(self) -> dict:
-        """The status's timing fields (``wall_s``, the stale-command policy and what it
-        advanced; real time adds the catch-up figures)."""
+        """The status's timing fields.
+
+        Returns
+        -------
+        dict
+            ``wall_s`` [s] since the loop started, ``missed_command`` (the stale-command
+            policy) and ``advanced_commands`` (how many it advanced); the real-time loop adds
+            the catch-up figures.
+        """
         pred = self.core.actuation.predictor
         return {"wall_s": time.monotonic() - self.wall0,
                 "missed_command": self.core.actuation.spec.missed_command,
                 "advanced_commands": 0 if pred is None else pred.predicted}
 
     def stale_total(self) -> int:
+        """Stale events summed over the command sources.
+
+        Returns
+        -------
+        int
+        """
         return sum(s.stale_events for s in self.core.actuation.sources.values())
 
     def p99_us(self, recent: bool = True) -> float:
-        """Tick lateness p99 [us] (0 in lockstep)."""
+        """Tick lateness p99.
+
+        Parameters
+        ----------
+        recent : bool
+            Over the recent window (else the whole run).
+
+        Returns
+        -------
+        float
+            [us]; 0 in lockstep.
+        """
         return 0.0
 
     def summary(self, wall: float) -> str:
-        """One line: steps, simulated and wall time, real-time factor, the counters."""
+        """One line: steps, simulated and wall time, real-time factor, the counters.
+
+        Parameters
+        ----------
+        wall : float
+            Wall time of the run [s].
+
+        Returns
+        -------
+        str
+        """
         k = self.core.k
         sim_t = k * self.out.period_ns * 1e-9
         return (f"{k} steps ({sim_t:.3f} s simulated in {wall:.3f} s wall, real-time factor "
@@ -145,7 +213,12 @@ class ClockLoop:
                 f"stale_commands={self.stale_total()}, {self.age_summary()}")
 
     def age_summary(self) -> str:
-        """The command-age counts (and the link model's, if any) for the final line."""
+        """The command-age counts (and the link model's and predictor's, if any) for the final line.
+
+        Returns
+        -------
+        str
+        """
         path = self.core.command_path
         a0, a1, a2 = path.age.counts
         n = max(a0 + a1 + a2, 1)
@@ -160,7 +233,17 @@ class ClockLoop:
 
 
 class LockstepLoop(ClockLoop):
-    """Step k waits for every lockstep source's command for step k (see module docstring)."""
+    """Step k waits for every lockstep source's command for step k (see module docstring).
+
+    Parameters
+    ----------
+    *args, **kw
+        As :class:`ClockLoop`.
+    lockstep_timeout_s : float
+        Longest wait for a step's commands [s], wall clock.
+    startup_timeout_s : float
+        Named in the :class:`StartupTimeout` message.
+    """
 
     clock_mode = "lockstep"
 
@@ -171,7 +254,20 @@ class LockstepLoop(ClockLoop):
         self._last_timeout_log = -1e9
 
     def run(self, t_end: float) -> None:
-        """Run until ``n_steps`` or a stop; ``t_end`` (monotonic [s]) bounds the wait for step 0."""
+        """Run until ``n_steps`` or a stop.
+
+        Parameters
+        ----------
+        t_end : float
+            Deadline for the answers to step 0 [s, time.monotonic].
+
+        Raises
+        ------
+        StartupTimeout
+            If a lockstep source has not answered step 0 by ``t_end``.
+        Diverged
+            If the core's divergence guard fired.
+        """
         self.wall0 = time.monotonic()
         ex = self.spinner
         core = self.core
@@ -243,7 +339,22 @@ class LockstepLoop(ClockLoop):
 
 
 class RealtimeLoop(ClockLoop):
-    """Paced to the wall clock, the latest commands mixed at each tick (see module docstring)."""
+    """Paced to the wall clock, the latest commands mixed at each tick (see module docstring).
+
+    Parameters
+    ----------
+    *args, **kw
+        As :class:`ClockLoop`.
+    rt_priority : int
+        SCHED_FIFO priority to ask for (0: none; refused priorities are logged).
+    rt_margin_s : float
+        The last ``rt_margin_s`` [s] before a tick are polled (``spin_once(0)``) instead
+        of waited.
+    catch_up_wait_s : float
+        Longest wait of a late tick for the commands it applies [s] (0: none).
+    rebase_lag_s : float
+        A tick later than this restarts the schedule [s] (0: never).
+    """
 
     clock_mode = "realtime"
 
@@ -263,7 +374,13 @@ class RealtimeLoop(ClockLoop):
         self.stalls = StallTrace(threshold_s=0.010)
 
     def run(self) -> None:
-        """Run until ``n_steps`` or a stop."""
+        """Run until ``n_steps`` or a stop (GC off and, if asked, SCHED_FIFO while it runs).
+
+        Raises
+        ------
+        Diverged
+            If the core's divergence guard fired.
+        """
         self._enter_realtime()
         self.log.info("running")
         self.wall0 = time.monotonic()
@@ -388,6 +505,14 @@ class RealtimeLoop(ClockLoop):
         c["wait_ms"] += 1e3 * (time.perf_counter() - t)
 
     def timing(self) -> dict:
+        """The status's timing fields with the real-time figures.
+
+        Returns
+        -------
+        dict
+            :meth:`ClockLoop.timing` plus ``catch_up_ticks``, ``catch_up_timeouts``,
+            ``catch_up_wait_s`` [s], ``max_lag_s`` [s], ``rebases``, ``rebase_lag_s`` [s].
+        """
         c = self.catch_up
         return {**super().timing(), "catch_up_ticks": c["ticks"],
                 "catch_up_timeouts": c["timeouts"], "catch_up_wait_s": 1e-3 * c["wait_ms"],
@@ -395,6 +520,18 @@ class RealtimeLoop(ClockLoop):
                 "rebase_lag_s": self.rebase_lag_s}
 
     def p99_us(self, recent: bool = True) -> float:
+        """Tick lateness p99.
+
+        Parameters
+        ----------
+        recent : bool
+            Over the last 5000..10000 ticks (else the whole run).
+
+        Returns
+        -------
+        float
+            [us]; 0 before the first tick.
+        """
         lat = self.lateness
         if lat.count == 0:
             return 0.0
@@ -403,6 +540,17 @@ class RealtimeLoop(ClockLoop):
         return lat.all.quantiles([0.99])[0] * 1e6
 
     def summary(self, wall: float) -> str:
+        """The final line with the real-time figures: deadline misses, jitter, GC, catch-up, stalls.
+
+        Parameters
+        ----------
+        wall : float
+            Wall time of the run [s].
+
+        Returns
+        -------
+        str
+        """
         s = super().summary(wall)
         h = self.lateness.all
         n = h.count

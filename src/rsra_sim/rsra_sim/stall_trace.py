@@ -34,9 +34,33 @@ _STAT = "/proc/thread-self/stat"
 
 @dataclass(frozen=True, order=True)
 class Stall:
-    """One late tick. Times in seconds since the previous tick's wake: ``work_s`` / ``work_cpu_s``
-    the previous tick's work (wall / on a CPU), ``wait_s`` / ``wait_cpu_s`` the wait after it,
-    ``runqueue_s`` the time runnable but not running, ``faults`` the minor + major page faults."""
+    """One late tick.
+
+    Ordered by ``late_s`` first (the trace keeps the longest).
+
+    Attributes
+    ----------
+    late_s : float
+        Lateness of the tick behind its deadline [s].
+    step : int
+        Step of the tick.
+    added_s : float
+        Lateness this tick added over the previous one's [s].
+    work_s, work_cpu_s : float
+        The previous tick's work since its wake, wall and on a CPU [s].
+    wait_s, wait_cpu_s : float
+        The wait after that work, wall and on a CPU [s].
+    runqueue_s : float
+        Time runnable but not running over the interval [s].
+    faults : int
+        Minor + major page faults over the interval.
+    gc : bool
+        A garbage collection ran in the tick's slack.
+    apply_s, sense_s, publish_s : float
+        The work's parts (wall) [s].
+    threshold_hint : float
+        The trace's threshold [s]: below it a tick only inherited lateness.
+    """
 
     late_s: float
     step: int
@@ -55,6 +79,7 @@ class Stall:
 
     @property
     def cause(self) -> str:
+        """The stall's cause (module docstring): one of ``backlog``, ``preempted``, ``gc``, ``work``, ``callbacks``, ``blocked``."""
         interval = self.work_s + self.wait_s
         if self.added_s < self.threshold_hint:
             return "backlog"
@@ -67,6 +92,12 @@ class Stall:
         return "blocked"
 
     def describe(self) -> str:
+        """One line for the log: lateness, cause, work and wait times, run-queue time, faults, work parts.
+
+        Returns
+        -------
+        str
+        """
         ms = 1e3
         return (f"step {self.step}: {ms * self.late_s:.1f} ms late (+{ms * self.added_s:.1f}), "
                 f"{self.cause} (work {ms * self.work_s:.1f} ms wall / {ms * self.work_cpu_s:.1f} "
@@ -78,10 +109,31 @@ class Stall:
 
 
 class StallTrace:
-    """Trace of the ``keep`` longest ticks later than ``threshold_s`` [s].
+    """Trace of the ``keep`` longest ticks later than ``threshold_s``.
 
     Call :meth:`start` from the loop's thread (the statistics are per thread), then
-    :meth:`tick` once per tick. Without ``/proc`` (not Linux) it counts stalls only.
+    :meth:`work_done` and :meth:`tick` once per tick. Without ``/proc`` (not Linux) the
+    statistics read as zero: stalls are counted, their causes read as ``backlog`` or
+    ``blocked``.
+
+    Parameters
+    ----------
+    threshold_s : float
+        A tick later than this is a stall [s], > 0.
+    keep : int
+        Stalls kept (the longest that started a delay).
+
+    Raises
+    ------
+    ValueError
+        If ``threshold_s`` is not > 0.
+
+    Attributes
+    ----------
+    count : int
+        Stalls seen (backlog ticks included).
+    by_cause : dict of str to int
+        Stalls per cause.
     """
 
     def __init__(self, threshold_s: float = 0.010, keep: int = 20):
@@ -102,6 +154,13 @@ class StallTrace:
         self._parts: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def start(self, now_s: float) -> None:
+        """Open this thread's ``/proc`` statistics and take the first reading.
+
+        Parameters
+        ----------
+        now_s : float
+            The loop's clock now [s, perf_counter].
+        """
         try:
             self._fd = os.open(_SCHEDSTAT, os.O_RDONLY)
             self._fd_stat = os.open(_STAT, os.O_RDONLY)
@@ -111,6 +170,7 @@ class StallTrace:
         self._t_prev = self._t_mid = now_s
 
     def close(self) -> None:
+        """Close the ``/proc`` files (idempotent)."""
         for fd in (self._fd, self._fd_stat):
             if fd is not None:
                 os.close(fd)
@@ -125,14 +185,33 @@ class StallTrace:
 
     def work_done(self, now_s: float,
                   parts_s: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
-        """The tick's work ended at ``now_s`` [s, perf_counter]; ``parts_s`` its wall times
-        (apply, sensors, publish) [s]."""
+        """Mark the end of the tick's work.
+
+        Parameters
+        ----------
+        now_s : float
+            When the work ended [s, perf_counter].
+        parts_s : tuple of 3 float
+            Its wall times: apply, sensors, publish [s].
+        """
         self._mid = self._read()
         self._t_mid = now_s
         self._parts = parts_s
 
     def tick(self, now_s: float, late_s: float, step: int, gc_ran: bool) -> None:
-        """The tick at ``now_s`` [s, perf_counter] was ``late_s`` [s] after its deadline."""
+        """Record the tick at ``now_s``; a stall if ``late_s > threshold_s``.
+
+        Parameters
+        ----------
+        now_s : float
+            The tick's wake [s, perf_counter].
+        late_s : float
+            Its lateness after its deadline [s].
+        step : int
+            Its step.
+        gc_ran : bool
+            A garbage collection ran since the previous tick.
+        """
         cur = self._read()
         if late_s > self.threshold_s:
             p, m = self._prev, self._mid
@@ -153,10 +232,26 @@ class StallTrace:
         self._late_prev = late_s
 
     def longest(self) -> list[Stall]:
-        """The kept stalls, longest first."""
+        """The kept stalls, longest first.
+
+        Returns
+        -------
+        list of Stall
+        """
         return sorted(self._heap, reverse=True)
 
     def summary(self, show: int = 5) -> str:
+        """One line: the stall count by cause and the ``show`` longest.
+
+        Parameters
+        ----------
+        show : int
+            Stalls described.
+
+        Returns
+        -------
+        str
+        """
         if not self.count:
             return f"no stall over {1e3 * self.threshold_s:g} ms"
         causes = ", ".join(f"{c} {n}" for c, n in sorted(self.by_cause.items()))
