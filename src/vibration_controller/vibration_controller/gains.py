@@ -263,6 +263,8 @@ class Gains:
             a positive number; ``sample_rate_hz`` is neither null nor positive; a ``servo``
             entry is malformed or their count is not the control count; ``plant_sha256`` is
             neither null nor a 64-character string.
+        TypeError, ValueError
+            If ``n_blades`` is given and is not convertible to an int.
         """
         if not isinstance(d, dict):
             raise GainsError("file", "expected a JSON object")

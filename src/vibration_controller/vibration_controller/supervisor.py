@@ -202,7 +202,7 @@ class Supervisor:
         Raises
         ------
         ValueError
-            If a limit has not m entries (numpy broadcasting).
+            If a limit cannot be broadcast to m entries.
         """
         self.settings = settings
         self._out_mask[:] = [c in settings.outputs for c in self.control_names]
