@@ -211,14 +211,12 @@ def get_number(data: Mapping, key: str, prefix: str = "", default: Any = _MISSIN
     Parameters
     ----------
     data : Mapping
-        The configuration section holding the key.
+        The section holding ``key``.
     key : str
-        Name of the field in ``data``.
     prefix : str
-        Dotted path of ``data`` in the file, used to name the field in errors.
+        Dotted path of ``data``, naming the field in errors.
     default : optional
-        Value used when ``key`` is absent (validated like a given value); without it
-        the field is required.
+        Used (and validated) when ``key`` is absent; without it the field is required.
     minimum, maximum : float, optional
         Inclusive bounds.
     exclusive_minimum : bool
@@ -253,14 +251,12 @@ def get_int(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING, 
     Parameters
     ----------
     data : Mapping
-        The configuration section holding the key.
+        The section holding ``key``.
     key : str
-        Name of the field in ``data``.
     prefix : str
-        Dotted path of ``data`` in the file, used to name the field in errors.
+        Dotted path of ``data``, naming the field in errors.
     default : optional
-        Value used when ``key`` is absent (validated like a given value); without it
-        the field is required.
+        Used (and validated) when ``key`` is absent; without it the field is required.
     minimum, maximum : int, optional
         Inclusive bounds.
 
@@ -291,14 +287,12 @@ def get_bool(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING)
     Parameters
     ----------
     data : Mapping
-        The configuration section holding the key.
+        The section holding ``key``.
     key : str
-        Name of the field in ``data``.
     prefix : str
-        Dotted path of ``data`` in the file, used to name the field in errors.
+        Dotted path of ``data``, naming the field in errors.
     default : optional
-        Value used when ``key`` is absent (validated like a given value); without it
-        the field is required.
+        Used (and validated) when ``key`` is absent; without it the field is required.
 
     Returns
     -------
@@ -323,14 +317,12 @@ def get_str(data: Mapping, key: str, prefix: str = "", default: Any = _MISSING) 
     Parameters
     ----------
     data : Mapping
-        The configuration section holding the key.
+        The section holding ``key``.
     key : str
-        Name of the field in ``data``.
     prefix : str
-        Dotted path of ``data`` in the file, used to name the field in errors.
+        Dotted path of ``data``, naming the field in errors.
     default : optional
-        Value used when ``key`` is absent (validated like a given value); without it
-        the field is required.
+        Used (and validated) when ``key`` is absent; without it the field is required.
 
     Returns
     -------
@@ -355,16 +347,14 @@ def get_choice(data: Mapping, key: str, choices: Iterable[str], prefix: str = ""
     Parameters
     ----------
     data : Mapping
-        The configuration section holding the key.
+        The section holding ``key``.
     key : str
-        Name of the field in ``data``.
     choices : iterable of str
         The accepted values.
     prefix : str
-        Dotted path of ``data`` in the file, used to name the field in errors.
+        Dotted path of ``data``, naming the field in errors.
     default : optional
-        Value used when ``key`` is absent (validated like a given value); without it
-        the field is required.
+        Used (and validated) when ``key`` is absent; without it the field is required.
 
     Returns
     -------
@@ -391,14 +381,12 @@ def get_number_list(data: Mapping, key: str, prefix: str = "", default: Any = _M
     Parameters
     ----------
     data : Mapping
-        The configuration section holding the key.
+        The section holding ``key``.
     key : str
-        Name of the field in ``data``.
     prefix : str
-        Dotted path of ``data`` in the file, used to name the field in errors.
+        Dotted path of ``data``, naming the field in errors.
     default : optional
-        Value used when ``key`` is absent (validated like a given value); without it
-        the field is required.
+        Used (and validated) when ``key`` is absent; without it the field is required.
     length : int, optional
         Required number of entries.
     minimum : float, optional
@@ -436,14 +424,12 @@ def get_name_list(data: Mapping, key: str, prefix: str = "", default: Any = _MIS
     Parameters
     ----------
     data : Mapping
-        The configuration section holding the key.
+        The section holding ``key``.
     key : str
-        Name of the field in ``data``.
     prefix : str
-        Dotted path of ``data`` in the file, used to name the field in errors.
+        Dotted path of ``data``, naming the field in errors.
     default : optional
-        Value used when ``key`` is absent (validated like a given value); without it
-        the field is required.
+        Used (and validated) when ``key`` is absent; without it the field is required.
     length : int, optional
         Required number of names.
     unique : bool

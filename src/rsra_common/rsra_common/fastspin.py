@@ -88,7 +88,7 @@ class SubscriptionSpinner:
         return n
 
     def drain(self, index: int) -> int:
-        """Take every message waiting on one subscription now, without waiting, and run its callback.
+        """Take every message waiting on one subscription now (no wait) and run its callback.
 
         For a callback that needs another topic's message of the same step before it acts:
         one topic's backlog is drained before the next one's.
