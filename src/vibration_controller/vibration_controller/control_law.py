@@ -442,7 +442,7 @@ class ControlLaw:
         self.set_mode(mode)
 
     def set_mode(self, mode: str) -> None:
-        """Switch the feedback mode: the gains ``K`` become ``-K_design`` masked by :func:`mode_mask`.
+        """Switch the feedback mode: ``K`` becomes ``-K_design`` masked by :func:`mode_mask`.
 
         Parameters
         ----------

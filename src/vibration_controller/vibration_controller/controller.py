@@ -265,7 +265,7 @@ class VibrationController(SupervisedCounters):
 
     @property
     def needs_fuselage(self) -> bool:
-        """Whether the fuselage state is an input: full-state feedback or the estimator's rate gyros."""
+        """Whether the fuselage state is an input (full-state feedback, the estimator's gyros)."""
         return self.law.needs_fuselage or self.settings.mode == "estimated_rotor"
 
     # -- the step -----------------------------------------------------------------------
