@@ -99,14 +99,7 @@ class OffHarmonic:
     detected: bool
 
     def as_dict(self) -> dict:
-        """The line as a JSON-ready dict (tuples as lists).
-
-        Returns
-        -------
-        dict
-            Keys ``freq_hz``, ``level``, ``level_se``, ``level_ci95``, ``growth_per_s``,
-            ``growth_ci95``, ``detection_threshold``, ``detected``.
-        """
+        """The line as a JSON-ready dict of its eight fields (tuples as lists)."""
         return {"freq_hz": self.freq_hz, "level": self.level, "level_se": self.level_se,
                 "level_ci95": list(self.level_ci95), "growth_per_s": self.growth_per_s,
                 "growth_ci95": list(self.growth_ci95),
@@ -115,7 +108,7 @@ class OffHarmonic:
 
 def search_band(f_hz: np.ndarray, nrev_hz: float, duration_s: float, fs: float,
                 spread: float = 0.0) -> np.ndarray:
-    """Mask of the frequencies searched for an off-harmonic line.
+    """Boolean mask, shape of ``f_hz``, of the frequencies searched for an off-harmonic line.
 
     Inside ``[SEARCH_MIN_HZ, SEARCH_MAX_NREV N/rev]`` (and at most 0.45 fs), outside
     ``GUARD_BINS / T + k spread nrev_hz`` of every N/rev harmonic k >= 0.
@@ -131,12 +124,8 @@ def search_band(f_hz: np.ndarray, nrev_hz: float, duration_s: float, fs: float,
     fs : float
         Sample rate [Hz].
     spread : float
-        The rotor speed's relative range in the window, which smears the k-th harmonic
-        over ``k spread nrev_hz``.
-
-    Returns
-    -------
-    ndarray of bool, shape of ``f_hz``
+        The rotor speed's relative range in the window (smears harmonic k over
+        ``k spread nrev_hz``).
     """
     top = min(SEARCH_MAX_NREV * nrev_hz, 0.45 * fs)
     use = (f_hz >= SEARCH_MIN_HZ) & (f_hz <= top)
@@ -229,7 +218,7 @@ def growth_fit(t, resid, f_hz: float, fs: float, fitted_hz) -> tuple[float, floa
     Parameters
     ----------
     t : array_like, shape (n,)
-        Sample times [s].
+        Sample times [s], spanning a nonzero duration.
     resid : array_like, shape (n,)
         Signal with the N/rev harmonics already removed.
     f_hz : float
@@ -249,11 +238,6 @@ def growth_fit(t, resid, f_hz: float, fs: float, fitted_hz) -> tuple[float, floa
         Jacobian).
     f : float
         Refined frequency [Hz].
-
-    Raises
-    ------
-    numpy.linalg.LinAlgError
-        If the envelope's normal equations are singular (e.g. all ``t`` equal).
     """
     s = np.asarray(t, float) - 0.5 * (t[0] + t[-1])
     env = _Envelope(s, np.asarray(resid, float))
@@ -352,14 +336,15 @@ def off_harmonic_line(t, y, nrev_hz: float, spread: float = 0.0) -> OffHarmonic 
 
 
 def judge_line(line: OffHarmonic | None, n_rev_level: float | None) -> dict | None:
-    """The judged line: ``line.as_dict()`` with ``grows``, ``dominant``, ``above_n_rev_db``, ``flagged`` and ``cause``.
+    """``line.as_dict()`` plus ``grows``, ``dominant``, ``above_n_rev_db``, ``flagged``, ``cause``.
 
     Parameters
     ----------
     line : OffHarmonic or None
     n_rev_level : float or None
-        The N/rev amplitude fitted in the same window [unit of the signal]; None (or not
-        > 0): the line is not judged against it.
+        The N/rev amplitude fitted in the same window; None (or not > 0): not judged
+        against it. The line's lower bound is set against this point estimate, since a
+        working controller's N/rev upper bound is the noise floor, not the level.
 
     Returns
     -------
@@ -368,12 +353,6 @@ def judge_line(line: OffHarmonic | None, n_rev_level: float | None) -> dict | No
         ``above_n_rev_db``: the line's 95 % lower bound over ``n_rev_level`` [dB];
         ``dominant``: detected and that above :data:`DOMINANT_DB`; ``flagged``: either;
         ``cause``: the sentence saying why, or None.
-
-    Notes
-    -----
-    The N/rev residual of a working controller sits at the noise floor, where its own
-    upper bound is the floor and not the level, so the line's lower bound is set against
-    the fitted N/rev point estimate.
     """
     if line is None:
         return None
@@ -429,18 +408,16 @@ def speed_spread(run, t0: float, t1: float) -> float:
 
 def window_off_harmonic(series, t0: float, t1: float, nrev_hz: float, axes,
                         n_rev: dict, run=None) -> dict:
-    """The judged off-harmonic line of each axis in one window, on step means.
+    """The judged off-harmonic line of each axis in one window ``[t0, t1)`` [s], on step means.
 
     Parameters
     ----------
     series : Series
         The judged channel.
     t0, t1 : float
-        The window ``[t0, t1)`` [s].
     nrev_hz : float
         N/rev [Hz].
     axes : iterable of str
-        Axes to judge.
     n_rev : dict
         {axis: N/rev level in the same window}.
     run : RunData, optional
@@ -473,19 +450,11 @@ def _display(ax: str, v: float) -> tuple[float, str]:
 
 
 def format_off_harmonic(axes: dict, title: str = "Off-harmonic lines") -> list[str]:
-    """Report lines: per axis the largest off-harmonic line, and the FLAGGED verdicts.
+    """Report lines (list of str, empty if no axis has a line): per axis the largest
+    off-harmonic line, then the FLAGGED verdicts.
 
-    Parameters
-    ----------
-    axes : dict
-        {axis: entry with an ``off_harmonic`` judged line or None}.
-    title : str
-        First line's title.
-
-    Returns
-    -------
-    list of str
-        Empty if no axis has a line.
+    ``axes``: {axis: entry with an ``off_harmonic`` judged line or None}; ``title``: the
+    first line's title.
     """
     rows = [(ax, e.get("off_harmonic")) for ax, e in axes.items()]
     if not any(oh for _, oh in rows):

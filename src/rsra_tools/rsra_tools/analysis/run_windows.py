@@ -238,7 +238,7 @@ def _fmt_db(v, floor) -> str:
 
 
 def format_run_windows(rw: dict | None) -> list[str]:
-    """Report lines of :func:`run_windows`: one row per window, the median, worst and reference, the flagged windows.
+    """Report lines of :func:`run_windows`: rows, median, worst, reference, flagged windows.
 
     Parameters
     ----------

@@ -168,7 +168,7 @@ def realtime(run, run_windows: dict | None) -> dict | None:
 
 
 def add_verdict(run, result: dict) -> None:
-    """Put ``completeness`` and ``realtime`` into an analysis ``result``, and warn on a verdict other than "real time".
+    """Put ``completeness`` and ``realtime`` into ``result``; warn on a verdict but "real time".
 
     Parameters
     ----------
