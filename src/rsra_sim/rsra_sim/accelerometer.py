@@ -76,7 +76,7 @@ class AccelerometerSpec:
     frame_id: str = "cg"
 
     def noise_std(self, rate_hz: float) -> np.ndarray:
-        """Per-sample noise standard deviation at a step rate: ``noise_density * sqrt(rate_hz / 2)``.
+        """Per-sample noise standard deviation: ``noise_density * sqrt(rate_hz / 2)``.
 
         Parameters
         ----------

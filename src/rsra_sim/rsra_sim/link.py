@@ -95,17 +95,7 @@ def _mix64(z: int) -> int:
 
 
 def source_id(source: str) -> int:
-    """A fixed 32-bit id of a source name (CRC-32: the same in every process).
-
-    Parameters
-    ----------
-    source : str
-
-    Returns
-    -------
-    int
-        In [0, 2**32).
-    """
+    """A fixed 32-bit id in [0, 2**32) of a source name (CRC-32: the same in every process)."""
     return zlib.crc32(source.encode())
 
 
@@ -190,19 +180,10 @@ class LinkModel:
         return max(due, self._last_due.get(source, due))   # in order: never before the last
 
     def send(self, source: str, k: int, u, offset_s: float = 0.0, now: int | None = None) -> None:
-        """Queue the command ``u`` answering step k of ``source`` (or count it lost).
+        """Queue the command ``u`` (m,) [rad] answering step k of ``source``, or count it lost.
 
-        Parameters
-        ----------
-        source : str
-        k : int
-            Step the command answers.
-        u : array_like, shape (m,)
-            The command [rad] (copied).
-        offset_s : float
-            How long after tick k it reached the simulator [s] (lockstep 0).
-        now : int, optional
-            The step being applied: a command is never due before it.
+        ``offset_s``: how long after tick k it reached the simulator [s] (lockstep 0); ``now``:
+        the step being applied (a command is never due before it).
         """
         self.sent += 1
         due = self.due_step(source, k, offset_s)
@@ -235,25 +216,11 @@ class LinkModel:
         return None if out is None else (out[1], out[2])
 
     def sources(self) -> list:
-        """The sources that have sent at least one command (lost ones included).
-
-        Returns
-        -------
-        list of str
-        """
+        """The sources (list of str) that have sent at least one command, lost ones included."""
         return list(self._queue)
 
     def pending(self, source: str) -> int:
-        """Number of commands of ``source`` queued and not yet received.
-
-        Parameters
-        ----------
-        source : str
-
-        Returns
-        -------
-        int
-        """
+        """Number (int) of commands of ``source`` queued and not yet received."""
         q = self._queue.get(source)
         return len(q) if q else 0
 
@@ -285,13 +252,7 @@ class CommandAge:
         self._held: dict[str, int] = {}     # source -> step its held command answered
 
     def delivered(self, source: str, k: int) -> None:
-        """Record that ``source``'s held command now answers step ``k``.
-
-        Parameters
-        ----------
-        source : str
-        k : int
-        """
+        """Record that ``source``'s held command now answers step ``k``."""
         self._held[source] = k
 
     def count(self, j: int) -> int:
@@ -333,16 +294,11 @@ class HeldPredictor:
     omega_nrev_rad_s : float
         N/rev frequency w [rad/s].
     dt : float
-        Step [s].
+        Step [s], > 0.
     max_steps : int
         Most missed steps in a row that are predicted.
     tau_s : float
         Demodulator time constant [s], > 0.
-
-    Raises
-    ------
-    ZeroDivisionError
-        If ``tau_s`` or ``dt`` is 0.
 
     Notes
     -----
@@ -371,16 +327,7 @@ class HeldPredictor:
         return complex(math.cos(self.w * j * self.dt), math.sin(self.w * j * self.dt))
 
     def delivered(self, source: str, u, j: int) -> None:
-        """Feed the command ``u`` delivered at step j to ``source``'s demodulator.
-
-        Parameters
-        ----------
-        source : str
-        u : array_like, shape (m,)
-            [rad]; the same m for every call of a source.
-        j : int
-            Step index.
-        """
+        """Feed the command ``u`` (m,) [rad] delivered at step ``j`` to ``source``'s demodulator."""
         u = np.asarray(u, dtype=float)
         c = self._c.get(source)
         if c is None:
@@ -393,14 +340,7 @@ class HeldPredictor:
         self._seen[source] = self._seen.get(source, 0) + 1
 
     def advance(self, source: str, j: int):
-        """The last delivered command with its N/rev part moved on to step j.
-
-        No bound on ``j - j0``: the caller bounds it.
-
-        Parameters
-        ----------
-        source : str
-        j : int
+        """The last delivered command with its N/rev part moved on to step j (unbounded ``j - j0``).
 
         Returns
         -------
@@ -415,11 +355,6 @@ class HeldPredictor:
 
     def predict(self, source: str, j: int):
         """The command for missed step j of ``source``, or None (hold).
-
-        Parameters
-        ----------
-        source : str
-        j : int
 
         Returns
         -------

@@ -46,25 +46,14 @@ class Plant(abc.ABC):
 
     @abc.abstractmethod
     def reset(self, seed: int | None = None) -> None:
-        """Return to the initial condition at t = 0.
-
-        Parameters
-        ----------
-        seed : int, optional
-            For plants with randomness; the linear plant ignores it.
-        """
+        """Return to the initial condition at t = 0 (``seed``: for plants with randomness)."""
 
     @abc.abstractmethod
     def step(self, u: np.ndarray, evaluate_accelerations: bool = True) -> None:
-        """Advance one step with ``u`` held over ``[t, t + dt)``.
+        """Advance one step with ``u`` (m,) [rad] held over ``[t, t + dt)``.
 
-        Parameters
-        ----------
-        u : ndarray, shape (m,)
-            Swashplate input [rad], model control order.
-        evaluate_accelerations : bool
-            Also evaluate :attr:`accelerations` (``x'`` at the start of the step with this
-            ``u``); False leaves them as they were.
+        ``evaluate_accelerations``: also evaluate :attr:`accelerations` (``x'`` at the start of
+        the step with this ``u``); False leaves them as they were.
         """
 
     @property
@@ -79,19 +68,9 @@ class Plant(abc.ABC):
 
     @abc.abstractmethod
     def state_derivative(self, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``x' = F x + G u + d(t)`` at the current state and time with input ``u``.
+        """``x' = F x + G u + d(t)`` (n,) at the current state and time with input ``u`` (m,) [rad].
 
-        Parameters
-        ----------
-        u : ndarray, shape (m,)
-            Input [rad].
-        out : ndarray, shape (n,), optional
-            Written in place if given.
-
-        Returns
-        -------
-        ndarray, shape (n,)
-            ``out`` or a new array, model state order.
+        Written into ``out`` (n,) when given, else into a new array; returned.
         """
 
     # -- truth channel: the exact continuous accelerations of the step just taken ------------
@@ -135,19 +114,9 @@ class Plant(abc.ABC):
     @abc.abstractmethod
     def rotor_mbc(self, out_mbc: np.ndarray | None = None,
                   out_rate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """All N MBC coordinates and rates, in MBC order.
+        """All N MBC coordinates [rad] and rates [rad/s], (N,) each, MBC order: ``(mbc, rate)``.
 
-        Parameters
-        ----------
-        out_mbc, out_rate : ndarray, shape (N,), optional
-            Written in place when given (no allocation), else new arrays.
-
-        Returns
-        -------
-        mbc : ndarray, shape (N,)
-            [rad]
-        rate : ndarray, shape (N,)
-            [rad/s]
+        Written into ``out_mbc`` / ``out_rate`` when given (no allocation), else new arrays.
         """
 
     @property
@@ -210,20 +179,10 @@ class OmegaRamp:
     final_rad_s: float
 
     def omega(self, t: float, omega0: float) -> float:
-        """Rotor speed of the ramp at sim time ``t``.
+        """Rotor speed [rad/s] at sim time ``t`` [s] for a speed ``omega0`` [rad/s] before the ramp.
 
-        Parameters
-        ----------
-        t : float
-            Sim time [s].
-        omega0 : float
-            Speed before the ramp [rad/s].
-
-        Returns
-        -------
-        float
-            ``omega0`` up to ``start_s``, ``final_rad_s`` from ``start_s + duration_s`` (at once
-            for a duration <= 0), linear in between [rad/s].
+        ``omega0`` up to ``start_s``, ``final_rad_s`` from ``start_s + duration_s`` (at once for a
+        duration <= 0), linear in between.
         """
         if t <= self.start_s:
             return omega0
@@ -254,22 +213,15 @@ def perturbed_model_matrices(model: RotorcraftModel, pert: RotorPerturbation):
 
     Notes
     -----
-    Rotor rows are scaled first (``F_scale``, ``G_scale``). Then, for a plant speed
-    ``W' = W s`` with ``kinematic_terms``, the rotor's own dynamics (the rotor
-    acceleration rows on the rotor states) move to ``W'``. From the blade equation
-    ``beta'' + (gamma W/8) beta' + nu^2 W^2 beta = f`` through the MBC transform
-    (:func:`rsra_common.rotor_params.blade_flap_mbc`) every entry of that block is a fixed
-    number times ``W^2`` (angle columns: coning stiffness nu^2 W^2, cyclic direct stiffness
-    (nu^2 - 1) W^2 = centrifugal nu^2 W^2 minus the kinematic W^2, aerodynamic
-    cross-stiffness gamma W^2/8) or times ``W`` (rate columns: aerodynamic damping
-    gamma W/8, kinematic gyroscopic 2 W), at fixed gamma, nu (articulated blade) and fixed
-    collective. So the angle columns are scaled by ``s^2`` and the rate columns by ``s``;
-    the paper's fitted values (including the coning row, which folds in inflow dynamics,
-    and the row-to-row asymmetry of the cyclic rows) are kept as the design-speed values
-    and not replaced by an idealised blade model. Everything else stays as printed: the
-    rotor rows' fuselage columns (hub-rate gyroscopic and aerodynamic couplings, ~W), the
-    fuselage rows and G (aerodynamic, ~W for rates, ~W^2 for angles and controls at fixed
-    collective): a first-order approximation, documented in ``src/rsra_sim/PHYSICS.md``.
+    The rotor rows are scaled first (``F_scale``, ``G_scale``). Then, for a plant speed
+    ``W' = s W`` with ``kinematic_terms``, the rotor acceleration rows on the rotor states
+    move to ``W'``: through the blade equation and the MBC transform
+    (:func:`rsra_common.rotor_params.blade_flap_mbc`) each entry of that block is a fixed
+    number times ``W^2`` (angle columns) or ``W`` (rate columns) at fixed gamma, nu and
+    collective, so the angle columns are scaled by ``s^2`` and the rate columns by ``s``;
+    the fitted values stay the design-speed ones. The rotor rows' fuselage columns, the
+    fuselage rows and G stay as printed (a first-order approximation; derivation and
+    table in ``src/rsra_sim/PHYSICS.md``, "Rotor-speed scenarios").
     """
     F = model.F.copy()
     G = model.G.copy()
@@ -289,6 +241,8 @@ def perturbed_model_matrices(model: RotorcraftModel, pert: RotorPerturbation):
 class LinearPlant(Plant):
     """Exact ZOH discretisation of the linear model + airloads + higher MBC + yaw.
 
+    The methods and properties keep the contracts of :class:`Plant`.
+
     Parameters
     ----------
     model : RotorcraftModel
@@ -299,29 +253,24 @@ class LinearPlant(Plant):
     perturbation : RotorPerturbation, optional
     initial_state : {'rest', 'forced_steady_state'}
         'forced_steady_state' starts on the periodic response of the bare (open-loop)
-        plant to the airloads, so runs begin without the start-up transient of the lightly
-        damped rotor.
+        plant to the airloads (no start-up transient of the lightly damped rotor).
     initial_offset : dict, optional
         Added to the initial model state, name -> value (e.g. ``{'phi': 0.02}`` [rad]).
     truth_points : int
-        M >= 1 samples per step of the truth accelerations (exact: each is the continuous
-        solution at ``t + (j + 1/2) dt/M`` with the held input, from its own matrix
-        exponential).
+        M >= 1 samples per step of the truth accelerations (each exact, at
+        ``t + (j + 1/2) dt/M`` with the held input).
     omega_ramp : OmegaRamp, optional
-        Time-varying rotor speed. While it runs, every step is discretised at the speed of
-        the step's midpoint (exact phase for a linear ramp: the airload exosystem and the
-        azimuth advance by the integrated speed), with the kinematic MBC terms, the
-        higher-MBC dynamics and the exosystem frequencies at that speed. The airload
-        amplitudes stay those of the initial speed (documented approximation, PHYSICS.md).
+        Time-varying rotor speed: each step is discretised at the speed of its midpoint
+        (exact phase for a linear ramp), the airload amplitudes stay those of the initial
+        speed (documented approximation, PHYSICS.md).
 
     Raises
     ------
     ValueError
-        If ``dt`` is not > 0, the model has fewer than 3 blades, ``truth_points`` < 1, or
-        ``initial_state`` is not one of the two modes.
+        If ``dt`` is not > 0, N < 3 blades, ``truth_points`` < 1, or ``initial_state`` is
+        not one of the two modes.
     KeyError
-        If the model lacks a state the plant needs (rotor states, body velocities, ``r``)
-        or ``initial_offset`` names an unknown state.
+        If the model lacks a state the plant needs or ``initial_offset`` names an unknown one.
 
     Attributes
     ----------
@@ -329,10 +278,6 @@ class LinearPlant(Plant):
         Continuous joint system, shapes (nX, nX), (nX, m).
     Ad, Bd : ndarray
         Its exact ZOH discretisation.
-
-    Notes
-    -----
-    The methods and properties of the :class:`Plant` interface keep its contracts.
     """
 
     _T: np.ndarray   # truth map on [X; u], (truth_points * 6, nX + m); built by _build
@@ -549,11 +494,5 @@ class LinearPlant(Plant):
         return mbc, rate
 
     def forcing(self) -> np.ndarray:
-        """Airload forcing ``d(t)`` on the model rows at the current time.
-
-        Returns
-        -------
-        ndarray, shape (n,)
-            [model state-derivative units].
-        """
+        """Airload forcing ``d(t)`` on the model rows at the current time, shape (n,)."""
         return self.A[:self._n, self.i_w:] @ self._X[self.i_w:]

@@ -43,13 +43,7 @@ class StartupTimeout(RuntimeError):
 
 
 class Diverged(Exception):
-    """The core's divergence guard fired while applying a step.
-
-    Parameters
-    ----------
-    exc : rsra_sim.simulation.Diverged
-        The core's exception, kept as :attr:`exc`.
-    """
+    """The core's divergence guard fired while applying a step; ``exc`` is the core's exception."""
 
     def __init__(self, exc):
         self.exc = exc
@@ -111,11 +105,9 @@ class ClockLoop:
             The step applied.
         cmds : dict
             source -> command (4,) [rad].
-        sent : dict, optional
-            source -> step each command answers (real time).
-        offsets_s : dict, optional
-            source -> arrival after its tick [s] (real time with a link model); see
-            :meth:`rsra_sim.simulation.SimulatorCore.apply`.
+        sent, offsets_s : dict, optional
+            source -> step each command answers, and its arrival after its tick [s] (real
+            time; see :meth:`rsra_sim.simulation.SimulatorCore.apply`).
 
         Raises
         ------
@@ -137,14 +129,8 @@ class ClockLoop:
                        final: bool = False) -> None:
         """Publish a SimulatorStatus with the loop's counters and timing.
 
-        Parameters
-        ----------
-        diverged : bool
-            The divergence guard fired.
-        message : str
-            Free text for the status.
-        final : bool
-            The run's last status: the p99 is over the whole run, not the recent window.
+        ``diverged``: the guard fired; ``message``: free text; ``final``: the run's last status
+        (its p99 over the whole run, not the recent window).
         """
         from rsra_common.interfaces import SOURCES
         received = {t: self.intake.received_steps[s] for t, s in SOURCES.items()}
@@ -155,14 +141,9 @@ class ClockLoop:
                                 received=received, timing=self.timing())
 
     def timing(self) -> dict:
-        """The status's timing fields.
-
-        Returns
-        -------
-        dict
-            ``wall_s`` [s] since the loop started, ``missed_command`` (the stale-command
-            policy) and ``advanced_commands`` (how many it advanced); the real-time loop adds
-            the catch-up figures.
+        """The status's timing fields: a dict of ``wall_s`` [s] since the loop started, the
+        stale-command policy ``missed_command`` and the ``advanced_commands`` it advanced (the
+        real-time loop adds its catch-up figures).
         """
         pred = self.core.actuation.predictor
         return {"wall_s": time.monotonic() - self.wall0,
@@ -170,41 +151,15 @@ class ClockLoop:
                 "advanced_commands": 0 if pred is None else pred.predicted}
 
     def stale_total(self) -> int:
-        """Stale events summed over the command sources.
-
-        Returns
-        -------
-        int
-        """
+        """Stale events summed over the command sources (int)."""
         return sum(s.stale_events for s in self.core.actuation.sources.values())
 
     def p99_us(self, recent: bool = True) -> float:
-        """Tick lateness p99.
-
-        Parameters
-        ----------
-        recent : bool
-            Over the recent window (else the whole run).
-
-        Returns
-        -------
-        float
-            [us]; 0 in lockstep.
-        """
+        """Tick lateness p99 [us], recent window (``recent``) or whole run; 0 in lockstep."""
         return 0.0
 
     def summary(self, wall: float) -> str:
-        """One line: steps, simulated and wall time, real-time factor, the counters.
-
-        Parameters
-        ----------
-        wall : float
-            Wall time of the run [s].
-
-        Returns
-        -------
-        str
-        """
+        """One line: steps, simulated and wall time (``wall`` [s]), real-time factor, counters."""
         k = self.core.k
         sim_t = k * self.out.period_ns * 1e-9
         return (f"{k} steps ({sim_t:.3f} s simulated in {wall:.3f} s wall, real-time factor "
@@ -213,12 +168,7 @@ class ClockLoop:
                 f"stale_commands={self.stale_total()}, {self.age_summary()}")
 
     def age_summary(self) -> str:
-        """The command-age counts (and the link model's and predictor's, if any) for the final line.
-
-        Returns
-        -------
-        str
-        """
+        """The command-age counts (and the link model's, the predictor's) for the final line."""
         path = self.core.command_path
         a0, a1, a2 = path.age.counts
         n = max(a0 + a1 + a2, 1)
@@ -235,14 +185,8 @@ class ClockLoop:
 class LockstepLoop(ClockLoop):
     """Step k waits for every lockstep source's command for step k (see module docstring).
 
-    Parameters
-    ----------
-    *args, **kw
-        As :class:`ClockLoop`.
-    lockstep_timeout_s : float
-        Longest wait for a step's commands [s], wall clock.
-    startup_timeout_s : float
-        Named in the :class:`StartupTimeout` message.
+    Arguments as :class:`ClockLoop`, plus ``lockstep_timeout_s`` (longest wait for a step's
+    commands [s], wall clock) and ``startup_timeout_s`` (named in :class:`StartupTimeout`).
     """
 
     clock_mode = "lockstep"
@@ -254,12 +198,7 @@ class LockstepLoop(ClockLoop):
         self._last_timeout_log = -1e9
 
     def run(self, t_end: float) -> None:
-        """Run until ``n_steps`` or a stop.
-
-        Parameters
-        ----------
-        t_end : float
-            Deadline for the answers to step 0 [s, time.monotonic].
+        """Run until ``n_steps`` or a stop; ``t_end`` [s, monotonic] bounds the wait for step 0.
 
         Raises
         ------
@@ -346,10 +285,9 @@ class RealtimeLoop(ClockLoop):
     *args, **kw
         As :class:`ClockLoop`.
     rt_priority : int
-        SCHED_FIFO priority to ask for (0: none; refused priorities are logged).
+        SCHED_FIFO priority to ask for (0: none; a refusal is logged).
     rt_margin_s : float
-        The last ``rt_margin_s`` [s] before a tick are polled (``spin_once(0)``) instead
-        of waited.
+        The last ``rt_margin_s`` [s] before a tick are polled, not waited.
     catch_up_wait_s : float
         Longest wait of a late tick for the commands it applies [s] (0: none).
     rebase_lag_s : float
@@ -505,13 +443,8 @@ class RealtimeLoop(ClockLoop):
         c["wait_ms"] += 1e3 * (time.perf_counter() - t)
 
     def timing(self) -> dict:
-        """The status's timing fields with the real-time figures.
-
-        Returns
-        -------
-        dict
-            :meth:`ClockLoop.timing` plus ``catch_up_ticks``, ``catch_up_timeouts``,
-            ``catch_up_wait_s`` [s], ``max_lag_s`` [s], ``rebases``, ``rebase_lag_s`` [s].
+        """:meth:`ClockLoop.timing` plus ``catch_up_ticks``, ``catch_up_timeouts``,
+        ``catch_up_wait_s`` [s], ``max_lag_s`` [s], ``rebases`` and ``rebase_lag_s`` [s].
         """
         c = self.catch_up
         return {**super().timing(), "catch_up_ticks": c["ticks"],
@@ -520,18 +453,7 @@ class RealtimeLoop(ClockLoop):
                 "rebase_lag_s": self.rebase_lag_s}
 
     def p99_us(self, recent: bool = True) -> float:
-        """Tick lateness p99.
-
-        Parameters
-        ----------
-        recent : bool
-            Over the last 5000..10000 ticks (else the whole run).
-
-        Returns
-        -------
-        float
-            [us]; 0 before the first tick.
-        """
+        """Tick lateness p99 [us], last 5000..10000 ticks (``recent``) or run; 0 before a tick."""
         lat = self.lateness
         if lat.count == 0:
             return 0.0
@@ -540,17 +462,7 @@ class RealtimeLoop(ClockLoop):
         return lat.all.quantiles([0.99])[0] * 1e6
 
     def summary(self, wall: float) -> str:
-        """The final line with the real-time figures: deadline misses, jitter, GC, catch-up, stalls.
-
-        Parameters
-        ----------
-        wall : float
-            Wall time of the run [s].
-
-        Returns
-        -------
-        str
-        """
+        """The final line with deadline misses, jitter, GC, catch-up and stalls (``wall`` [s])."""
         s = super().summary(wall)
         h = self.lateness.all
         n = h.count

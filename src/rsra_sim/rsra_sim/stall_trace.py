@@ -79,7 +79,7 @@ class Stall:
 
     @property
     def cause(self) -> str:
-        """The stall's cause (module docstring): one of ``backlog``, ``preempted``, ``gc``, ``work``, ``callbacks``, ``blocked``."""
+        """Cause (module docstring): backlog, preempted, gc, work, callbacks or blocked."""
         interval = self.work_s + self.wait_s
         if self.added_s < self.threshold_hint:
             return "backlog"
@@ -92,7 +92,7 @@ class Stall:
         return "blocked"
 
     def describe(self) -> str:
-        """One line for the log: lateness, cause, work and wait times, run-queue time, faults, work parts.
+        """One line for the log: lateness, cause, work and wait times, run queue, faults, parts.
 
         Returns
         -------
