@@ -115,7 +115,8 @@ def write_model(path: str | Path, model: RotorcraftModel, design: Mapping, heade
     Raises
     ------
     ConfigError
-        If the text does not validate (nothing is written).
+        If the text does not validate (the file is not written; its parent directory
+        is created first).
     OSError
         If the directory or file cannot be written.
     """

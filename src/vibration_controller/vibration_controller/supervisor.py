@@ -231,7 +231,8 @@ class Supervisor:
         Raises
         ------
         KeyError
-            If ``stamps`` names an input the constructor was not given.
+            If ``finite`` is False and ``stamps`` names an input never seen before (one
+            not given to the constructor is added by a finite call).
         ValueError
             If ``stamps`` is empty.
         """
