@@ -63,8 +63,8 @@ class LinkSpec:
     Raises
     ------
     ValueError
-        On construction, if ``latency_s`` or ``jitter_s`` is not finite and >= 0, or
-        ``loss`` is not finite and in [0, 1).
+        On construction, if ``latency_s`` or ``jitter_s`` is negative or not finite, or
+        ``loss`` is outside [0, 1) or not finite.
     """
 
     latency_s: float = 0.0

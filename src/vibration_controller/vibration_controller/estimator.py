@@ -194,7 +194,7 @@ class RotorEstimator:
     ------
     EstimatorError
         If ``period_s`` is not > 0; ``noise.measurement`` is not in :data:`MEASUREMENTS`;
-        a sensor variance or a process density is not positive and finite; a mode of
+        a sensor variance or a process density is not > 0 or not finite; a mode of
         ``Phi`` on or outside the unit circle is undetectable (named by its eigenvalue
         and states); the Riccati equation has no stabilising solution; or the error
         dynamics are not stable.
