@@ -45,7 +45,7 @@ from .bounds import LEVEL, amplitude_interval, se_factor
 from .harmonics import residual_psd_near
 
 __all__ = ["OffHarmonic", "off_harmonic_line", "search_band", "growth_fit", "judge_line",
-           "window_off_harmonic", "format_off_harmonic", "DOMINANT_DB", "GUARD_BINS",
+           "window_off_harmonic", "DOMINANT_DB", "GUARD_BINS",
            "SEARCH_MIN_HZ", "SEARCH_MAX_NREV"]
 
 #: Lowest frequency searched [Hz] (below it: the fuselage's slow modes and drift).
@@ -442,45 +442,6 @@ def window_off_harmonic(series, t0: float, t1: float, nrev_hz: float, axes,
 def flagged_axes(lines: dict) -> list[str]:
     """The axes of a window whose line is flagged."""
     return [ax for ax, e in lines.items() if e and e.get("flagged")]
-
-
-def _display(ax: str, v: float) -> tuple[float, str]:
-    angular = ax in ("p_dot", "q_dot", "r_dot")
-    return (math.degrees(v), "deg/s^2") if angular else (v, "ft/s^2")
-
-
-def format_off_harmonic(axes: dict, title: str = "Off-harmonic lines") -> list[str]:
-    """Report lines (list of str, empty if no axis has a line): per axis the largest
-    off-harmonic line, then the FLAGGED verdicts.
-
-    ``axes``: {axis: entry with an ``off_harmonic`` judged line or None}; ``title``: the
-    first line's title.
-    """
-    rows = [(ax, e.get("off_harmonic")) for ax, e in axes.items()]
-    if not any(oh for _, oh in rows):
-        return []
-    lines = [f"{title} (largest line outside N/rev and its leakage band; level: LS sinusoid, "
-             "95 % Rice interval; growth: exponential envelope, 95 % interval)"]
-    flags = []
-    for ax, oh in rows:
-        if not oh:
-            continue
-        lv, unit = _display(ax, oh["level"])
-        lo, hi = (_display(ax, v)[0] for v in oh["level_ci95"])
-        g0, g1 = oh["growth_ci95"]
-        above = oh.get("above_n_rev_db")
-        growth = ("growth not resolved (a transient)" if g0 is None or not math.isfinite(g0)
-                  else f"growth {oh['growth_per_s']:+.3f} [{g0:+.3f}, {g1:+.3f}] 1/s")
-        lines.append(f"  {ax:6} {oh['freq_hz']:7.2f} Hz  {lv:.3g} [{lo:.3g}, {hi:.3g}] {unit}"
-                     f"  {growth}"
-                     + ("" if above is None else f"  {above:+.0f} dB vs N/rev")
-                     + ("" if oh["detected"] else "  (not above the noise)")
-                     + ("  << FLAGGED" if oh.get("flagged") else ""))
-        if oh.get("flagged"):
-            flags.append(f"  FLAGGED {ax}: {oh['cause']}")
-        elif oh.get("cause"):
-            flags.append(f"  ({ax}, not a headline axis: {oh['cause']})")
-    return lines + (flags or ["  no line flagged (none grows, none 20 dB above N/rev)"])
 
 
 def run_off_harmonic(run, judged, win, w: float, axes: dict) -> list[str]:

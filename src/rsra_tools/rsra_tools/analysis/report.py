@@ -22,7 +22,7 @@ import numpy as np
 
 from rsra_tools.analysis import (ACCEL, APPLIED, AXES, AXIS_UNITS, CONTROLS, VIBRATION, compute_psds,
                        truth_series)
-from rsra_tools.analysis.off_harmonic import format_off_harmonic
+from rsra_tools.analysis.off_harmonic_report import format_off_harmonic
 from rsra_tools.analysis.run_windows import format_run_windows
 from rsra_tools.analysis.verdict import header_lines
 

@@ -60,7 +60,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _table(result: dict) -> str:
     from rsra_tools.analysis.report import (axes_table, command_age_line, controls_table,
                                             judgement_lines, sensed_table)
-    from rsra_tools.analysis.off_harmonic import format_off_harmonic
+    from rsra_tools.analysis.off_harmonic_report import format_off_harmonic
     from rsra_tools.analysis.run_windows import format_run_windows
     r = result
     head = [f'bag: {r.get("bag", "")}',

@@ -58,13 +58,38 @@ class HhcController(SupervisedCounters):
                                   False, 0.0, self._states)
 
     def update_settings(self, settings: HhcSettings) -> None:
-        """Run-time changes: switching, fade, limits, watchdog (not the law's structure)."""
+        """Apply run-time changes: switching, fade, limits, watchdog (not the law's structure).
+
+        Parameters
+        ----------
+        settings : HhcSettings
+            The new settings; its channels, harmonic, weights and T are not re-read.
+        """
         self.settings = settings
         self.supervisor.configure(settings)
 
     def step(self, t: float, accel: np.ndarray, accel_stamp: float, azimuth: float,
              rotor_stamp: float) -> StepResult:
-        """One control period at sim time ``t`` [s] (accel (6,), blade-1 azimuth [rad])."""
+        """One control period.
+
+        Parameters
+        ----------
+        t : float
+            Simulation time [s].
+        accel : ndarray, shape (6,)
+            Sensed accelerations in ``ACCEL_FIELDS`` order.
+        accel_stamp : float
+            Stamp of the accelerations [s] (the watchdog's input age).
+        azimuth : float
+            Measured blade-1 azimuth [rad].
+        rotor_stamp : float
+            Stamp of the rotor state [s].
+
+        Returns
+        -------
+        StepResult
+            The command and the step's flags; the same object is reused by the next call.
+        """
         t0 = time.perf_counter()
         sup = self.supervisor
         finite = bool(all_finite(accel) and math.isfinite(azimuth))
@@ -91,11 +116,34 @@ class HhcController(SupervisedCounters):
 
 
 def reference_t(settings: HhcSettings, model, harmonic: int, period_s: float, tm: TMatrix):
-    """``(T_ref or None, name)``: the independent T the convergence is checked against.
+    """The independent T the convergence is checked against (``settings.check_reference``).
 
-    ``check.reference``: ``model`` (the linear model's own T, :func:`~.update.model_t`),
-    ``none``, or the path of a T file (e.g. ``rsra identify-t`` on the run's configuration),
-    checked against the controller like the flown one.
+    Parameters
+    ----------
+    settings : HhcSettings
+        ``check_reference``: ``model`` (the linear model's own T, :func:`~.update.model_t`),
+        ``none``, or the path of a T file (e.g. ``rsra identify-t`` on the run's
+        configuration), checked against the controller like the flown one.
+    model : RotorcraftModel
+        The design model (F, G, Omega).
+    harmonic : int
+        The harmonic N.
+    period_s : float
+        Control period [s].
+    tm : TMatrix
+        The T the controller flies.
+
+    Returns
+    -------
+    T_ref : ndarray or None
+        The reference T, None for ``none``.
+    name : str
+        What it is, for the report.
+
+    Raises
+    ------
+    TMatrixError
+        ``check.reference <field>``: the reference file cannot be read or does not match.
     """
     ref = settings.check_reference
     if ref == "none":
@@ -113,8 +161,22 @@ def reference_t(settings: HhcSettings, model, harmonic: int, period_s: float, tm
 
 def build_hhc_controller(model_file: str, settings: HhcSettings, period_s: float,
                          t_file: str | None = None):
-    """``(HhcController, model)``: T from ``t_file`` (default ``settings.t_file``), checked
-    against the file's meta, and its convergence against the reference T.
+    """Build the HHC: T from a file, checked against the settings, and its convergence.
+
+    Parameters
+    ----------
+    model_file : str
+        The linear model file (``config/rsra_hover_model.yaml``).
+    settings : HhcSettings
+    period_s : float
+        Control period [s].
+    t_file : str, optional
+        The T file; default ``settings.t_file``.
+
+    Returns
+    -------
+    controller : HhcController
+    model : RotorcraftModel
 
     Raises
     ------

@@ -43,18 +43,40 @@ class Demodulator:
         self._psi_prev = None
 
     def clear(self) -> None:
+        """Forget the window's sums, keeping the azimuth (the next sample starts a window)."""
         self._G[:] = 0.0
         self._B[:] = 0.0
         self._aa[:] = 0.0
         self.n = 0
 
     def wrapped(self, psi: float) -> bool:
-        """True if ``psi`` (wrapped to [0, 2 pi)) starts a new revolution."""
+        """Whether ``psi`` starts a new revolution; remembers ``psi`` for the next call.
+
+        Parameters
+        ----------
+        psi : float
+            Azimuth wrapped to [0, 2 pi) [rad].
+
+        Returns
+        -------
+        bool
+            True if ``psi`` is below the previous azimuth (it wrapped); False on the first
+            call after :meth:`reset`.
+        """
         prev = self._psi_prev
         self._psi_prev = psi
         return prev is not None and psi < prev
 
     def accumulate(self, a: np.ndarray, psi: float) -> None:
+        """Add one sample to the window's normal equations.
+
+        Parameters
+        ----------
+        a : ndarray, shape (n_channels,)
+            The channels' values at this step.
+        psi : float
+            The azimuth of the sample [rad].
+        """
         p = self._phi
         x = self.N * psi
         p[0] = 1.0
@@ -71,7 +93,20 @@ class Demodulator:
         self.n += 1
 
     def solve(self) -> np.ndarray:
-        """The N/rev coefficients of the window so far, shape (2 nc,): [z_c..., z_s...]."""
+        """The N/rev coefficients of the window so far.
+
+        Returns
+        -------
+        ndarray, shape (2 n_channels,)
+            ``[z_c..., z_s...]``; the same array is reused by the next call.
+
+        Raises
+        ------
+        ValueError
+            If the window holds fewer than 8 samples.
+        numpy.linalg.LinAlgError
+            If the normal equations are singular (the azimuth did not move).
+        """
         if self.n < 8:
             raise ValueError(f"{self.n} samples in the window: too few for a harmonic fit")
         beta = np.linalg.solve(self._G, self._B)
@@ -80,8 +115,19 @@ class Demodulator:
         return self.z
 
     def std_errors(self) -> np.ndarray:
-        """Standard errors of :meth:`solve`'s coefficients, shape (2 nc,), from the window's
-        residual (white-noise formula: a floor for coloured noise)."""
+        """Standard errors of :meth:`solve`'s coefficients from the window's residual.
+
+        Returns
+        -------
+        ndarray, shape (2 n_channels,)
+            The white-noise formula ``sqrt(rss / (n - 6) (G^-1)_kk)``: a floor for coloured
+            noise.
+
+        Raises
+        ------
+        ValueError
+            If the window holds fewer than 8 samples.
+        """
         if self.n < 8:
             raise ValueError(f"{self.n} samples in the window: too few for a harmonic fit")
         beta = np.linalg.solve(self._G, self._B)
@@ -92,7 +138,27 @@ class Demodulator:
 
 
 def demodulate(a: np.ndarray, psi: np.ndarray, harmonic: int) -> np.ndarray:
-    """N/rev ``[z_c..., z_s...]`` of samples ``a`` (n, nc) at azimuths ``psi`` (n,) [rad]."""
+    """The N/rev cosine and sine of whole-window samples (the streamed fit, in one call).
+
+    Parameters
+    ----------
+    a : array_like, shape (n,) or (n, n_channels)
+        Samples, one row per step.
+    psi : array_like, shape (n,)
+        Their azimuths [rad].
+    harmonic : int
+        N.
+
+    Returns
+    -------
+    ndarray, shape (2 n_channels,)
+        ``[z_c..., z_s...]``.
+
+    Raises
+    ------
+    ValueError
+        If fewer than 8 samples are given.
+    """
     a = np.atleast_2d(np.asarray(a, float).T).T
     d = Demodulator(a.shape[1], harmonic)
     for ak, pk in zip(a, psi):

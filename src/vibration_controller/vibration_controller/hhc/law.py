@@ -197,11 +197,21 @@ class HhcLaw:
             self._dither[:] = 0.0
 
     def step(self, accel: np.ndarray, azimuth: float) -> np.ndarray:
-        """One step: ``accel`` (6,) in ACCEL_FIELDS order, blade-1 ``azimuth`` [rad] (checked
-        by the caller: increments forward and near ``Omega T``).
+        """One control step: demodulate, update once per ``update_every_revs``, synthesise.
 
-        Returns the swashplate increments in the full control order (an array reused
-        on the next call) [rad].
+        Parameters
+        ----------
+        accel : ndarray, shape (6,)
+            The sensed accelerations in ``ACCEL_FIELDS`` order.
+        azimuth : float
+            Blade-1 azimuth [rad], checked by the caller (increments forward and near
+            ``Omega T``).
+
+        Returns
+        -------
+        ndarray, shape (n_controls,)
+            The swashplate increments in the full control order [rad]; the same array is
+            reused by the next call.
         """
         s = self.settings
         psi = azimuth % _TWO_PI
@@ -237,7 +247,13 @@ class HhcLaw:
         return out
 
     def applied(self, u: np.ndarray) -> None:
-        """What the plant received this step (full control order, after fade and limits)."""
+        """Record what the plant received this step (its harmonics are what T is fitted to).
+
+        Parameters
+        ----------
+        u : ndarray, shape (n_controls,)
+            The applied increments in the full control order, after fade and limits [rad].
+        """
         if self._sampled:
             np.take(u, self._out_idx, out=self._ua)
             self.demod_u.accumulate(self._ua, self._psi)
@@ -249,6 +265,7 @@ class HhcLaw:
         return np.concatenate([self.u, self.z])
 
     def state_names(self) -> tuple:
+        """Names of :attr:`states`: ``u_<output>_cos|sin`` then ``z_<channel>_cos|sin``."""
         s = self.settings
         return tuple([f"u_{c}_{p}" for p in ("cos", "sin") for c in s.outputs]
                      + [f"z_{c}_{p}" for p in ("cos", "sin") for c in s.channels])

@@ -37,9 +37,24 @@ class RlsIdentifier:
 
     @property
     def T(self) -> np.ndarray:
+        """The current estimate of T, shape (2n, 2m) (a view of ``Theta``)."""
         return self.Theta[:, :-1]
 
     def update(self, u: np.ndarray, z: np.ndarray) -> None:
+        """One RLS update with the sample ``(u, z)``.
+
+        Parameters
+        ----------
+        u : ndarray, shape (2m,)
+            The applied N/rev harmonics ``[u_c; u_s]`` [rad].
+        z : ndarray, shape (2n,)
+            The measured N/rev harmonics ``[z_c; z_s]`` of the channels.
+
+        Notes
+        -----
+        Updates ``Theta`` and ``P`` in place; the covariance trace is then scaled back to at
+        most its initial value.
+        """
         phi = self._phi
         phi[:-1] = u
         phi[-1] = 1.0

@@ -62,6 +62,7 @@ class HhcSettings:
 
     @property
     def mode(self) -> str:
+        """The controller's mode name, ``"hhc"`` (as the FS-LQR settings' ``mode``)."""
         return "hhc"
 
 
@@ -75,7 +76,34 @@ _CHECK_KEYS = {"reference", "sampling", "on_fail", "uncertainty_se", "draws", "o
 
 def parse_hhc_settings(d: Mapping, control_names, prefix: str = "hhc",
                        base: HhcSettings | None = None) -> HhcSettings:
-    """Validate a mapping of HHC settings; unknown keys and bad values raise ConfigError."""
+    """Validate a mapping of HHC settings (the ``hhc`` section of ``config/hhc.yaml``).
+
+    Parameters
+    ----------
+    d : Mapping
+        The section's keys (``_KEYS``; ``online`` and ``check`` sub-mappings).
+    control_names : sequence of str
+        The plant's control names, which ``outputs`` must be drawn from.
+    prefix : str
+        Dotted name of the section, for the error messages.
+    base : HhcSettings, optional
+        The values of keys ``d`` leaves out (default: :class:`HhcSettings`'s defaults).
+
+    Returns
+    -------
+    HhcSettings
+        ``check.reference: oracle`` is stored as reference ``model`` with ``check_online``
+        ``oracle``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the dotted key: an unknown key; an output not among ``control_names`` or bad
+        limits; a channel not an acceleration name; ``z_scale`` not a mapping of positive
+        levels over the channels; ``t_file`` not a string; ``check`` not a mapping or its
+        ``reference`` empty; a number, integer or choice outside its range (e.g. ``alpha``
+        in (0, 2], ``harmonic`` 0..50, ``online.forgetting`` 0.5..1).
+    """
     base = base or HhcSettings()
     check_keys(d, _KEYS, prefix)
     outputs, authority, rate = parse_output_limits(d, control_names, prefix, base)
@@ -155,9 +183,29 @@ def load_hhc_settings(path, control_names, overrides: Mapping | None = None,
                       base: HhcSettings | None = None) -> HhcSettings:
     """Read the ``hhc`` section of a YAML file, with ``overrides`` merged on top.
 
-    ``base`` supplies the values the file leaves out (the scenario loader passes the
-    FS-LQR controller's switch-on, fade, limits and watchdog, so both controllers fly
-    under the same supervision unless hhc.yaml says otherwise)."""
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file; its only top-level key may be ``hhc``.
+    control_names : sequence of str
+        The plant's control names.
+    overrides : Mapping, optional
+        Keys merged over the section (a scenario's ``hhc:``).
+    base : HhcSettings, optional
+        The values the file leaves out: the scenario loader passes the FS-LQR controller's
+        switch-on, fade, limits and watchdog, so both controllers fly under the same
+        supervision unless hhc.yaml says otherwise.
+
+    Returns
+    -------
+    HhcSettings
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or parsed, has another top-level key, or a value is
+        refused by :func:`parse_hhc_settings`.
+    """
     d = load_yaml(path)
     check_keys(d, {"hhc"})
     section = d.get("hhc") or {}
@@ -167,7 +215,17 @@ def load_hhc_settings(path, control_names, overrides: Mapping | None = None,
 
 
 def hhc_settings_to_dict(s: HhcSettings) -> dict:
-    """Plain-data form (the ``hhc`` section of a run record / node parameters)."""
+    """Plain-data form of the settings (the ``hhc`` section of a run record, node parameters).
+
+    Parameters
+    ----------
+    s : HhcSettings
+
+    Returns
+    -------
+    dict
+        The keys :func:`parse_hhc_settings` reads, so that parsing it gives ``s`` back.
+    """
     return {"enabled": s.enabled, "switch_on_time_s": s.switch_on_time_s,
             "fade_time_s": s.fade_time_s, "outputs": list(s.outputs),
             "authority_rad": list(s.authority_rad), "rate_limit_rad_s": list(s.rate_limit_rad_s),

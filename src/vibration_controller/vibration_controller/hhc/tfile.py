@@ -70,6 +70,7 @@ class TMatrix:
     T_se: np.ndarray | None = None
 
     def to_dict(self) -> dict:
+        """The file's YAML mapping (``format`` first; ``T_se`` only when stated)."""
         d = {"format": T_FORMAT, "omega_rad_s": float(self.omega_rad_s),
                 "harmonic": int(self.harmonic), "step_rate_hz": float(self.step_rate_hz),
                 "channels": list(self.channels), "controls": list(self.controls),
@@ -82,6 +83,18 @@ class TMatrix:
         return d
 
     def save(self, path) -> Path:
+        """Write the T file.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write (overwritten if it exists).
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         path = Path(path)
         path.write_text("# rsra HHC T matrix: z = z0 + T u (see vibration_controller/hhc/)\n"
                         + yaml.safe_dump(self.to_dict(), sort_keys=False))
@@ -89,6 +102,22 @@ class TMatrix:
 
     @classmethod
     def load(cls, path) -> "TMatrix":
+        """Read and validate a T file.
+
+        Parameters
+        ----------
+        path : str or Path
+            The YAML file.
+
+        Returns
+        -------
+        TMatrix
+
+        Raises
+        ------
+        TMatrixError
+            ``file`` if it cannot be read or parsed; otherwise as :meth:`from_dict`.
+        """
         try:
             d = load_yaml(path)
         except ConfigError as exc:
@@ -97,6 +126,26 @@ class TMatrix:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "TMatrix":
+        """Validate a T file's mapping.
+
+        Parameters
+        ----------
+        d : Mapping
+            The keys of the module docstring.
+
+        Returns
+        -------
+        TMatrix
+
+        Raises
+        ------
+        TMatrixError
+            Naming the field: ``format`` not ``rsra-tmatrix/1``; ``channels`` or ``controls``
+            not a non-empty list of names; ``T`` not numeric, not (2n, 2m) or not finite;
+            ``z0`` not 2n entries; ``omega_rad_s`` or ``step_rate_hz`` not a positive
+            number; ``T_se`` not numeric, of another shape, not finite or negative;
+            ``harmonic`` not a positive integer.
+        """
         if d.get("format") != T_FORMAT:
             raise TMatrixError("format", f"expected {T_FORMAT!r}, got {d.get('format')!r}")
         ch, co = _name_list(d, "channels"), _name_list(d, "controls")
@@ -134,7 +183,27 @@ class TMatrix:
 
     def check_against(self, settings: HhcSettings, harmonic: int, omega_rad_s: float,
                       step_rate_hz: float, omega_rtol: float = 1e-6) -> None:
-        """Refuse a T identified for other channels, controls, harmonic, speed or rate."""
+        """Refuse a T identified for other channels, controls, harmonic, speed or rate.
+
+        Parameters
+        ----------
+        settings : HhcSettings
+            The controller's channels and outputs.
+        harmonic : int
+            The harmonic the controller runs at.
+        omega_rad_s : float
+            The controller's design rotor speed [rad/s].
+        step_rate_hz : float
+            The controller's step rate [Hz].
+        omega_rtol : float
+            Relative tolerance on the rotor speed.
+
+        Raises
+        ------
+        TMatrixError
+            Naming the first of ``channels``, ``controls``, ``harmonic``, ``omega_rad_s``,
+            ``step_rate_hz`` that does not match.
+        """
         if tuple(self.channels) != tuple(settings.channels):
             raise TMatrixError("channels", f"{list(self.channels)} do not match the "
                                            f"controller's {list(settings.channels)}")

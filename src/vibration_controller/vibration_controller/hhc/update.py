@@ -27,7 +27,23 @@ __all__ = ["weights", "rate_weight", "update_matrices", "convergence_radius",
 
 
 def weights(settings: HhcSettings, m_out: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(W_z (2n, 2n), W_u (2m, 2m))`` from the settings' scales and control weight."""
+    """The output and control weights of the update.
+
+    Parameters
+    ----------
+    settings : HhcSettings
+        Its ``z_scale`` (one per channel, the channel's unit) and ``control_weight`` over
+        ``u_scale_rad`` [rad].
+    m_out : int
+        Number of controls m.
+
+    Returns
+    -------
+    Wz : ndarray, shape (2n, 2n)
+        ``diag(1 / z_scale^2)`` on the cosine and the sine rows.
+    Wu : ndarray, shape (2m, 2m)
+        ``control_weight / u_scale^2 I``.
+    """
     wz = 1.0 / np.square(np.asarray(settings.z_scale, float))
     Wz = np.diag(np.concatenate([wz, wz]))
     Wu = np.eye(2 * m_out) * settings.control_weight / settings.u_scale_rad ** 2
@@ -35,19 +51,52 @@ def weights(settings: HhcSettings, m_out: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rate_weight(settings: HhcSettings, m_out: int) -> np.ndarray:
-    """Johnson's ``W_du (2m, 2m) = rate_weight / u_scale^2 I`` on the update step."""
+    """Johnson's rate weight on the update step.
+
+    Parameters
+    ----------
+    settings : HhcSettings
+        Its ``rate_weight`` and ``u_scale_rad`` [rad].
+    m_out : int
+        Number of controls m.
+
+    Returns
+    -------
+    ndarray, shape (2m, 2m)
+        ``W_du = rate_weight / u_scale^2 I``.
+    """
     return np.eye(2 * m_out) * settings.rate_weight / settings.u_scale_rad ** 2
 
 
 def update_matrices(T: np.ndarray, Wz: np.ndarray, Wu: np.ndarray, alpha: float,
                     Wdu: np.ndarray | None = None):
-    """``(K, L)`` of the update ``u+ = u - K z - L u``: K = alpha D^-1 T'W_z, L = alpha D^-1 W_u,
-    ``D = T'W_z T + W_u + W_du``.
+    """The gains of the update ``u+ = u - K z - L u``.
+
+    ``K = alpha D^-1 T' W_z``, ``L = alpha D^-1 W_u``, ``D = T' W_z T + W_u + W_du``.
+
+    Parameters
+    ----------
+    T : ndarray, shape (2n, 2m)
+        The T the update flies (rows ``[z_c; z_s]``, columns ``[u_c; u_s]``).
+    Wz : ndarray, shape (2n, 2n)
+        Output weight.
+    Wu : ndarray, shape (2m, 2m)
+        Control weight.
+    alpha : float
+        Relaxation of the Newton step (1 = the full step).
+    Wdu : ndarray, shape (2m, 2m), optional
+        Rate weight on the step; None for none.
+
+    Returns
+    -------
+    K : ndarray, shape (2m, 2n)
+    L : ndarray, shape (2m, 2m)
 
     Raises
     ------
-    np.linalg.LinAlgError
-        If ``D`` is singular (T rank deficient and no control or rate weight).
+    numpy.linalg.LinAlgError
+        If ``D`` is singular (condition number over 1e14: T rank deficient and no control
+        or rate weight).
     """
     D = T.T @ Wz @ T + Wu
     if Wdu is not None:
@@ -68,13 +117,51 @@ def _radius(K: np.ndarray, L: np.ndarray, T_plant: np.ndarray) -> float:
 
 def convergence_radius(T_model: np.ndarray, T_plant: np.ndarray, Wz, Wu, alpha: float,
                        Wdu: np.ndarray | None = None) -> float:
-    """Spectral radius of ``I - K T_plant - L`` with the gains of ``T_model`` (< 1: converges)."""
+    """Spectral radius of the update's error map on a plant whose true T is ``T_plant``.
+
+    Parameters
+    ----------
+    T_model : ndarray, shape (2n, 2m)
+        The T the update's gains are computed from.
+    T_plant : ndarray, shape (2n, 2m)
+        The plant's true T.
+    Wz, Wu, alpha, Wdu
+        As :func:`update_matrices`.
+
+    Returns
+    -------
+    float
+        ``rho(I - K T_plant - L)``; below 1 the iteration converges.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If the update of ``T_model`` is singular (:func:`update_matrices`).
+    """
     K, L = update_matrices(T_model, Wz, Wu, alpha, Wdu)
     return _radius(K, L, T_plant)
 
 
 def predicted_updates(radius: float, attenuation_db: float) -> int:
-    """Updates until the error falls by ``attenuation_db`` at contraction ``radius`` per update."""
+    """Updates until the error falls by ``attenuation_db`` at a contraction ``radius`` per update.
+
+    Parameters
+    ----------
+    radius : float
+        Spectral radius of the error map (:func:`convergence_radius`), >= 0.
+    attenuation_db : float
+        The fall wanted [dB].
+
+    Returns
+    -------
+    int
+        The smallest count k with ``radius^k <= 10^(-attenuation_db / 20)``; 1 at radius 0.
+
+    Raises
+    ------
+    ValueError
+        If ``radius >= 1`` (no convergence).
+    """
     if radius <= 0.0:
         return 1
     if radius >= 1.0:
@@ -94,13 +181,28 @@ def model_t(model, channels, controls, harmonic: int, period_s: float,
 
     Parameters
     ----------
-    model : RotorcraftModel       (F, G, state and control names, Omega)
-    channels : acceleration names (``w_dot``...); controls : swashplate names
-    period_s : float              control period [s]
+    model : RotorcraftModel
+        F, G, the state and control names and Omega [rad/s].
+    channels : sequence of str
+        Acceleration names, each a state name + ``_dot`` (``w_dot``, ``p_dot``, ...).
+    controls : sequence of str
+        Control names of the model (``B1s``, ``theta_C``, ...).
+    harmonic : int
+        The harmonic N (T at N Omega).
+    period_s : float
+        Control period [s].
+    sampling : {"mean_over_step", "instantaneous"}
+        How the accelerometer reads ``x'``.
 
     Returns
     -------
     ndarray, shape (2 n_channels, 2 n_controls)
+
+    Raises
+    ------
+    ValueError
+        If ``sampling`` is neither of the two; a channel or control name the model does not
+        have raises ValueError from ``list.index``.
     """
     F, G = np.asarray(model.F, float), np.asarray(model.G, float)
     names = list(model.state_names)
@@ -159,10 +261,33 @@ def check_convergence(T_use: np.ndarray, Wz, Wu, alpha: float, Wdu=None, *,
     The perturbed plants are ``T_use + k_se T_se * E`` with ``E`` seeded random sign
     matrices (corners of the stated uncertainty box).
 
+    Parameters
+    ----------
+    T_use : ndarray, shape (2n, 2m)
+        The T the update flies.
+    Wz, Wu, alpha, Wdu
+        As :func:`update_matrices`.
+    T_ref : ndarray, shape (2n, 2m), optional
+        An independent reference T (the model's own, or one identified on the run's plant).
+    reference : str
+        What ``T_ref`` is, for the report ("model", a file name, "none").
+    T_se : ndarray, shape (2n, 2m), optional
+        Standard errors of ``T_use``; no perturbed radius without it.
+    k_se : float
+        Corners at ``k_se`` standard errors.
+    draws : int
+        Number of random corners.
+    seed : int
+        Seed of the corners (PCG64).
+
+    Returns
+    -------
+    ConvergenceCheck
+
     Raises
     ------
-    np.linalg.LinAlgError
-        ``T_use`` gives a singular update.
+    numpy.linalg.LinAlgError
+        If ``T_use`` gives a singular update.
     """
     K, L = update_matrices(T_use, Wz, Wu, alpha, Wdu)
     r_self = _radius(K, L, T_use)
