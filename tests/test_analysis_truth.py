@@ -17,7 +17,7 @@ import pytest
 
 from rsra_tools.analysis import AXES, analyze, fixed_windows
 from rsra_tools.bag.read import read_run
-from rsra_tools.commands.analyze import _table
+from rsra_tools.commands.analyze import summary_table
 from rsra_tools.analysis.report import markdown_report
 from helpers.synthetic_run import DEFAULT_NREV, write_synthetic_run
 
@@ -103,7 +103,7 @@ def test_judged_on_truth_with_sensed_beside(truth_bag):
         assert e['attenuation_db'] == pytest.approx(-20 * math.log10(env), abs=0.3)
         assert e['floor_limited'] is False
         assert abs(e['sensed']['attenuation_db'] - e['attenuation_db']) < 2.5
-    text = _table(res)
+    text = summary_table(res)
     assert 'Judged on the truth channel' in text and 'N/rev before (sensed)' in text
     # 2N/rev stays (truth) and the fitted amplitudes are inside a few standard errors
     p = res['axes']['p_dot']
@@ -143,7 +143,7 @@ def test_noise_floor_reported_as_bound(tmp_path):
                                                                                   abs=1.5)
     assert res['axes']['r_dot']['floor_limited'] is False
     assert res['axes']['r_dot']['bound'] == 'two_sided'
-    assert '≥ ' in _table(res) and 'at 95 %' in _table(res)
+    assert '≥ ' in summary_table(res) and 'at 95 %' in summary_table(res)
 
 
 @pytest.mark.parametrize("k_se", [1.5, 3.5, 8.0])

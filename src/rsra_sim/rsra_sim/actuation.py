@@ -268,67 +268,87 @@ class Actuation:
                 self.unknown_source_events += 1
         m = self.m
         total = list(self._trim_l)
-        stale_after = self.stale_after
-        pred = self.predictor
         for name, src in self.sources.items():
-            cmd = commands.get(name)
-            advanced = None
-            if cmd is not None:
-                c = cmd.tolist() if isinstance(cmd, np.ndarray) else list(cmd)
-                ok = len(c) == m
-                if ok:
-                    try:
-                        ok = math.isfinite(math.fsum(c))   # inf/NaN anywhere -> not finite
-                    except (TypeError, OverflowError):
-                        ok = False
-                if ok:
-                    src.value_l = [float(v) for v in c]
-                    src.last_k = k
-                    src.decaying = False
-                    src.received += 1
-                    if pred is not None and name in self.predict_sources:
-                        j = k if meant is None else min(k, meant.get(name, k))
-                        pred.delivered(name, src.value_l, j)
-                        if j < k:   # late: its N/rev phase moved on to step k
-                            advanced = pred.advance(name, k)
-                else:
-                    src.nonfinite_events += 1
-                    if not src.decaying:
-                        src.fade = 1.0
-                    src.decaying = True
-            elif src.last_k >= 0 and not src.decaying and k - src.last_k > stale_after[name]:
-                src.stale_events += 1
-                src.decaying = True
-                src.fade = 1.0
-            elif (pred is not None and src.last_k >= 0 and not src.decaying
-                  and name in self.predict_sources):
-                advanced = pred.advance(name, k)   # None: not warmed up yet
-                if advanced is not None:
-                    pred.predicted += 1
-            if src.decaying and pred is not None and name in self.predict_sources:
-                # the fade of the command as advance_nrev holds it (its N/rev part moving
-                # on in phase), not of a frozen instant of the oscillation
-                advanced = pred.advance(name, k)
-            v = src.value_l if advanced is None else advanced.tolist()
-            if src.decaying:
-                d = self.decay
-                if advanced is None:
-                    v = src.value_l = [x * d for x in v]
-                else:
-                    src.fade *= d
-                    v = [x * src.fade for x in v]
+            v = self._source_value(k, name, src, commands.get(name), meant)
             for i in range(m):
                 total[i] += v[i]
         y = self._y_l
         a = self.lag_alpha
-        u = self._u_l
-        rl = self._rl_l
-        sat = self._sat_l
         for i in range(m):
             y[i] = y[i] + a * (total[i] - y[i]) if a != 1.0 else total[i]
         if self.servo is not None:
             y = self.servo.step(y)
-        for i in range(m):
+        self._limit(y)
+        return self.u
+
+    def _source_value(self, k: int, name: str, src: _Source,
+                      cmd: np.ndarray | Sequence[float] | None,
+                      meant: Mapping[str, int] | None) -> list[float]:
+        """Source ``name``'s contribution at step k [rad]: its command if it came and is
+        finite, else its last one held, advanced in N/rev phase or fading once stale."""
+        pred = self.predictor
+        advanced = None
+        if cmd is not None:
+            advanced = self._take(k, name, src, cmd, meant)
+        elif src.last_k >= 0 and not src.decaying and k - src.last_k > self.stale_after[name]:
+            src.stale_events += 1
+            src.decaying = True
+            src.fade = 1.0
+        elif (pred is not None and src.last_k >= 0 and not src.decaying
+              and name in self.predict_sources):
+            advanced = pred.advance(name, k)   # None: not warmed up yet
+            if advanced is not None:
+                pred.predicted += 1
+        if src.decaying and pred is not None and name in self.predict_sources:
+            # the fade of the command as advance_nrev holds it (its N/rev part moving
+            # on in phase), not of a frozen instant of the oscillation
+            advanced = pred.advance(name, k)
+        v = src.value_l if advanced is None else advanced.tolist()
+        if src.decaying:
+            d = self.decay
+            if advanced is None:
+                v = src.value_l = [x * d for x in v]
+            else:
+                src.fade *= d
+                v = [x * src.fade for x in v]
+        return v
+
+    def _take(self, k: int, name: str, src: _Source, cmd: np.ndarray | Sequence[float],
+              meant: Mapping[str, int] | None) -> np.ndarray | None:
+        """A command that came: kept if it has m finite values (else counted, and the source
+        starts fading); under ``advance_nrev`` a late one moved on to step k (returned)."""
+        c = cmd.tolist() if isinstance(cmd, np.ndarray) else list(cmd)
+        ok = len(c) == self.m
+        if ok:
+            try:
+                ok = math.isfinite(math.fsum(c))   # inf/NaN anywhere -> not finite
+            except (TypeError, OverflowError):
+                ok = False
+        if not ok:
+            src.nonfinite_events += 1
+            if not src.decaying:
+                src.fade = 1.0
+            src.decaying = True
+            return None
+        src.value_l = [float(v) for v in c]
+        src.last_k = k
+        src.decaying = False
+        src.received += 1
+        pred = self.predictor
+        if pred is not None and name in self.predict_sources:
+            j = k if meant is None else min(k, meant.get(name, k))
+            pred.delivered(name, src.value_l, j)
+            if j < k:   # late: its N/rev phase moved on to step k
+                return pred.advance(name, k)
+        return None
+
+    def _limit(self, y: list[float]) -> None:
+        """The rate limit, then the position limits, from the lagged (servo) demand ``y``;
+        sets :attr:`u`, :attr:`rate_limited` and :attr:`saturated`."""
+        u = self._u_l
+        rl = self._rl_l
+        sat = self._sat_l
+        for i in range(self.m):
             du = y[i] - u[i]
             lim = self._max_du_l[i]
             if du > lim:
@@ -348,4 +368,3 @@ class Actuation:
         self.u[:] = u
         self.rate_limited[:] = rl
         self.saturated[:] = sat
-        return self.u

@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import Any, Mapping, NamedTuple
 
 from rsra_common.config import (ConfigError, check_keys, deep_merge, get_bool, get_choice,
                                 get_int, get_name_list, get_number, get_str, load_yaml)
@@ -37,7 +37,7 @@ class SimulatorSettings:
 
     step_rate_hz: float
     initial_state: str
-    initial_offset: dict
+    initial_offset: dict[str, float]
     azimuth0_rad: float
     omega_scale: float
     kinematic_terms: bool
@@ -46,16 +46,16 @@ class SimulatorSettings:
     airloads: AirloadSpec
     sensors: SensorSpec
     actuation: ActuationSpec
-    guard_bounds: dict
+    guard_bounds: dict[str, float]
     sas: SasGains
     excitation: ExcitationSpec = ExcitationSpec()
     #: (start_s, duration_s, final_scale) of a linear rotor-speed ramp, or None (rotor.omega_ramp)
-    omega_ramp: tuple | None = None
+    omega_ramp: tuple[float, float, float] | None = None
     #: False: RotorState carries NaN blade and MBC values (sensors.blade_sensors)
     blade_sensors: bool = True
     plant: str = "linear"
     blade_element_file: str = ""
-    blade_element_overrides: dict | None = None
+    blade_element_overrides: dict[str, Any] | None = None
 
     @property
     def dt(self) -> float:
@@ -152,7 +152,32 @@ def _parse(d: Mapping) -> SimulatorSettings:
                    "sensors", "actuation", "divergence_guard", "sas", "excitation"))
     rate = get_number(d, "step_rate_hz", minimum=50.0, maximum=20000.0)
     plant = get_choice(d, "plant", ("linear", "blade_element"), "")
-    be = d.get("blade_element")
+    be_file, be_over = _blade_element(d.get("blade_element"), plant)
+    mode, offset = _initial_state(d.get("initial_state"))
+    ro = _rotor(d.get("rotor"))
+    airloads = _airloads(d.get("airloads"), ro.azimuth0_rad)
+    sensors = _sensors(d, rate)
+    blade_sensors = get_bool(d["sensors"], "blade_sensors", "sensors", True)  # checked: _sensors
+    actuation = _actuation(d.get("actuation"), rate)
+    bounds = _guard_bounds(d.get("divergence_guard"))
+    sas = _sas(d.get("sas"))
+    excitation = _excitation(d.get("excitation"), rate)
+    if excitation.enabled:   # the excitation is one more command source of the mixer
+        from dataclasses import replace
+        actuation = replace(actuation, sources=tuple(actuation.sources) + ("excitation",))
+    return SimulatorSettings(step_rate_hz=rate, initial_state=mode, initial_offset=offset,
+                             azimuth0_rad=ro.azimuth0_rad, omega_scale=ro.omega_scale,
+                             kinematic_terms=ro.kinematic_terms, rotor_F_scale=ro.F_scale,
+                             rotor_G_scale=ro.G_scale, airloads=airloads,
+                             sensors=sensors, actuation=actuation, guard_bounds=bounds, sas=sas,
+                             excitation=excitation, omega_ramp=ro.omega_ramp,
+                             blade_sensors=blade_sensors, plant=plant,
+                             blade_element_file=be_file, blade_element_overrides=dict(be_over))
+
+
+def _blade_element(be: object, plant: str) -> tuple[str, Mapping[str, Any]]:
+    """``blade_element``: the parameter file and the overrides merged into it (checked
+    against the blade-element loader when ``plant`` is ``blade_element``)."""
     be = check_keys(be, ("file", "overrides"), "blade_element")
     be_file = str(be.get("file") or "")
     be_over = be.get("overrides") or {}
@@ -160,14 +185,29 @@ def _parse(d: Mapping) -> SimulatorSettings:
         raise ConfigError("blade_element.overrides", "expected a mapping merged into the file")
     if plant == "blade_element":
         _check_blade_element(be_file, be_over)
-    ini = d.get("initial_state")
+    return be_file, be_over
+
+
+def _initial_state(ini: object) -> tuple[str, dict[str, float]]:
+    """``initial_state``: the mode and the offset of each named model state."""
     ini = check_keys(ini, ("mode", "offset"), "initial_state")
     mode = get_choice(ini, "mode", ("rest", "forced_steady_state"), "initial_state")
     off_raw = ini.get("offset") or {}
     off_raw = check_keys(off_raw, MODEL_STATES, "initial_state.offset")
-    offset = {k: get_number(off_raw, k, "initial_state.offset") for k in off_raw}
+    return mode, {k: get_number(off_raw, k, "initial_state.offset") for k in off_raw}
 
-    ro = d.get("rotor")
+
+class _Rotor(NamedTuple):
+    azimuth0_rad: float
+    omega_scale: float
+    kinematic_terms: bool
+    F_scale: float
+    G_scale: float
+    omega_ramp: tuple[float, float, float] | None
+
+
+def _rotor(ro: object) -> _Rotor:
+    """``rotor``: the azimuth origin, speed scale, coupling terms and optional speed ramp."""
     ro = check_keys(ro, ("azimuth0_rad", "omega_scale", "kinematic_terms", "F_scale", "G_scale",
                          "omega_ramp"), "rotor")
     az0 = get_number(ro, "azimuth0_rad", "rotor")
@@ -182,49 +222,57 @@ def _parse(d: Mapping) -> SimulatorSettings:
         ramp = (get_number(rr, "start_s", "rotor.omega_ramp", minimum=0.0),
                 get_number(rr, "duration_s", "rotor.omega_ramp", minimum=0.0),
                 get_number(rr, "final_scale", "rotor.omega_ramp", minimum=0.5, maximum=1.5))
+    return _Rotor(az0, om_s, kin, fs, gs, ramp)
 
-    al = d.get("airloads")
-    al = check_keys(al, ("flap_damping_1_s", "flap_stiffness_1_s2", "flap", "hub_shear"), "airloads")
-    airloads = AirloadSpec(flap=_harmonics(al, "flap", "airloads"),
-                           hub_shear=_harmonics(al, "hub_shear", "airloads"),
-                           flap_damping=get_number(al, "flap_damping_1_s", "airloads", minimum=0.0),
-                           flap_stiffness=get_number(al, "flap_stiffness_1_s2", "airloads",
-                                                     minimum=0.0),
-                           azimuth0_rad=az0)
 
-    sensors = _sensors(d, rate)
-    blade_sensors = get_bool(d["sensors"], "blade_sensors", "sensors", True)  # checked: _sensors
+def _airloads(al: object, az0: float) -> AirloadSpec:
+    """``airloads``: the flap and hub-shear harmonics, the flap damping and stiffness."""
+    al = check_keys(al, ("flap_damping_1_s", "flap_stiffness_1_s2", "flap", "hub_shear"),
+                    "airloads")
+    return AirloadSpec(flap=_harmonics(al, "flap", "airloads"),
+                       hub_shear=_harmonics(al, "hub_shear", "airloads"),
+                       flap_damping=get_number(al, "flap_damping_1_s", "airloads", minimum=0.0),
+                       flap_stiffness=get_number(al, "flap_stiffness_1_s2", "airloads",
+                                                 minimum=0.0),
+                       azimuth0_rad=az0)
 
-    ac = d.get("actuation")
+
+def _servo(sv: object, rate: float) -> ServoSpec | None:
+    """``actuation.servo`` (optional: second-order servos; None when absent or disabled);
+    every natural frequency below the step's Nyquist frequency."""
+    if sv is None:
+        return None
+    sp = "actuation.servo"
+    sv = check_keys(sv, ("enabled", "natural_frequency_hz", "damping", "rate_limit_rad_s",
+                         "hysteresis_rad", "deadband_rad"), sp)
+    if not get_bool(sv, "enabled", sp):
+        return None
+    wn = _channels(sv, "natural_frequency_hz", sp, CONTROL_NAMES, minimum=0.0)
+    for name, f in zip(CONTROL_NAMES, wn):
+        if not 0.0 < f < 0.5 * rate:
+            raise ConfigError(f"{sp}.natural_frequency_hz.{name}",
+                              f"{f:g} Hz must be > 0 and below the Nyquist frequency "
+                              f"{0.5 * rate:g} Hz of the {rate:g} Hz step")
+    return ServoSpec(
+        natural_frequency_hz=wn,
+        damping=_channels(sv, "damping", sp, CONTROL_NAMES, minimum=0.0, maximum=10.0),
+        rate_limit_rad_s=_channels(sv, "rate_limit_rad_s", sp, CONTROL_NAMES, minimum=0.0),
+        hysteresis_rad=_channels(sv, "hysteresis_rad", sp, CONTROL_NAMES, minimum=0.0,
+                                 maximum=0.1),
+        deadband_rad=_channels(sv, "deadband_rad", sp, CONTROL_NAMES, minimum=0.0,
+                               maximum=0.1))
+
+
+def _actuation(ac: object, rate: float) -> ActuationSpec:
+    """``actuation``: trim, authority, rate limits, lag, sources, staleness, servos, link."""
     ac = check_keys(ac, ("trim_rad", "authority_rad", "rate_limit_rad_s", "actuator_lag", "sources",
                          "stale_after_steps", "stale_decay_time_s", "servo", "link",
                          "missed_command", "pipeline_steps", "advance_nrev_max_steps"),
                     "actuation")
-    servo = None
-    sv = ac.get("servo")     # optional: second-order servos (issue 13)
-    if sv is not None:
-        sp = "actuation.servo"
-        sv = check_keys(sv, ("enabled", "natural_frequency_hz", "damping", "rate_limit_rad_s",
-                             "hysteresis_rad", "deadband_rad"), sp)
-        if get_bool(sv, "enabled", sp):
-            wn = _channels(sv, "natural_frequency_hz", sp, CONTROL_NAMES, minimum=0.0)
-            for name, f in zip(CONTROL_NAMES, wn):
-                if not 0.0 < f < 0.5 * rate:
-                    raise ConfigError(f"{sp}.natural_frequency_hz.{name}",
-                                      f"{f:g} Hz must be > 0 and below the Nyquist frequency "
-                                      f"{0.5 * rate:g} Hz of the {rate:g} Hz step")
-            servo = ServoSpec(
-                natural_frequency_hz=wn,
-                damping=_channels(sv, "damping", sp, CONTROL_NAMES, minimum=0.0, maximum=10.0),
-                rate_limit_rad_s=_channels(sv, "rate_limit_rad_s", sp, CONTROL_NAMES, minimum=0.0,
-                                           ),
-                hysteresis_rad=_channels(sv, "hysteresis_rad", sp, CONTROL_NAMES, minimum=0.0,
-                                         maximum=0.1),
-                deadband_rad=_channels(sv, "deadband_rad", sp, CONTROL_NAMES, minimum=0.0,
-                                       maximum=0.1))
+    servo = _servo(ac.get("servo"), rate)
     lag = ac.get("actuator_lag")
     lag = check_keys(lag, ("enabled", "time_constant_s"), "actuation.actuator_lag")
-    actuation = ActuationSpec(
+    return ActuationSpec(
         trim_rad=_channels(ac, "trim_rad", "actuation", CONTROL_NAMES, minimum=-0.5, maximum=0.5),
         authority_rad=_channels(ac, "authority_rad", "actuation", CONTROL_NAMES, minimum=0.0,
                                 maximum=0.5),
@@ -243,32 +291,25 @@ def _parse(d: Mapping) -> SimulatorSettings:
         advance_nrev_max_steps=get_int(ac, "advance_nrev_max_steps", "actuation", 0, minimum=0,
                                        maximum=1000))
 
-    dg = d.get("divergence_guard")
-    dg = check_keys(dg, _GUARD, "divergence_guard")
-    bounds = {k: get_number(dg, k, "divergence_guard", minimum=0.0, exclusive_minimum=True)
-              for k in _GUARD}
 
-    sa = d.get("sas")
+def _guard_bounds(dg: object) -> dict[str, float]:
+    """``divergence_guard``: the bound (> 0) on each guarded state."""
+    dg = check_keys(dg, _GUARD, "divergence_guard")
+    return {k: get_number(dg, k, "divergence_guard", minimum=0.0, exclusive_minimum=True)
+            for k in _GUARD}
+
+
+def _sas(sa: object) -> SasGains:
+    """``sas``: on or off, the roll-rate low-pass and the six gains."""
     sa = check_keys(sa, ("enabled", "roll_rate_lowpass_hz", "gains"), "sas")
     gd = sa.get("gains")
     gnames = ("k_p", "k_phi", "k_q", "k_theta", "k_r", "k_w")
     gd = check_keys(gd, gnames, "sas.gains")
     gains = {g: get_number(gd, g, "sas.gains", minimum=-10.0, maximum=10.0) for g in gnames}
-    sas = SasGains(enabled=get_bool(sa, "enabled", "sas"),
-                   roll_rate_lowpass_hz=get_number(sa, "roll_rate_lowpass_hz", "sas", minimum=0.0,
-                                                   exclusive_minimum=True),
-                   **gains)
-    excitation = _excitation(d.get("excitation"), rate)
-    if excitation.enabled:   # the excitation is one more command source of the mixer
-        from dataclasses import replace
-        actuation = replace(actuation, sources=tuple(actuation.sources) + ("excitation",))
-    return SimulatorSettings(step_rate_hz=rate, initial_state=mode, initial_offset=offset,
-                             azimuth0_rad=az0, omega_scale=om_s, kinematic_terms=kin,
-                             rotor_F_scale=fs, rotor_G_scale=gs, airloads=airloads,
-                             sensors=sensors, actuation=actuation, guard_bounds=bounds, sas=sas,
-                             excitation=excitation, omega_ramp=ramp,
-                             blade_sensors=blade_sensors, plant=plant,
-                             blade_element_file=be_file, blade_element_overrides=dict(be_over))
+    return SasGains(enabled=get_bool(sa, "enabled", "sas"),
+                    roll_rate_lowpass_hz=get_number(sa, "roll_rate_lowpass_hz", "sas", minimum=0.0,
+                                                    exclusive_minimum=True),
+                    **gains)
 
 
 def _link(li) -> LinkSpec | None:

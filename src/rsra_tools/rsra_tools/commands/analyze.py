@@ -57,7 +57,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              'docs/foxglove/rsra_compare.json)')
 
 
-def _table(result: dict) -> str:
+def summary_table(result: dict) -> str:
+    """The analysis of one run as the text ``rsra analyze`` and ``rsra run`` print.
+
+    Parameters
+    ----------
+    result : dict
+        What :func:`rsra_tools.analysis.analyze` returned (``analysis.json``).
+
+    Returns
+    -------
+    str
+        The header (bag, duration, clock, rotor), the verdict lines and the tables of
+        levels, truth and sensed, commands and the run's windows, one per line.
+    """
     from rsra_tools.analysis.report import (axes_table, command_age_line, controls_table,
                                             judgement_lines, sensed_table)
     from rsra_tools.analysis.off_harmonic import format_off_harmonic
@@ -128,5 +141,5 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         sys.stdout.write(json.dumps(result, allow_nan=False) + '\n')
     else:
-        print(_table(result))
+        print(summary_table(result))
     return 0

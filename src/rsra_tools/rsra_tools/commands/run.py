@@ -20,13 +20,20 @@ import sys
 import time
 from datetime import datetime
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import yaml
 
-from rsra_common import interfaces as io
 from rsra_common.config import ConfigError
 
 from rsra_tools.console import say
+from rsra_tools.runs.node_params import node_parameters
+
+if TYPE_CHECKING:
+    from rsra_tools.runs.closed_loop import ClosedLoop
+    from rsra_tools.runs.hil import HilPlan
+    from rsra_tools.runs.scenario import Scenario
+    from vibration_controller.design import DesignResult
 
 from rsra_common.node_common import EXIT_DIVERGED as SIM_DIVERGED   # the node's own code
 
@@ -36,9 +43,6 @@ EXIT_NODE_FAILED = 1
 EXIT_DATA_LOST = 3
 EXIT_DIVERGED = 4
 from rsra_tools.runs.outcome import EPILOG  # noqa: F401  (rsra run --help: the exit codes)
-#: A peer answers no step before its command topic has matched the simulator and the
-#: recorder (DDS matches each side separately: the recorder seeing the peer is not enough).
-COMMAND_SUBSCRIBERS = 2
 
 
 def add_arguments(parser) -> None:
@@ -90,74 +94,6 @@ def _prepare_out(path: str | None, scenario_name: str) -> Path:
 from rsra_tools.runs.closed_loop import (  # noqa: E402  (cheap; numpy only)
     airframe_only_instability, format_closed_loop)
 _airframe_only_instability = airframe_only_instability   # the name docs/notes use
-
-
-def node_parameters(sc, out: Path, gains_file: Path) -> dict:
-    """The ROS 2 parameters file (``params.yaml``) for every node of the run."""
-    from vibration_controller.controller import settings_to_dict
-    sources = (["sas"] if sc.sas else []) + (["vibration_controller"] if sc.vibration_controller else [])
-    n_ctrl = 1 if sc.vibration_controller else 0
-    n_sas = 1 if sc.sas else 0
-    hhc = getattr(sc, "controller_type", "fs_lqr") == "hhc"
-    # The controller subscribes to the fuselage state only in full_state mode.
-    # (and in estimated_rotor, whose estimator also takes the applied command)
-    mode = sc.controller_settings.mode
-    n_ctrl_fus = n_ctrl if mode in ("full_state", "estimated_rotor") and not hhc else 0
-    n_ctrl_app = n_ctrl if mode == "estimated_rotor" and not hhc else 0
-    # Wait until the recorder (and each consumer) is matched on every topic it needs.
-    wait = [f"{io.ACCEL}:{1 + n_ctrl}", f"{io.ROTOR_STATE}:{1 + n_ctrl}",
-            f"{io.FUSELAGE_STATE}:{1 + n_ctrl_fus + n_sas}", f"{io.CMD_APPLIED}:{1 + n_ctrl_app}", f"{io.SIM_STATUS}:1",
-            f"{io.CLOCK}:{1 + n_ctrl + n_sas}"]
-    # ... and the recorder (before it subscribes to the simulator's topics) on the peers'.
-    rec_wait = ([f"{io.CMD_SAS}:1"] if sc.sas else []) + (
-        [f"{io.CMD_VIBRATION}:1", f"{io.CONTROLLER_STATUS}:1"] if sc.vibration_controller else [])
-    sim_over = {k: v for k, v in sc.simulator_overrides.items() if k != "step_rate_hz"}
-    params = {
-        "rsra_simulator": {"ros__parameters": {
-            "model_file": sc.model_file, "simulator_file": sc.simulator_file, "seed": sc.seed,
-            "step_rate_hz": float(sc.step_rate_hz), "clock_mode": sc.clock_mode,
-            "duration_s": float(sc.duration_s), "lockstep_sources": sources or [""],
-            "wait_for_subscribers": wait,
-            "overrides_yaml": yaml.safe_dump(sim_over) if sim_over else "",
-        }},
-        "rsra_sas": {"ros__parameters": {
-            "simulator_file": sc.simulator_file, "step_rate_hz": float(sc.step_rate_hz),
-            "overrides_yaml": yaml.safe_dump(sim_over) if sim_over else "",
-            "command_subscribers": COMMAND_SUBSCRIBERS,
-        }},
-        "rsra_recorder": {"ros__parameters": {"bag_dir": str(out / "bag"),
-                                              "wait_for_publishers": rec_wait or [""]}},
-    }
-    if sc.vibration_controller and hhc:
-        from vibration_controller.hhc import hhc_settings_to_dict
-        # The fully resolved settings (hhc.yaml + the scenario + the FS-LQR supervision it
-        # inherits), so the node flies exactly what the in-process run flies.
-        resolved = hhc_settings_to_dict(sc.hhc_settings)
-        resolved.pop("t_file")
-        params["hhc_controller"] = {"ros__parameters": dict(
-            model_file=sc.model_file, hhc_file=sc.hhc_file,
-            overrides_yaml=yaml.safe_dump(resolved),
-            t_file=str(sc.hhc_settings.t_file), step_rate_hz=float(sc.step_rate_hz),
-            clock_mode=sc.clock_mode, enabled=sc.hhc_settings.enabled,
-            switch_on_time_s=float(sc.hhc_settings.switch_on_time_s),
-            command_subscribers=COMMAND_SUBSCRIBERS)}
-    elif sc.vibration_controller:
-        ctl = settings_to_dict(sc.controller_settings)
-        ctl["gains_file"] = str(gains_file)
-        ctl["outputs"] = list(ctl["outputs"])
-        # file-only sections (not ROS parameters): the design overrides reach the node through
-        # gains.json, the estimator section through controller_file
-        ctl.pop("estimator", None)
-        ctl.pop("design", None)
-        # the estimator takes its noise from the scenario's sensors section
-        from rsra_tools.runs.inproc import scenario_sensors
-        (out / "sensors.yaml").write_text(yaml.safe_dump({"sensors": scenario_sensors(sc)}))
-        params["vibration_controller"] = {"ros__parameters": dict(
-            estimator_sensor_file=str(out / "sensors.yaml"),
-            model_file=sc.model_file, controller_file=sc.controller_file,
-            step_rate_hz=float(sc.step_rate_hz), clock_mode=sc.clock_mode,
-            command_subscribers=COMMAND_SUBSCRIBERS, **ctl)}
-    return params
 
 
 #: SCHED_FIFO priority of the controller and SAS processes in real time (the simulator: 10)
@@ -289,11 +225,62 @@ def _drive(args, sc, env, sim, peers, logs, fired, hil=None) -> int:
     return code
 
 
-def run(args) -> int:
+class _Prepared(NamedTuple):
+    """What ``rsra run`` checked before anything starts."""
+
+    scenario: Scenario
+    hil_plan: HilPlan
+    design: DesignResult
+    loop: ClosedLoop | None
+    margin: dict[str, Any] | None
+    out: Path
+
+
+def run(args: argparse.Namespace) -> int:
+    """``rsra run``: check the inputs, write the run's inputs, fly it, analyse the bag.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0, or :data:`EXIT_BAD_INPUT` (refused before anything started),
+        :data:`EXIT_NODE_FAILED`, :data:`EXIT_DATA_LOST`, :data:`EXIT_DIVERGED`, or 128 + a
+        signal (see :mod:`rsra_tools.runs.outcome`).
+    """
+    prepared = _prepare(args)
+    if isinstance(prepared, int):
+        return prepared
+    sc, hil_plan, out = prepared.scenario, prepared.hil_plan, prepared.out
+    record = _write_inputs(args, prepared)
+    say(args.json, f"run {sc.name}: {sc.description}\n  -> {out}")
+    plant_line = _plant_line(sc)
+    if plant_line:
+        say(args.json, plant_line)
+    if prepared.loop is not None:
+        say(args.json, format_closed_loop(prepared.loop))
+    t0 = time.monotonic()
+    if args.inproc:
+        code = _run_inproc(args, sc, out)
+    elif hil_plan.netns:
+        code = _run_hil(args, sc, out, hil_plan, record)
+    else:
+        code = _run_graph(args, sc, out)
+    wall = time.monotonic() - t0
+    if args.no_analyze or not (out / "bag").exists():
+        return code
+    return _analyze(args, out, code, wall, record.get("hil"), record.get("loop_check"))
+
+
+def _prepare(args: argparse.Namespace) -> _Prepared | int:
+    """The scenario, the --hil plan, the design, the closed-loop check and the run
+    directory, or :data:`EXIT_BAD_INPUT` (the reason printed) if any is refused."""
     from rsra_sim.blade_element.params import TrimError
     from rsra_tools.runs.scenario import load_scenario
     from vibration_controller.design import DesignError, design_from_file
-    from vibration_controller.gains import Gains
     try:
         if args.duration is not None and not args.duration > 0:
             raise ConfigError("--duration", f"must be > 0 s, got {args.duration:g}")
@@ -321,69 +308,70 @@ def run(args) -> int:
     except (ConfigError, DesignError, ValueError, TrimError) as exc:  # TrimError: the plant's
         print(f"rsra run: {exc}", file=sys.stderr)                    # trim (closed-loop check)
         return EXIT_BAD_INPUT
+    return _Prepared(sc, hil_plan, result, loop, margin, out)
+
+
+def _write_inputs(args: argparse.Namespace, prepared: _Prepared) -> dict[str, Any]:
+    """``gains.json``, ``params.yaml`` and ``run.json`` in the run directory; the run.json
+    record (the HIL section is completed by :func:`_run_hil`)."""
+    from rsra_tools.live import run_live
+    from vibration_controller.controller import settings_to_dict
+    from vibration_controller.gains import Gains
+    sc, out, margin = prepared.scenario, prepared.out, prepared.margin
     gains_file = out / "gains.json"
-    Gains.from_design(result, sample_rate_hz=sc.step_rate_hz).save(gains_file)
+    Gains.from_design(prepared.design, sample_rate_hz=sc.step_rate_hz).save(gains_file)
     params = node_parameters(sc, out, gains_file)
     if args.live:
         params.update(run_live.node_parameters(args, sc, params))
     (out / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    from vibration_controller.controller import settings_to_dict
-    record = {"scenario": sc.name, "description": sc.description, "duration_s": sc.duration_s,
-              "seed": sc.seed, "clock_mode": sc.clock_mode, "step_rate_hz": sc.step_rate_hz,
-              "inproc": bool(args.inproc), "vibration_controller": sc.vibration_controller,
-              "sas": sc.sas, "model_file": sc.model_file, "simulator_file": sc.simulator_file,
-              "simulator_overrides": sc.simulator_overrides, "gains_file": str(gains_file),
-              "controller": settings_to_dict(sc.controller_settings) | {"gains_file": str(gains_file)},
-              "controller_type": sc.controller_type}
+    record: dict[str, Any] = {
+        "scenario": sc.name, "description": sc.description, "duration_s": sc.duration_s,
+        "seed": sc.seed, "clock_mode": sc.clock_mode, "step_rate_hz": sc.step_rate_hz,
+        "inproc": bool(args.inproc), "vibration_controller": sc.vibration_controller,
+        "sas": sc.sas, "model_file": sc.model_file, "simulator_file": sc.simulator_file,
+        "simulator_overrides": sc.simulator_overrides, "gains_file": str(gains_file),
+        "controller": settings_to_dict(sc.controller_settings) | {"gains_file": str(gains_file)},
+        "controller_type": sc.controller_type}
     if sc.controller_type == "hhc":
         from vibration_controller.hhc import hhc_settings_to_dict
         record["hhc"] = hhc_settings_to_dict(sc.hhc_settings)
         from rsra_tools.runs.hhc_setup import hhc_references
         record["hhc"]["references"] = hhc_references(sc.hhc_settings)
         say(args.json, "hhc: " + record["hhc"]["references"]["note"])
-    record["hil"] = {"mode": hil_plan.mode}
+    record["hil"] = {"mode": prepared.hil_plan.mode}
     if margin is not None:
         record["loop_check"] = margin
         if margin.get("banner"):
             record = {"warning": margin["banner"], **record}
     (out / "run.json").write_text(json.dumps(record, indent=1) + "\n")
-    say(args.json, f"run {sc.name}: {sc.description}\n  -> {out}")
-    plant_line = _plant_line(sc)
-    if plant_line:
-        say(args.json, plant_line)
-    if loop is not None:
-        say(args.json, format_closed_loop(loop))
-    t0 = time.monotonic()
-    if args.inproc:
-        from rsra_tools.runs.inproc import run_inproc, write_bag
-        live = run_live.start_inproc(args, sc) if args.live else None
+    return record
+
+
+def _run_inproc(args: argparse.Namespace, sc: Scenario, out: Path) -> int:
+    """The cores coupled in this process, the bag written after; the run's exit code."""
+    from rsra_sim.blade_element.params import TrimError
+    from rsra_tools.live import run_live
+    from rsra_tools.runs.inproc import run_inproc, write_bag
+    live = run_live.start_inproc(args, sc) if args.live else None
+    if live is not None:
+        say(args.json, run_live.urls(args))
+    try:
+        r = run_inproc(sc, observer=live.follow if live else None)
+    except (TrimError, ConfigError) as exc:     # the blade-element plant's trim/offsets
+        print(f"rsra run: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    finally:
         if live is not None:
-            say(args.json, run_live.urls(args))
-        try:
-            r = run_inproc(sc, observer=live.follow if live else None)
-        except (TrimError, ConfigError) as exc:     # the blade-element plant's trim/offsets
-            print(f"rsra run: {exc}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-        finally:
-            if live is not None:
-                say(args.json, run_live.stop_inproc(live))
-        if r.plant_note:
-            say(args.json, r.plant_note)
-        write_bag(out / "bag", r, clock_mode="lockstep")
-        say(args.json, f"in-process: {r.steps} steps in {r.wall_s:.2f} s "
-                   f"({r.steps / max(r.wall_s, 1e-9):.0f} steps/s, "
-                   f"{r.steps / sc.step_rate_hz / max(r.wall_s, 1e-9):.1f}x real time)")
-        code = EXIT_DIVERGED if r.diverged else 0
-        if r.diverged:
-            say(args.json, "diverged: " + r.diverged)
-    elif hil_plan.netns:
-        code = _run_hil(args, sc, out, hil_plan, record)
-    else:
-        code = _run_graph(args, sc, out)
-    wall = time.monotonic() - t0
-    if args.no_analyze or not (out / "bag").exists():
-        return code
-    return _analyze(args, out, code, wall, record.get("hil"), record.get("loop_check"))
+            say(args.json, run_live.stop_inproc(live))
+    if r.plant_note:
+        say(args.json, r.plant_note)
+    write_bag(out / "bag", r, clock_mode="lockstep")
+    say(args.json, f"in-process: {r.steps} steps in {r.wall_s:.2f} s "
+               f"({r.steps / max(r.wall_s, 1e-9):.0f} steps/s, "
+               f"{r.steps / sc.step_rate_hz / max(r.wall_s, 1e-9):.1f}x real time)")
+    if r.diverged:
+        say(args.json, "diverged: " + r.diverged)
+    return EXIT_DIVERGED if r.diverged else 0
 
 
 def _hil_plan(args, sc):
@@ -462,7 +450,7 @@ def _analyze(args, out: Path, code: int, wall: float, hil: dict | None = None,
              loop_check: dict | None = None) -> int:
     from rsra_tools.analysis import analyze
     from rsra_tools.bag.read import BagError, read_run
-    from rsra_tools.commands.analyze import _table
+    from rsra_tools.commands.analyze import summary_table
     from rsra_tools.analysis.report import markdown_report, write_plots
     try:
         data = read_run(out / "bag")
@@ -490,7 +478,7 @@ def _analyze(args, out: Path, code: int, wall: float, hil: dict | None = None,
         json.dump(result, sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     else:
-        print(_table(result))
+        print(summary_table(result))
         if "link_returned" in result:
             from rsra_tools.analysis.link_window import format_link_returned
             print(format_link_returned(result["link_returned"]))

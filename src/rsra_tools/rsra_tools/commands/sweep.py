@@ -20,15 +20,20 @@ or unreachable scheduler, 130 interrupted (finished cases are kept).
 """
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from rsra_common.config import ConfigError
 
 from rsra_tools.console import say
+
+if TYPE_CHECKING:
+    from rsra_tools.studies.sweep import SweepSpec
 
 EXIT_BAD_INPUT = 2
 
@@ -149,8 +154,22 @@ def write_table(rows: list[dict], out: Path) -> dict[str, Path]:
     return paths
 
 
-def run(args) -> int:
-    from rsra_tools.studies.sweep import base_scenario, expand_cases, load_spec, run_case, validate_cases
+def run(args: argparse.Namespace) -> int:
+    """``rsra sweep``: validate every case, run those not finished yet, write the table.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0 when every case ran (diverged, refused or failed cases are rows),
+        :data:`EXIT_BAD_INPUT` for a bad spec or an unreachable scheduler, 130 when
+        interrupted (the finished cases are kept).
+    """
+    from rsra_tools.studies.sweep import expand_cases, load_spec, validate_cases
     t_start = time.monotonic()
     try:
         spec = load_spec(args.spec)
@@ -168,54 +187,20 @@ def run(args) -> int:
         return 0
     cdir = out / "cases"
     cdir.mkdir(parents=True, exist_ok=True)
-    done = {}
-    for c in cases:
-        f = cdir / f"{c['hash']}.json"
-        if f.exists():
-            try:
-                done[c["hash"]] = json.loads(f.read_text())
-            except ValueError:
-                pass  # a torn file from an interrupted write: run it again
+    done = _finished_cases(cases, cdir)
     todo = [c for c in cases if c["hash"] not in done]
     if done:
         say(True, f"resuming: {len(done)} cases already finished, {len(todo)} to run")
-    t_text = None
     try:
-        if any(c["params"].get("controller", c["scenario"].get("controller_type")) == "hhc"
-               for c in todo):
-            from rsra_tools.studies.t_matrix import nominal_t_file
-            sc = base_scenario(spec)
-            tf = sc.hhc_settings.t_file or nominal_t_file(sc)
-            t_text = Path(tf).read_text()
-            say(True, f"hhc cases fly the T identified on the base's nominal plant: {tf}")
+        t_text = _hhc_t_text(spec, todo)
         ex = DaskExecutor(args.scheduler, args.connect_timeout) if args.scheduler else \
             LocalExecutor(args.workers or os.cpu_count() or 1)
     except ConfigError as exc:
         print(f"rsra sweep: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     say(True, f"executor: {ex.name} ({ex.workers} workers)")
-    code = 0
     t_run = time.monotonic()
-    n_new = 0
-    try:
-        for row in ex.run(run_case, todo, t_text=t_text, write_bag=args.write_bags,
-                          allow_low_margin=args.allow_low_margin):
-            tmp = cdir / f".{row['case']}.json.tmp"
-            tmp.write_text(json.dumps(row, allow_nan=False, default=str) + "\n")
-            os.replace(tmp, cdir / f"{row['case']}.json")
-            done[row["case"]] = row
-            n_new += 1
-            el = time.monotonic() - t_run
-            desc = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                             for k, v in sorted(row.items()) if k in cases[row["index"]]["params"])
-            say(True, f"[{len(done):>{len(str(len(cases)))}}/{len(cases)}] {row['case'][:8]} "
-                       f"{desc}: {_short(row)} ({60 * n_new / max(el, 1e-9):.1f} cases/min)")
-    except KeyboardInterrupt:
-        print(f"rsra sweep: interrupted; {len(done)} of {len(cases)} cases kept in {cdir} "
-              "(rerun to resume)", file=sys.stderr)
-        code = 130
-    finally:
-        ex.close()
+    code, n_new = _run_cases(args, ex, cases, todo, done, cdir, t_text)
     wall = time.monotonic() - t_run
     rows = [done[c["hash"]] for c in cases if c["hash"] in done]
     paths = write_table(rows, out)
@@ -241,3 +226,63 @@ def run(args) -> int:
               f"({ex.workers} workers)" + (f": {rate:.1f} cases/min" if rate else ""))
         print(f"table: {paths['csv']}" + (f"  plots: {out / 'plots'}" if plots else ""))
     return code
+
+
+def _finished_cases(cases: list[dict[str, Any]], cdir: Path) -> dict[str, dict[str, Any]]:
+    """The rows of the cases a previous run of this spec already finished, by case hash."""
+    done = {}
+    for c in cases:
+        f = cdir / f"{c['hash']}.json"
+        if f.exists():
+            try:
+                done[c["hash"]] = json.loads(f.read_text())
+            except ValueError:
+                pass  # a torn file from an interrupted write: run it again
+    return done
+
+
+def _hhc_t_text(spec: SweepSpec, todo: list[dict[str, Any]]) -> str | None:
+    """The T file's text every HHC case flies (identified once on the base scenario's
+    nominal plant, or its own ``hhc.t_file``); None when no case to run is an HHC one."""
+    from rsra_tools.studies.sweep import base_scenario
+    if not any(c["params"].get("controller", c["scenario"].get("controller_type")) == "hhc"
+               for c in todo):
+        return None
+    from rsra_tools.studies.t_matrix import nominal_t_file
+    sc = base_scenario(spec)
+    tf = sc.hhc_settings.t_file or nominal_t_file(sc)
+    t_text = Path(tf).read_text()
+    say(True, f"hhc cases fly the T identified on the base's nominal plant: {tf}")
+    return t_text
+
+
+def _run_cases(args: argparse.Namespace, ex: LocalExecutor | DaskExecutor,
+               cases: list[dict[str, Any]], todo: list[dict[str, Any]],
+               done: dict[str, dict[str, Any]], cdir: Path, t_text: str | None
+               ) -> tuple[int, int]:
+    """Run ``todo`` on ``ex``, each row stored (atomically) as it comes and added to
+    ``done``, one progress line each; ``(exit code, cases run)`` (130: interrupted)."""
+    from rsra_tools.studies.sweep import run_case
+    code = 0
+    t_run = time.monotonic()
+    n_new = 0
+    try:
+        for row in ex.run(run_case, todo, t_text=t_text, write_bag=args.write_bags,
+                          allow_low_margin=args.allow_low_margin):
+            tmp = cdir / f".{row['case']}.json.tmp"
+            tmp.write_text(json.dumps(row, allow_nan=False, default=str) + "\n")
+            os.replace(tmp, cdir / f"{row['case']}.json")
+            done[row["case"]] = row
+            n_new += 1
+            el = time.monotonic() - t_run
+            desc = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                             for k, v in sorted(row.items()) if k in cases[row["index"]]["params"])
+            say(True, f"[{len(done):>{len(str(len(cases)))}}/{len(cases)}] {row['case'][:8]} "
+                       f"{desc}: {_short(row)} ({60 * n_new / max(el, 1e-9):.1f} cases/min)")
+    except KeyboardInterrupt:
+        print(f"rsra sweep: interrupted; {len(done)} of {len(cases)} cases kept in {cdir} "
+              "(rerun to resume)", file=sys.stderr)
+        code = 130
+    finally:
+        ex.close()
+    return code, n_new

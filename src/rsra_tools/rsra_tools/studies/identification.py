@@ -49,7 +49,9 @@ directions that were not excited.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -112,20 +114,23 @@ class IdentResult:
     G: np.ndarray
     F_se: np.ndarray
     G_se: np.ndarray
-    rows: list
+    rows: list[RowFit]
     method: str
     derivative_source: str
     n_samples: int
     condition: float
-    harmonics: tuple
-    state_names: tuple
-    control_names: tuple
+    harmonics: tuple[int, ...]
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
     dt: float
-    notes: list = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
     #: per step pair: the fitted rows' left-hand side and the fit's prediction of it,
     #: shape (K-1, n) [state unit / s] (increment / dt, or the truth step mean)
     measured: np.ndarray | None = None
     fitted: np.ndarray | None = None
+    #: the controls the fit was given, shape (K, m) [rad] (set by the caller that has them,
+    #: for the plots)
+    inputs: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         return {"method": self.method, "derivative_source": self.derivative_source,
@@ -144,7 +149,9 @@ def harmonic_regressors(azimuth: np.ndarray, harmonics) -> np.ndarray:
     return np.column_stack(cols)
 
 
-def _scaled_svd(Phi: np.ndarray):
+def _scaled_svd(Phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Column scales (RMS, 1 for an all-zero column), singular values and right singular
+    vectors of the scaled regressors."""
     scale = np.sqrt(np.mean(Phi * Phi, axis=0))
     scale[scale == 0] = 1.0
     s, vt = np.linalg.svd(Phi / scale, full_matrices=False)[1:]
@@ -253,9 +260,23 @@ def identify(x: np.ndarray, u: np.ndarray, azimuth: np.ndarray, dt: float, state
     return res
 
 
-def _identify(x: np.ndarray, u: np.ndarray, azimuth: np.ndarray, dt: float, state_names,
-              control_names, harmonics=tuple(range(1, 13)), method: str = "discrete",
-              truth: dict | None = None, structure: np.ndarray | None = None,
+class _Fit(NamedTuple):
+    """The fitted continuous-time model and what it was fitted to."""
+
+    F: np.ndarray
+    G: np.ndarray
+    F_se: np.ndarray
+    G_se: np.ndarray
+    #: the derivatives the rows fit, and the fit's values of them, (N, n)
+    measured: np.ndarray
+    fitted: np.ndarray
+
+
+def _identify(x: np.ndarray, u: np.ndarray, azimuth: np.ndarray, dt: float,
+              state_names: Sequence[str], control_names: Sequence[str],
+              harmonics: Sequence[int] = tuple(range(1, 13)), method: str = "discrete",
+              truth: Mapping[str, np.ndarray] | None = None,
+              structure: np.ndarray | None = None,
               max_condition: float = 1e6) -> IdentResult:
     """One estimator (see :func:`identify`)."""
     x = np.asarray(x, float)
@@ -282,13 +303,47 @@ def _identify(x: np.ndarray, u: np.ndarray, azimuth: np.ndarray, dt: float, stat
     else:
         Phi = np.hstack([0.5 * (x[:-1] + x[1:]), u[:-1], nuis])
         source = "(x_{k+1} - x_k)/dt of the recorded states, trapezoid state mean"
-    scale, s, vt = _scaled_svd(Phi)
-    rank, cond = _rank_cond(s, 1e-12)
-    rows = []
-    dirs = _unexcited(s, vt, names, max_condition)
     if structure is None:
         structure = np.ones((n, n + m), dtype=bool)
     structure = np.asarray(structure, bool)
+    scale, sv, vt = _scaled_svd(Phi)
+    rows, cond = _row_fits(Phi, sv, vt, state_names, kin, structure, method, n + m, names,
+                           max_condition)
+    notes: list[str] = []
+    if method == "discrete":
+        fit = _fit_discrete(Phi, scale, dx, rows, kin, n, m, dt)
+    else:
+        fit = _fit_continuous(Phi, dx, rows, kin, structure, n, m, dt, truth, state_names)
+        if truth:
+            source = (f"truth /rsra/truth/accel step means for the {', '.join(truth)} rows; "
+                      + source + " for the others")
+    # kinematic rows: exact identities in the written model
+    for i, j in kin.items():
+        fit.F[i] = 0.0
+        fit.G[i] = 0.0
+        fit.F[i, j] = 1.0
+        fit.F_se[i] = 0.0
+        fit.G_se[i] = 0.0
+    if method == "discrete":
+        dev = max((r.kinematic_deviation for r in rows if r.kind == "kinematic"), default=0.0)
+        notes.append(f"kinematic rows fitted within {dev:.2e} of the identities; written as identities")
+    return IdentResult(F=fit.F, G=fit.G, F_se=fit.F_se, G_se=fit.G_se, rows=rows, method=method,
+                       derivative_source=source, n_samples=K - 1, condition=cond,
+                       harmonics=harmonics, state_names=state_names,
+                       control_names=control_names, dt=float(dt), notes=notes,
+                       measured=fit.measured, fitted=fit.fitted)
+
+
+def _row_fits(Phi: np.ndarray, s: np.ndarray, vt: np.ndarray, state_names: tuple[str, ...],
+              kin: dict[int, int], structure: np.ndarray, method: str, nm: int,
+              names: list[str], max_condition: float) -> tuple[list[RowFit], float]:
+    """Each row's regressors, rank and condition, and the whole regression's condition
+    number (``s``, ``vt``: the scaled regressors' singular values and right vectors);
+    IdentificationError naming the unidentifiable rows and the unexcited directions."""
+    p = Phi.shape[1]
+    rank, cond = _rank_cond(s, 1e-12)
+    rows = []
+    dirs = _unexcited(s, vt, names, max_condition)
     for i, sname in enumerate(state_names):
         if i in kin:
             rows.append(RowFit(sname, "kinematic", 1, 1, 1.0, True))
@@ -296,7 +351,7 @@ def _identify(x: np.ndarray, u: np.ndarray, azimuth: np.ndarray, dt: float, stat
         if method == "discrete":
             rows.append(RowFit(sname, "dynamic", p, rank, cond, rank == p and cond <= max_condition))
         else:
-            cols = np.r_[np.flatnonzero(structure[i]), np.arange(n + m, p)]
+            cols = np.r_[np.flatnonzero(structure[i]), np.arange(nm, p)]
             _, si, _ = _scaled_svd(Phi[:, cols])
             ri, ci = _rank_cond(si, 1e-12)
             rows.append(RowFit(sname, "dynamic", cols.size, ri, ci,
@@ -309,95 +364,94 @@ def _identify(x: np.ndarray, u: np.ndarray, azimuth: np.ndarray, dt: float, stat
         if dirs:
             msg += "\nunexcited regressor directions:\n" + "\n".join(f"  {d}" for d in dirs)
         raise IdentificationError(msg, rows=[r.to_dict() for r in bad], directions=dirs)
+    return rows, cond
 
+
+def _fit_discrete(Phi: np.ndarray, scale: np.ndarray, dx: np.ndarray, rows: list[RowFit],
+                  kin: dict[int, int], n: int, m: int, dt: float) -> _Fit:
+    """All rows at once on the state increments, the continuous model their matrix
+    logarithm, its standard errors through the logarithm's Frechet derivative (fills each
+    row's ``r2``, ``residual_rms`` and, kinematic rows, ``kinematic_deviation``)."""
+    N, p = Phi.shape
+    Phis = Phi / scale
+    theta_s, *_ = np.linalg.lstsq(Phis, dx, rcond=None)
+    theta = theta_s / scale[:, None]          # (p, n): column i predicts dx_i
+    res = dx - Phi @ theta
+    measured, fitted = dx / dt, (dx - res) / dt
+    sigma2 = np.sum(res * res, axis=0) / (N - p)
+    P = np.linalg.pinv(Phis.T @ Phis) / np.outer(scale, scale)   # (Phi^T Phi)^-1
+    nm = n + m
+    M = np.eye(nm)
+    M[:n, :n] += theta[:n].T
+    M[:n, n:] = theta[n:nm].T
+    L = scipy.linalg.logm(M)
+    if np.iscomplexobj(L):
+        if np.abs(L.imag).max() > 1e-9 * max(1.0, np.abs(L.real).max()):
+            raise IdentificationError("the fitted discrete model has no real logarithm "
+                                      "(an eigenvalue on the negative real axis): step too "
+                                      "long for the dynamics, or the data are not from a ZOH run")
+        L = L.real
+    L /= dt
+    F, G = L[:n, :n].copy(), L[:n, n:].copy()
+    # standard errors: dL = (1/dt) sum_q w_q R_q dM R_q, rows of dM independent with
+    # covariance sigma_i^2 P[:nm, :nm]
+    w, R = logm_frechet_weights(M)
+    Pm = P[:nm, :nm]
+    V = np.einsum("q,qai,qjb->abij", w, R[:, :, :n], R) / dt   # (nm, nm, n, nm)
+    var = np.einsum("abij,jk,abik,i->ab", V, Pm, V, sigma2)
+    se = np.sqrt(np.maximum(var, 0.0))
+    F_se, G_se = se[:n, :n].copy(), se[:n, n:].copy()
+    for i, r in enumerate(rows):
+        ss = np.sum((dx[:, i] - dx[:, i].mean()) ** 2)
+        r.r2 = float(1.0 - np.sum(res[:, i] ** 2) / ss) if ss > 0 else float("nan")
+        r.residual_rms = float(np.sqrt(np.mean(res[:, i] ** 2)) / dt)
+        if i in kin:
+            ident = np.zeros(n + m)
+            ident[kin[i]] = 1.0
+            r.kinematic_deviation = float(np.abs(L[i] - ident).max())
+    return _Fit(F, G, F_se, G_se, measured, fitted)
+
+
+def _fit_continuous(Phi: np.ndarray, dx: np.ndarray, rows: list[RowFit], kin: dict[int, int],
+                    structure: np.ndarray, n: int, m: int, dt: float,
+                    truth: Mapping[str, np.ndarray] | None,
+                    state_names: tuple[str, ...]) -> _Fit:
+    """Each dynamic row on its own regressors (``structure``) against the differenced
+    derivative, or the truth channel's step means for the rows ``truth`` names (fills each
+    row's ``r2`` and ``residual_rms``)."""
+    N, p = Phi.shape
     F = np.zeros((n, n))
     G = np.zeros((n, m))
     F_se = np.zeros((n, n))
     G_se = np.zeros((n, m))
-    notes = []
-    N = K - 1
-    if method == "discrete":
-        Phis = Phi / scale
-        theta_s, *_ = np.linalg.lstsq(Phis, dx, rcond=None)
-        theta = theta_s / scale[:, None]          # (p, n): column i predicts dx_i
-        res = dx - Phi @ theta
-        measured, fitted = dx / dt, (dx - res) / dt
-        sigma2 = np.sum(res * res, axis=0) / (N - p)
-        P = np.linalg.pinv(Phis.T @ Phis) / np.outer(scale, scale)   # (Phi^T Phi)^-1
-        nm = n + m
-        M = np.eye(nm)
-        M[:n, :n] += theta[:n].T
-        M[:n, n:] = theta[n:nm].T
-        L = scipy.linalg.logm(M)
-        if np.iscomplexobj(L):
-            if np.abs(L.imag).max() > 1e-9 * max(1.0, np.abs(L.real).max()):
-                raise IdentificationError("the fitted discrete model has no real logarithm "
-                                          "(an eigenvalue on the negative real axis): step too "
-                                          "long for the dynamics, or the data are not from a ZOH run")
-            L = L.real
-        L /= dt
-        F, G = L[:n, :n].copy(), L[:n, n:].copy()
-        # standard errors: dL = (1/dt) sum_q w_q R_q dM R_q, rows of dM independent with
-        # covariance sigma_i^2 P[:nm, :nm]
-        w, R = logm_frechet_weights(M)
-        Pm = P[:nm, :nm]
-        V = np.einsum("q,qai,qjb->abij", w, R[:, :, :n], R) / dt   # (nm, nm, n, nm)
-        var = np.einsum("abij,jk,abik,i->ab", V, Pm, V, sigma2)
-        se = np.sqrt(np.maximum(var, 0.0))
-        F_se, G_se = se[:n, :n].copy(), se[:n, n:].copy()
-        for i, r in enumerate(rows):
-            ss = np.sum((dx[:, i] - dx[:, i].mean()) ** 2)
-            r.r2 = float(1.0 - np.sum(res[:, i] ** 2) / ss) if ss > 0 else float("nan")
-            r.residual_rms = float(np.sqrt(np.mean(res[:, i] ** 2)) / dt)
-            if i in kin:
-                ident = np.zeros(n + m)
-                ident[kin[i]] = 1.0
-                r.kinematic_deviation = float(np.abs(L[i] - ident).max())
-    else:
-        y = dx / dt
-        measured = y
-        fitted = y.copy()
-        if truth:
-            for sname, mean in truth.items():
-                y[:, state_names.index(sname)] = np.asarray(mean, float)[:-1]
-            source = (f"truth /rsra/truth/accel step means for the {', '.join(truth)} rows; "
-                      + source + " for the others")
-        for i, r in enumerate(rows):
-            if i in kin:
-                continue
-            cols = np.r_[np.flatnonzero(structure[i]), np.arange(n + m, p)]
-            A = Phi[:, cols]
-            sc = np.sqrt(np.mean(A * A, axis=0))
-            sc[sc == 0] = 1.0
-            th_s, *_ = np.linalg.lstsq(A / sc, y[:, i], rcond=None)
-            th = th_s / sc
-            res = y[:, i] - A @ th
-            fitted[:, i] = A @ th
-            sig2 = np.sum(res ** 2) / (N - cols.size)
-            Pi = np.linalg.pinv((A / sc).T @ (A / sc)) / np.outer(sc, sc)
-            se = np.sqrt(np.maximum(np.diag(Pi) * sig2, 0.0))
-            free = cols[cols < n + m]
-            k = free.size
-            row = np.zeros(n + m)
-            row_se = np.zeros(n + m)
-            row[free], row_se[free] = th[:k], se[:k]
-            F[i], G[i] = row[:n], row[n:]
-            F_se[i], G_se[i] = row_se[:n], row_se[n:]
-            ss = np.sum((y[:, i] - y[:, i].mean()) ** 2)
-            r.r2 = float(1.0 - np.sum(res ** 2) / ss) if ss > 0 else float("nan")
-            r.residual_rms = float(np.sqrt(np.mean(res ** 2)))
-    # kinematic rows: exact identities in the written model
-    for i, j in kin.items():
-        F[i] = 0.0
-        G[i] = 0.0
-        F[i, j] = 1.0
-        F_se[i] = 0.0
-        G_se[i] = 0.0
-    if method == "discrete":
-        dev = max((r.kinematic_deviation for r in rows if r.kind == "kinematic"), default=0.0)
-        notes.append(f"kinematic rows fitted within {dev:.2e} of the identities; written as identities")
-    return IdentResult(F=F, G=G, F_se=F_se, G_se=G_se, rows=rows, method=method,
-                       derivative_source=source, n_samples=N, condition=cond,
-                       harmonics=harmonics, state_names=state_names,
-                       control_names=control_names, dt=float(dt), notes=notes,
-                       measured=measured, fitted=fitted)
+    y = dx / dt
+    measured = y
+    fitted = y.copy()
+    if truth:
+        for sname, mean in truth.items():
+            y[:, state_names.index(sname)] = np.asarray(mean, float)[:-1]
+    for i, r in enumerate(rows):
+        if i in kin:
+            continue
+        cols = np.r_[np.flatnonzero(structure[i]), np.arange(n + m, p)]
+        A = Phi[:, cols]
+        sc = np.sqrt(np.mean(A * A, axis=0))
+        sc[sc == 0] = 1.0
+        th_s, *_ = np.linalg.lstsq(A / sc, y[:, i], rcond=None)
+        th = th_s / sc
+        res = y[:, i] - A @ th
+        fitted[:, i] = A @ th
+        sig2 = np.sum(res ** 2) / (N - cols.size)
+        Pi = np.linalg.pinv((A / sc).T @ (A / sc)) / np.outer(sc, sc)
+        se = np.sqrt(np.maximum(np.diag(Pi) * sig2, 0.0))
+        free = cols[cols < n + m]
+        k = free.size
+        row = np.zeros(n + m)
+        row_se = np.zeros(n + m)
+        row[free], row_se[free] = th[:k], se[:k]
+        F[i], G[i] = row[:n], row[n:]
+        F_se[i], G_se[i] = row_se[:n], row_se[n:]
+        ss = np.sum((y[:, i] - y[:, i].mean()) ** 2)
+        r.r2 = float(1.0 - np.sum(res ** 2) / ss) if ss > 0 else float("nan")
+        r.residual_rms = float(np.sqrt(np.mean(res ** 2)))
+    return _Fit(F, G, F_se, G_se, measured, fitted)
