@@ -15,7 +15,7 @@ import yaml
 
 from rsra_common.config import ConfigError
 from rsra_common.paths import config_path
-from rsra_tools.studies import fit_plant as FP
+from rsra_tools.studies import fit_plant
 
 REPO = Path(__file__).resolve().parents[1]
 BOUNDS = config_path("fit_plant_bounds.yaml")
@@ -41,7 +41,7 @@ def test_transfer_matrix_is_the_closed_form_of_first_order_states():
     rng = np.random.default_rng(2)
     a = rng.uniform(1, 30, 6)
     b = rng.normal(size=(6, 4))
-    H = FP.target_transfer(_Model(a, b))
+    H = fit_plant.target_transfer(_Model(a, b))
     w = 5 * 22.0
     for i, der in enumerate((True, True, True, False, False, False)):
         for j in range(3):
@@ -59,7 +59,7 @@ def test_acceptance_rules_by_hand():
     H[1, 1] = 10e-3                                    # cross: x10 but -40 dB: ok
     H[0, 0] = 2.9                                      # cross w_dot/B1s x2.9: ok
     H[0, 2] = 0.3                                      # cross w_dot/A1s x0.3: > factor 3, -10 dB
-    rows = {(o, i): ok for o, i, _, ok, _, _ in FP.acceptance(H, Ht)}
+    rows = {(o, i): ok for o, i, _, ok, _, _ in fit_plant.acceptance(H, Ht)}
     assert rows[("p_dot", "B1s")] and rows[("p_dot", "theta_C")] and rows[("w_dot", "B1s")]
     assert not rows[("p_dot", "A1s")] and not rows[("q_dot", "B1s")]
     assert not rows[("w_dot", "A1s")]
@@ -85,7 +85,7 @@ def _bounds_file(tmp_path, edit):
 ])
 def test_bad_bounds_are_refused_by_key(tmp_path, edit, field):
     with pytest.raises(ConfigError) as exc:
-        FP.load_bounds(_bounds_file(tmp_path, edit))
+        fit_plant.load_bounds(_bounds_file(tmp_path, edit))
     assert exc.value.field == field
 
 
@@ -131,20 +131,20 @@ def test_a_short_fit_recovers_a_known_plant_and_stops_at_its_bound(tmp_path):
     bound 110 000): the fit recovers Ixx, stops Iyy exactly at its bound and says so, and
     the written file holds the values with their bound and source. Fails if the objective
     does not see the paths the inertias move, or if the box bounds are not enforced."""
-    b = FP.load_bounds(_bounds_file(tmp_path, lambda d: [
+    b = fit_plant.load_bounds(_bounds_file(tmp_path, lambda d: [
         d["parameters"][k].update(fit=k in ("Ixx", "Iyy")) for k in d["parameters"]]))
     b = b.without_closed_loop()
-    evalr = FP.PlantEvaluator(b)
-    base = evalr.base_values()                       # the shipped plant, inside its bounds
+    evaluator = fit_plant.PlantEvaluator(b)
+    base = evaluator.base_values()                       # the shipped plant, inside its bounds
     inside = {q.name: min(q.upper, max(q.lower, base[q.name])) for q in b.parameters}
     truth = dict(inside, Ixx=12000.0, Iyy=125000.0)
-    target = _LinearisedTarget(evalr.evaluate(truth))
-    res = FP.fit_plant(target, b, max_nfev=8, start=dict(inside, Ixx=14500.0, Iyy=70000.0))
+    target = _LinearisedTarget(evaluator.evaluate(truth))
+    res = fit_plant.fit_plant(target, b, max_nfev=8, start=dict(inside, Ixx=14500.0, Iyy=70000.0))
     assert res.best.values["Ixx"] == pytest.approx(12000.0, rel=0.02)
     assert res.best.values["Iyy"] == pytest.approx(110000.0, rel=2e-3)   # trf: interior
     assert res.at_bound == {"Ixx": "", "Iyy": "upper"}
     assert res.cost < 0.05 * res.cost_start
-    out = FP.write_calibrated(tmp_path / "cal.yaml", res)
+    out = fit_plant.write_calibrated(tmp_path / "cal.yaml", res)
     from rsra_sim.blade_element.params import load_blade_element_params
     p = load_blade_element_params(out)
     assert p.inertia[0] == pytest.approx(res.best.values["Ixx"], rel=1e-5)

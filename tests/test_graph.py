@@ -174,7 +174,7 @@ import contextlib
 @contextlib.contextmanager
 def graph(tmp_path, duration_s, sim_extra=None):
     """Simulator + SAS + controller + recorder as separate processes, torn down always."""
-    from rsra_tools.runs.node_params import node_parameters
+    from rsra_tools.runs.params_yaml import node_parameters
     from rsra_tools.runs.orchestrate import NodeProcess, isolated_env
     from rsra_tools.runs.scenario import load_scenario
     from vibration_controller.design import design_from_file

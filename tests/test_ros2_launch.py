@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 import rosproc
-from rsra_common import interfaces as I
+from rsra_common import interfaces
 
 pytestmark = pytest.mark.ros
 
@@ -26,8 +26,8 @@ DURATION_S = 3.0
 #: 4 s, shutdown < 1 s; measured 5-12 s on the shared 2-core machine).
 LAUNCH_BOUND_S = 45.0
 #: Topics with one message per simulator step (SimulatorStatus: one per 50 steps + 1).
-PER_STEP = (I.CLOCK, I.ACCEL, I.FUSELAGE_STATE, I.ROTOR_STATE, I.CMD_SAS, I.CMD_VIBRATION,
-            I.CMD_APPLIED, I.CONTROLLER_STATUS, I.TRUTH)
+PER_STEP = (interfaces.CLOCK, interfaces.ACCEL, interfaces.FUSELAGE_STATE, interfaces.ROTOR_STATE, interfaces.CMD_SAS, interfaces.CMD_VIBRATION,
+            interfaces.CMD_APPLIED, interfaces.CONTROLLER_STATUS, interfaces.TRUTH)
 
 
 def test_launch_file_imports_of_this_project_resolve():
@@ -134,12 +134,12 @@ def test_ros2_launch_ends_by_itself_with_a_complete_bag(ros2, tmp_path):
     assert 'bag finalized' in out
     run = bagio.read_run(bag)
     assert not run.truncated and not run.warnings, run.warnings
-    rate = float(run.topics[I.SIM_STATUS]['step_rate_hz'][-1])
+    rate = float(run.topics[interfaces.SIM_STATUS]['step_rate_hz'][-1])
     n = round(DURATION_S * rate)
     for topic in PER_STEP:
         assert run.messages.get(topic) == n, (topic, run.messages)
-    assert run.messages[I.SIM_STATUS] == n // 50 + 1
-    assert list(run.topics[I.ACCEL]['step']) == list(range(n))
+    assert run.messages[interfaces.SIM_STATUS] == n // 50 + 1
+    assert list(run.topics[interfaces.ACCEL]['step']) == list(range(n))
     assert run.received == run.messages               # the recorder's own counts agree
     res = subprocess.run(['rsra', 'analyze', str(bag), '--json'], capture_output=True,
                          text=True, timeout=120)
@@ -178,22 +178,22 @@ def test_ctrl_c_stops_ros2_launch_with_a_complete_bag(ros2, tmp_path):
     assert 'has died' not in out, out[-4000:]         # every node finished cleanly
     run = bagio.read_run(bag)
     assert not run.truncated and not run.warnings, run.warnings
-    status = run.topics[I.SIM_STATUS]
+    status = run.topics[interfaces.SIM_STATUS]
     assert status.last.message.startswith('interrupted: '), status.last.message
     k = int(status['step'][-1])                       # steps the simulator completed
     assert k > 100
-    assert run.messages[I.SIM_STATUS] == k // 50 + 1  # the final status is in the bag
-    for topic in (I.CMD_APPLIED, I.TRUTH):            # one per completed step
+    assert run.messages[interfaces.SIM_STATUS] == k // 50 + 1  # the final status is in the bag
+    for topic in (interfaces.CMD_APPLIED, interfaces.TRUTH):            # one per completed step
         assert run.messages[topic] == k, (topic, run.messages)
-    n = run.messages[I.ACCEL]       # + the sensors of the step it stopped in (seen: always)
+    n = run.messages[interfaces.ACCEL]       # + the sensors of the step it stopped in (seen: always)
     assert n in (k, k + 1), (k, run.messages)
-    for topic in (I.CLOCK, I.FUSELAGE_STATE, I.ROTOR_STATE):
+    for topic in (interfaces.CLOCK, interfaces.FUSELAGE_STATE, interfaces.ROTOR_STATE):
         assert run.messages[topic] == n, (topic, k, run.messages)
-    assert list(run.topics[I.ACCEL]['step']) == list(range(n))
+    assert list(run.topics[interfaces.ACCEL]['step']) == list(range(n))
     # The controller and the SAS got the same SIGINT and may stop answering a few steps
     # before the simulator notices its own (it then goes on without them): their topics
     # hold every step from 0 up to where they stopped, no gap.
-    for topic in (I.CMD_SAS, I.CMD_VIBRATION, I.CONTROLLER_STATUS):
+    for topic in (interfaces.CMD_SAS, interfaces.CMD_VIBRATION, interfaces.CONTROLLER_STATUS):
         steps = list(run.topics[topic]['step'])
         assert steps == list(range(len(steps))), topic
         assert k - 100 <= len(steps) <= k + 1, (topic, k, len(steps))

@@ -45,7 +45,7 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 from rsra_common.node_common import EXIT_DIVERGED, EXIT_PARAM, EXIT_STARTUP
 from rsra_tools.runs.orchestrate import one_host_env
 
@@ -57,11 +57,11 @@ PEERS = (  # (package, executable, node name), started before the simulator
 #: With the recorder: matched-subscriber counts the simulator waits for before step 0
 #: (recorder + controller on the sensor topics, recorder + SAS on the fuselage state).
 #: A params_file's own wait_for_subscribers is replaced by this list when record:=true.
-WAIT_WITH_RECORDER = [f"{io.ACCEL}:2", f"{io.ROTOR_STATE}:2", f"{io.FUSELAGE_STATE}:2",
-                      f"{io.CMD_APPLIED}:1", f"{io.SIM_STATUS}:1", f"{io.CLOCK}:1"]
+WAIT_WITH_RECORDER = [f"{interfaces.ACCEL}:2", f"{interfaces.ROTOR_STATE}:2", f"{interfaces.FUSELAGE_STATE}:2",
+                      f"{interfaces.CMD_APPLIED}:1", f"{interfaces.SIM_STATUS}:1", f"{interfaces.CLOCK}:1"]
 #: The recorder in turn subscribes to those topics only once it has matched the SAS's and
 #: the controller's publishers (else a slow discovery could leave their topics out).
-RECORDER_WAITS_FOR = [f"{io.CMD_SAS}:1", f"{io.CMD_VIBRATION}:1", f"{io.CONTROLLER_STATUS}:1"]
+RECORDER_WAITS_FOR = [f"{interfaces.CMD_SAS}:1", f"{interfaces.CMD_VIBRATION}:1", f"{interfaces.CONTROLLER_STATUS}:1"]
 
 
 #: The simulator's exit codes, for the error ros2 launch reports.

@@ -28,7 +28,7 @@ class SasNode:
     def __init__(self, stop):
         from rclpy.node import Node
         from rclpy.parameter import Parameter
-        from rsra_common import interfaces as I
+        from rsra_common import interfaces
         from rsra_msgs.msg import FuselageState, SwashplateCommand
         from .sas import Sas
         self._stop = stop
@@ -44,11 +44,11 @@ class SasNode:
         settings = load_settings_param(sim_file, ov_text, rate)
         self.sas = Sas(settings.sas, settings.dt)
         # "stream": a recorder that stalls up to 1000 steps loses none of the commands
-        self.pub = n.create_publisher(SwashplateCommand, I.CMD_SAS, I.qos("stream"))
-        self.sub = n.create_subscription(FuselageState, I.FUSELAGE_STATE, self._on_state,
-                                         I.qos("data"))
+        self.pub = n.create_publisher(SwashplateCommand, interfaces.CMD_SAS, interfaces.qos("stream"))
+        self.sub = n.create_subscription(FuselageState, interfaces.FUSELAGE_STATE, self._on_state,
+                                         interfaces.qos("data"))
         self.out = SwashplateCommand()
-        I.fill_header(self.out, 0, "swashplate")
+        interfaces.fill_header(self.out, 0, "swashplate")
         self.out.source = "sas"
         self.last_step = -1
         self.log = n.get_logger()

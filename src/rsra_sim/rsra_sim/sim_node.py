@@ -159,18 +159,18 @@ class SimNode:
     # -- ROS entities -------------------------------------------------------------------
     def _create_entities(self):
         from rclpy.executors import SingleThreadedExecutor
-        from rsra_common import interfaces as I
+        from rsra_common import interfaces
         from rsra_common.fastspin import SubscriptionSpinner
         n = self.node
         self.out = SimOutputs(n, self.core, self.period_ns, self.drop_accel_k, self.nan_accel_k)
         self.intake = CommandIntake(self.clock_mode == "lockstep", self.lockstep_sources,
                                     self.period_ns, self.log)
-        self.intake.subscribe(n, I.qos("data"))
+        self.intake.subscribe(n, interfaces.qos("data"))
         need = dict(self.wait_for)
         if "sas" in self.lockstep_sources:
-            need[I.FUSELAGE_STATE] = max(need.get(I.FUSELAGE_STATE, 0), 1)
+            need[interfaces.FUSELAGE_STATE] = max(need.get(interfaces.FUSELAGE_STATE, 0), 1)
         if "vibration_controller" in self.lockstep_sources:
-            need[I.ROTOR_STATE] = max(need.get(I.ROTOR_STATE, 0), 1)
+            need[interfaces.ROTOR_STATE] = max(need.get(interfaces.ROTOR_STATE, 0), 1)
         self.need_subscribers = need
         self.executor = SingleThreadedExecutor(context=n.context)
         self.executor.add_node(n)

@@ -34,25 +34,25 @@ class SimOutputs:
         from rosgraph_msgs.msg import Clock
         from rsra_msgs.msg import (FuselageAccel, FuselageState, RotorState, SimulatorStatus,
                                    SwashplateCommand, TruthAccel)
-        from rsra_common import interfaces as I
+        from rsra_common import interfaces
         self.core = core
         self.period_ns = period_ns
         self.drop_accel_k = drop_accel_k
         self.nan_accel_k = nan_accel_k
         n = node
-        qs = I.qos("stream")
+        qs = interfaces.qos("stream")
         # "stream": a recorder that falls behind must not lose /clock either (a keep-last 10
         # writer overwrote unacknowledged samples under CPU load); best-effort readers match.
-        self.pub_clock = n.create_publisher(Clock, I.CLOCK, I.qos("stream"))
-        self.pub_accel = n.create_publisher(FuselageAccel, I.ACCEL, qs)
-        self.pub_fus = n.create_publisher(FuselageState, I.FUSELAGE_STATE, qs)
-        self.pub_rotor = n.create_publisher(RotorState, I.ROTOR_STATE, qs)
-        self.pub_applied = n.create_publisher(SwashplateCommand, I.CMD_APPLIED, qs)
-        self.pub_status = n.create_publisher(SimulatorStatus, I.SIM_STATUS, qs)
+        self.pub_clock = n.create_publisher(Clock, interfaces.CLOCK, interfaces.qos("stream"))
+        self.pub_accel = n.create_publisher(FuselageAccel, interfaces.ACCEL, qs)
+        self.pub_fus = n.create_publisher(FuselageState, interfaces.FUSELAGE_STATE, qs)
+        self.pub_rotor = n.create_publisher(RotorState, interfaces.ROTOR_STATE, qs)
+        self.pub_applied = n.create_publisher(SwashplateCommand, interfaces.CMD_APPLIED, qs)
+        self.pub_status = n.create_publisher(SimulatorStatus, interfaces.SIM_STATUS, qs)
         # judging only: no controller subscribes to it (the recorder and analysis do)
-        self.pub_truth = n.create_publisher(TruthAccel, I.TRUTH, qs)
+        self.pub_truth = n.create_publisher(TruthAccel, interfaces.TRUTH, qs)
         self.msg_truth = TruthAccel()
-        I.fill_header(self.msg_truth, 0, core.frame_id)
+        interfaces.fill_header(self.msg_truth, 0, core.frame_id)
         self.msg_truth.points = int(core.plant.truth_points)
         self.msg_truth.sample_period_s = core.dt / core.plant.truth_points
         self.msg_clock = Clock()
@@ -61,18 +61,18 @@ class SimOutputs:
         self.msg_rotor = RotorState()
         self.msg_applied = SwashplateCommand()
         self.msg_status = SimulatorStatus()
-        I.fill_header(self.msg_accel, 0, core.frame_id)
-        I.fill_header(self.msg_fus, 0, "body")
-        I.fill_header(self.msg_rotor, 0, "rotor")
-        I.fill_header(self.msg_applied, 0, "swashplate")
+        interfaces.fill_header(self.msg_accel, 0, core.frame_id)
+        interfaces.fill_header(self.msg_fus, 0, "body")
+        interfaces.fill_header(self.msg_rotor, 0, "rotor")
+        interfaces.fill_header(self.msg_applied, 0, "swashplate")
         self.msg_applied.source = "applied"
         self.msg_rotor.omega = float(core.omega)
         self.msg_rotor.n_blades = int(core.n_blades)
         #: topic -> publisher (startup checks subscriber counts on them)
-        self.topic_pub = {I.CLOCK: self.pub_clock, I.ACCEL: self.pub_accel,
-                          I.FUSELAGE_STATE: self.pub_fus, I.ROTOR_STATE: self.pub_rotor,
-                          I.CMD_APPLIED: self.pub_applied, I.SIM_STATUS: self.pub_status,
-                          I.TRUTH: self.pub_truth}
+        self.topic_pub = {interfaces.CLOCK: self.pub_clock, interfaces.ACCEL: self.pub_accel,
+                          interfaces.FUSELAGE_STATE: self.pub_fus, interfaces.ROTOR_STATE: self.pub_rotor,
+                          interfaces.CMD_APPLIED: self.pub_applied, interfaces.SIM_STATUS: self.pub_status,
+                          interfaces.TRUTH: self.pub_truth}
         #: (k, u) of the last applied step, published after the next step's sensors
         self.pending_applied = None
         #: distinct steps published per topic (a republished step 0 counts once, as the

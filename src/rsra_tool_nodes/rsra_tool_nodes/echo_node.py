@@ -22,7 +22,7 @@ def main(args=None):
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
-    from rsra_common import interfaces as I
+    from rsra_common import interfaces
     from rsra_msgs.msg import RotorState, SwashplateCommand
 
     stop = []
@@ -36,9 +36,9 @@ def main(args=None):
         if "use_sim_time" not in getattr(node, "_parameter_overrides", {}):
             node.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
         source = node.declare_parameter("source", "vibration_controller").value
-        pub = node.create_publisher(SwashplateCommand, I.CMD_VIBRATION, I.qos("data"))
+        pub = node.create_publisher(SwashplateCommand, interfaces.CMD_VIBRATION, interfaces.qos("data"))
         out = SwashplateCommand()
-        I.fill_command(out, 0, 0, source, [0.0, 0.0, 0.0, 0.0])
+        interfaces.fill_command(out, 0, 0, source, [0.0, 0.0, 0.0, 0.0])
         last = [-1]
         import numpy as np
         from rsra_common.cdr import CdrError
@@ -47,7 +47,7 @@ def main(args=None):
 
         def on_rotor(raw):
             try:
-                step, stamp = I.rotor_from_cdr(raw, scratch, strict=False)
+                step, stamp = interfaces.rotor_from_cdr(raw, scratch, strict=False)
             except CdrError as exc:
                 node.get_logger().error(f"refused a RotorState: {exc}")
                 return
@@ -58,7 +58,7 @@ def main(args=None):
             out.step = step
             pub.publish(out)
 
-        sub = node.create_subscription(RotorState, I.ROTOR_STATE, on_rotor, I.qos("data"),
+        sub = node.create_subscription(RotorState, interfaces.ROTOR_STATE, on_rotor, interfaces.qos("data"),
                                        raw=True)
         node.get_logger().info("ready")
         from rsra_common.fastspin import SubscriptionSpinner

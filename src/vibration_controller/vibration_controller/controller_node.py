@@ -28,7 +28,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 from rsra_common.cdr import CdrError
 from rsra_common.config import ConfigError
 from rsra_common.fastspin import SubscriptionSpinner
@@ -83,16 +83,16 @@ class ControllerNode(StepTriggered, Node):
         self._status = ControllerStatus()
         self._status.filter_names = list(self.ctrl.filter_names)
         # "stream" writers: a recorder that stalls up to 1000 steps loses nothing
-        self.pub_cmd = self.create_publisher(SwashplateCommand, io.CMD_VIBRATION,
-                                             io.qos("stream"))
-        self.pub_status = self.create_publisher(ControllerStatus, io.CONTROLLER_STATUS,
-                                                io.qos("stream"))
+        self.pub_cmd = self.create_publisher(SwashplateCommand, interfaces.CMD_VIBRATION,
+                                             interfaces.qos("stream"))
+        self.pub_status = self.create_publisher(ControllerStatus, interfaces.CONTROLLER_STATUS,
+                                                interfaces.qos("stream"))
         # The two per-step inputs arrive as CDR bytes and are decoded straight into the
         # control-law arrays (interfaces.accel_from_cdr / rotor_from_cdr): no message objects.
         self._subs = [
-            self.create_subscription(FuselageAccel, io.ACCEL, self._on_accel, io.qos("data"),
+            self.create_subscription(FuselageAccel, interfaces.ACCEL, self._on_accel, interfaces.qos("data"),
                                      raw=True),
-            self.create_subscription(RotorState, io.ROTOR_STATE, self._on_rotor, io.qos("data"),
+            self.create_subscription(RotorState, interfaces.ROTOR_STATE, self._on_rotor, interfaces.qos("data"),
                                      raw=True),
         ]
         self._fus_sub = None
@@ -159,9 +159,9 @@ class ControllerNode(StepTriggered, Node):
     def _on_accel(self, raw: bytes) -> None:
         acc = self._accel_in
         try:
-            step, stamp = io.accel_from_cdr(raw, acc)
+            step, stamp = interfaces.accel_from_cdr(raw, acc)
         except CdrError as exc:
-            self._refuse(io.ACCEL, exc)
+            self._refuse(interfaces.ACCEL, exc)
             return
         self._accel[:] = acc
         self._accel_step, self._accel_stamp = step, stamp
@@ -170,8 +170,8 @@ class ControllerNode(StepTriggered, Node):
             self._run_pending()
 
     def _on_fuselage(self, msg: FuselageState) -> None:
-        io.fuselage_array(msg, self._fus)
-        self._fus_stamp = io.stamp_ns_of(msg)
+        interfaces.fuselage_array(msg, self._fus)
+        self._fus_stamp = interfaces.stamp_ns_of(msg)
         self._fus_step = msg.step
         self._fus_ring.put(msg.step, self._fus_stamp, self._fus)
         if self._pending is not None and self._inputs_complete(self._pending[0]):
@@ -192,14 +192,14 @@ class ControllerNode(StepTriggered, Node):
         """
         want_applied = self.ctrl.settings.mode == "estimated_rotor"
         if want_applied and self._applied_sub is None:
-            self._applied_sub = self.create_subscription(SwashplateCommand, io.CMD_APPLIED,
-                                                         self._on_applied, io.qos("data"))
+            self._applied_sub = self.create_subscription(SwashplateCommand, interfaces.CMD_APPLIED,
+                                                         self._on_applied, interfaces.qos("data"))
         elif not want_applied and self._applied_sub is not None:
             self.destroy_subscription(self._applied_sub)
             self._applied_sub = None
         if self.ctrl.needs_fuselage and self._fus_sub is None:
-            self._fus_sub = self.create_subscription(FuselageState, io.FUSELAGE_STATE,
-                                                     self._on_fuselage, io.qos("data"))
+            self._fus_sub = self.create_subscription(FuselageState, interfaces.FUSELAGE_STATE,
+                                                     self._on_fuselage, interfaces.qos("data"))
         elif not self.ctrl.needs_fuselage and self._fus_sub is not None:
             self.destroy_subscription(self._fus_sub)
             self._fus_sub = None
@@ -221,11 +221,11 @@ class ControllerNode(StepTriggered, Node):
     def _on_rotor(self, raw: bytes) -> None:
         # Malformed (fewer than 3 MBC coordinates): NaN, rejected by the non-finite path.
         try:
-            k, stamp = io.rotor_from_cdr(raw, self._rotor_in, strict=False)
+            k, stamp = interfaces.rotor_from_cdr(raw, self._rotor_in, strict=False)
         except CdrError as exc:
-            self._refuse(io.ROTOR_STATE, exc)
+            self._refuse(interfaces.ROTOR_STATE, exc)
             return
-        self._azimuth_in = io.rotor_azimuth_from_cdr(raw)[2]
+        self._azimuth_in = interfaces.rotor_azimuth_from_cdr(raw)[2]
         if not self._new_step(k):
             return
         self._rotor[:] = self._rotor_in
@@ -255,7 +255,7 @@ class ControllerNode(StepTriggered, Node):
                     f"step {k}: azimuth fault, filters held and output fading (backward "
                     f"{counts[0]}, missing {counts[1]}, jumps {counts[2]} so far)")
         cmd = self._cmd
-        io.fill_command(cmd, k, stamp, "vibration_controller", r.u, r.saturated, r.rate_limited,
+        interfaces.fill_command(cmd, k, stamp, "vibration_controller", r.u, r.saturated, r.rate_limited,
                         r.stale)
         self._publish(self.pub_cmd, cmd)
         if k % self._status_every and not (r.stale or r.nonfinite_input) \

@@ -27,7 +27,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 from rsra_common.cdr import CdrError
 from rsra_common.config import ConfigError
 from rsra_common.fastspin import SubscriptionSpinner
@@ -66,13 +66,13 @@ class HhcNode(StepTriggered, Node):
         self._status.filter_names = list(self.ctrl.filter_names)
         # "stream" (keep-last 1000), as the FS-LQR node: a recorder stall of 0.2 s must not
         # overwrite unacknowledged commands
-        self.pub_cmd = self.create_publisher(SwashplateCommand, io.CMD_VIBRATION, io.qos("stream"))
-        self.pub_status = self.create_publisher(ControllerStatus, io.CONTROLLER_STATUS,
-                                                io.qos("stream"))
+        self.pub_cmd = self.create_publisher(SwashplateCommand, interfaces.CMD_VIBRATION, interfaces.qos("stream"))
+        self.pub_status = self.create_publisher(ControllerStatus, interfaces.CONTROLLER_STATUS,
+                                                interfaces.qos("stream"))
         self._subs = [
-            self.create_subscription(FuselageAccel, io.ACCEL, self._on_accel, io.qos("data"),
+            self.create_subscription(FuselageAccel, interfaces.ACCEL, self._on_accel, interfaces.qos("data"),
                                      raw=True),
-            self.create_subscription(RotorState, io.ROTOR_STATE, self._on_rotor, io.qos("data"),
+            self.create_subscription(RotorState, interfaces.ROTOR_STATE, self._on_rotor, interfaces.qos("data"),
                                      raw=True),
         ]
         self.spinner = None
@@ -128,9 +128,9 @@ class HhcNode(StepTriggered, Node):
 
     def _on_accel(self, raw: bytes) -> None:
         try:
-            self._accel_step, self._accel_stamp = io.accel_from_cdr(raw, self._accel)
+            self._accel_step, self._accel_stamp = interfaces.accel_from_cdr(raw, self._accel)
         except CdrError as exc:
-            self._refuse(io.ACCEL, exc)
+            self._refuse(interfaces.ACCEL, exc)
             return
         self._accel_ring.put(self._accel_step, self._accel_stamp, self._accel)
         if self._pending is not None and self._inputs_complete(self._pending[0]):
@@ -141,9 +141,9 @@ class HhcNode(StepTriggered, Node):
 
     def _on_rotor(self, raw: bytes) -> None:
         try:
-            k, stamp, azimuth, _omega = io.rotor_azimuth_from_cdr(raw)
+            k, stamp, azimuth, _omega = interfaces.rotor_azimuth_from_cdr(raw)
         except CdrError as exc:
-            self._refuse(io.ROTOR_STATE, exc)
+            self._refuse(interfaces.ROTOR_STATE, exc)
             return
         if not self._new_step(k):
             return
@@ -160,7 +160,7 @@ class HhcNode(StepTriggered, Node):
         accel, accel_stamp = got if got is not None else (self._accel, self._accel_stamp)
         r = self.ctrl.step(stamp * 1e-9, accel, accel_stamp * 1e-9, self._azimuth,
                            self._rotor_stamp * 1e-9)
-        io.fill_command(self._cmd, k, stamp, "vibration_controller", r.u, r.saturated,
+        interfaces.fill_command(self._cmd, k, stamp, "vibration_controller", r.u, r.saturated,
                         r.rate_limited, r.stale)
         self._publish(self.pub_cmd, self._cmd)
         st = self._status

@@ -53,7 +53,7 @@ def declare_clock(node) -> tuple[str, float, int]:
     """``step_rate_hz``, ``clock_mode``, ``lockstep_grace_s``, ``outage_after_s``: declared,
     checked, returned as ``(clock_mode, grace_s, period_ns)`` (the outage bound is set on
     the node as ``_outage_s``); StartupError names a bad one."""
-    from rsra_common import interfaces as io
+    from rsra_common import interfaces
     rate = declare_dynamic(node, "step_rate_hz", 500.0)
     clock_mode = declare_dynamic(node, "clock_mode", "lockstep")
     grace_s = declare_dynamic(node, "lockstep_grace_s", 0.05)
@@ -67,7 +67,7 @@ def declare_clock(node) -> tuple[str, float, int]:
     if not (isinstance(grace_s, (int, float)) and 0.0 < grace_s <= 10.0):
         raise StartupError(f"lockstep_grace_s: must be in (0, 10] s, got {grace_s!r}")
     try:
-        period_ns = io.period_ns(float(rate))
+        period_ns = interfaces.period_ns(float(rate))
     except (ValueError, TypeError) as exc:
         raise StartupError(f"step_rate_hz: {exc}") from None
     return clock_mode, grace_s, period_ns
@@ -297,8 +297,8 @@ class Refusals:
 def fill_status(st, step: int, stamp_ns: int, mode: str, r, stale_events: int,
                 nonfinite_events: int) -> None:
     """``rsra_msgs/ControllerStatus`` from a controller's step result ``r``."""
-    from rsra_common import interfaces as io
-    io.fill_header(st, stamp_ns)
+    from rsra_common import interfaces
+    interfaces.fill_header(st, stamp_ns)
     st.step = step
     st.mode = mode
     st.enabled = r.switched_on

@@ -95,20 +95,20 @@ def _start(path: str) -> tuple:
 
 
 def run(args) -> int:
-    from rsra_tools.studies import fit_plant as FP
+    from rsra_tools.studies import fit_plant as study
     t0 = time.monotonic()
     try:
         res = _calibrate(args)
-    except (FP.FitError, ConfigError) as exc:
+    except (study.FitError, ConfigError) as exc:
         print(f"rsra fit-plant: error: {exc} (nothing written)", file=sys.stderr)
         return EXIT_BAD_INPUT
-    report = FP.report_dict(res)
+    report = study.report_dict(res)
     import tempfile
     tmp = tempfile.TemporaryDirectory(prefix="rsra_fit_plant.")
     # the plant reported (fitted, or evaluated: clipped into the bounds, or --start) as a
     # file, for the closed-loop check (a temporary one without --out)
     cmd = "rsra fit-plant " + " ".join(shlex.quote(a) for a in sys.argv[2:])
-    path = FP.write_calibrated(args.out or Path(tmp.name) / "calibrated.yaml", res,
+    path = study.write_calibrated(args.out or Path(tmp.name) / "calibrated.yaml", res,
                                args.file or None, command=cmd)
     if args.out:
         _say(f"wrote {path}")
@@ -127,7 +127,7 @@ def _calibrate(args):
     """The fit (or with --evaluate the base/--start plant) with its tables printed."""
     from rsra_common.model import load_model
     from rsra_common.paths import config_path
-    from rsra_tools.studies import fit_plant as FP
+    from rsra_tools.studies import fit_plant as study
     if args.max_nfev < 1:
         raise ConfigError("--max-nfev", "must be >= 1")
     target = args.target or str(config_path("rsra_hover_model.yaml"))
@@ -135,38 +135,38 @@ def _calibrate(args):
         model, _ = load_model(target)
     except ConfigError as exc:
         raise ConfigError(exc.field, exc.reason, target) from None
-    FP.target_transfer(model)                 # shape / names checked before any work
-    bounds = FP.load_bounds(args.bounds or config_path("fit_plant_bounds.yaml"))
+    study.target_transfer(model)                 # shape / names checked before any work
+    bounds = study.load_bounds(args.bounds or config_path("fit_plant_bounds.yaml"))
     if args.fg_only:
         bounds = bounds.without_closed_loop()
     start, sigma = _start(args.start)
     base = args.file or None
-    _say(("objective of the bounds: " if args.evaluate else "") + FP.calibration_line(bounds))
+    _say(("objective of the bounds: " if args.evaluate else "") + study.calibration_line(bounds))
     if args.evaluate:
         from rsra_sim.blade_element.params import load_blade_element_params
         cal = load_blade_element_params(base).calibration
         _say(f"evaluating {base or 'config/blade_element.yaml'}"
              f"{' at --start ' + args.start if args.start else ''}: "
              f"{cal or '(the file has no calibration line)'}")
-        res = FP.evaluation_result(model, bounds, target_file=target, base_file=base,
+        res = study.evaluation_result(model, bounds, target_file=target, base_file=base,
                                    start=start, sigma=sigma)
-        _say(FP.path_table(res.best.H, res.Ht, "plant"))
+        _say(study.path_table(res.best.H, res.Ht, "plant"))
     else:
         _say(f"rsra fit-plant: {len(bounds.fitted)} parameters against {target} ...")
-        res = FP.fit_plant(model, bounds, target_file=target, base_file=base,
+        res = study.fit_plant(model, bounds, target_file=target, base_file=base,
                            max_nfev=args.max_nfev, log=_say, start=start,
                            checkpoint=args.checkpoint or None)
         _say(f"cost {res.cost_start:.4f} -> {res.cost:.4f} in {res.n_eval} evaluations "
              f"({res.message})")
-        _say(FP.path_table(res.start.H, res.Ht, "start"))
-        _say(FP.path_table(res.best.H, res.Ht, "fitted"))
-    _say(FP.parameter_table(res))
-    _say(FP.checks_table(res.best))
-    _say(FP.at_bound_text(bounds, res.best.values, res.best.checks))
+        _say(study.path_table(res.start.H, res.Ht, "start"))
+        _say(study.path_table(res.best.H, res.Ht, "fitted"))
+    _say(study.parameter_table(res))
+    _say(study.checks_table(res.best))
+    _say(study.at_bound_text(bounds, res.best.values, res.best.checks))
     if bounds.closed_loop is not None:
-        _say(FP.robust_table(res.best, bounds.closed_loop))
+        _say(study.robust_table(res.best, bounds.closed_loop))
     _say(("objective of the bounds: " if args.evaluate else "") +
-         FP.calibration_line(bounds, res.best))
+         study.calibration_line(bounds, res.best))
     return res
 
 

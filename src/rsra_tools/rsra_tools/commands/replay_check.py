@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 
 EXIT_OK, EXIT_DIFF, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -113,13 +113,13 @@ def controller_setup(args, record: dict | None, raws, types, store):
                                             model.control_names)
     gains_file = args.gains or settings.gains_file or record.get('gains_file') or ''
     rate = args.rate or record.get('step_rate_hz')
-    if not rate and raws.get(io.SIM_STATUS):
-        rate = store.deserialize_cdr(raws[io.SIM_STATUS][0], types[io.SIM_STATUS]).step_rate_hz
+    if not rate and raws.get(interfaces.SIM_STATUS):
+        rate = store.deserialize_cdr(raws[interfaces.SIM_STATUS][0], types[interfaces.SIM_STATUS]).step_rate_hz
     if not rate:
         raise CheckError('step rate unknown: no run.json, no SimulatorStatus in the bag; '
                          'give --rate')
     # Built exactly as the controller node builds it.
-    period_s = io.period_ns(float(rate)) * 1e-9
+    period_s = interfaces.period_ns(float(rate)) * 1e-9
     ctrl, _ = build_controller(model_file, replace(settings, gains_file=gains_file), period_s)
     src = (f'model {model_file}, gains {gains_file or "(designed)"}, mode {settings.mode}, '
            f'{float(rate):g} Hz')
@@ -132,15 +132,15 @@ def replay_check(ctrl, raws, types, store):
 
     def messages(topic):
         out = [deser(r, types[topic]) for r in raws.get(topic, ())]
-        out.sort(key=lambda m: (m.step, io.stamp_ns_of(m)))
+        out.sort(key=lambda m: (m.step, interfaces.stamp_ns_of(m)))
         return out
 
-    rotors = messages(io.ROTOR_STATE)
-    accels = messages(io.ACCEL)
-    fuses = messages(io.FUSELAGE_STATE)
+    rotors = messages(interfaces.ROTOR_STATE)
+    accels = messages(interfaces.ACCEL)
+    fuses = messages(interfaces.FUSELAGE_STATE)
     recorded = {}
-    for m in messages(io.CMD_VIBRATION):
-        recorded.setdefault(m.step, io.command_array(m, np.zeros(4)))
+    for m in messages(interfaces.CMD_VIBRATION):
+        recorded.setdefault(m.step, interfaces.command_array(m, np.zeros(4)))
     accel, rotor, fus = np.zeros(6), np.zeros(6), np.zeros(8)
     accel_stamp = fus_stamp = -1
     ia = jf = 0
@@ -155,18 +155,18 @@ def replay_check(ctrl, raws, types, store):
             continue
         # Latest accelerations / fuselage state of step <= k (the node's "latest").
         while ia < len(accels) and accels[ia].step <= k:
-            io.accel_array(accels[ia], accel)
-            accel_stamp = io.stamp_ns_of(accels[ia])
+            interfaces.accel_array(accels[ia], accel)
+            accel_stamp = interfaces.stamp_ns_of(accels[ia])
             ia += 1
         while jf < len(fuses) and fuses[jf].step <= k:
-            io.fuselage_array(fuses[jf], fus)
-            fus_stamp = io.stamp_ns_of(fuses[jf])
+            interfaces.fuselage_array(fuses[jf], fus)
+            fus_stamp = interfaces.stamp_ns_of(fuses[jf])
             jf += 1
         try:
-            io.rotor_mbc_array(msg, rotor)
+            interfaces.rotor_mbc_array(msg, rotor)
         except ValueError:
             rotor[:] = math.nan
-        stamp = io.stamp_ns_of(msg)
+        stamp = interfaces.stamp_ns_of(msg)
         last_step = k
         # the measured azimuth of this step, as the node passes it (azimuth-domain filters)
         r = ctrl.step(stamp * 1e-9, accel, accel_stamp * 1e-9, rotor, stamp * 1e-9, fus,
@@ -195,14 +195,14 @@ def run(args) -> int:
                 raise CheckError(f'{run_json}: not valid JSON ({err})') from None
             if record.get('vibration_controller') is False:
                 raise CheckError(f'{run_json}: the run had no vibration controller')
-        need = (io.ACCEL, io.ROTOR_STATE, io.CMD_VIBRATION)
+        need = (interfaces.ACCEL, interfaces.ROTOR_STATE, interfaces.CMD_VIBRATION)
         raws, types, store, truncated = read_raw(bag, need)
         from rsra_common.config import ConfigError
         from vibration_controller.gains import GainsError
         try:
             ctrl, names, src = controller_setup(args, record, raws, types, store)
-            if ctrl.needs_fuselage and not raws.get(io.FUSELAGE_STATE):
-                raise CheckError(f'mode {ctrl.settings.mode} needs {io.FUSELAGE_STATE}, '
+            if ctrl.needs_fuselage and not raws.get(interfaces.FUSELAGE_STATE):
+                raise CheckError(f'mode {ctrl.settings.mode} needs {interfaces.FUSELAGE_STATE}, '
                                  'which the bag lacks')
         except (ConfigError, GainsError, OSError, ValueError) as err:
             raise CheckError(f'controller setup: {err}') from None

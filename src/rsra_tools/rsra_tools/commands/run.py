@@ -27,7 +27,7 @@ import yaml
 from rsra_common.config import ConfigError
 
 from rsra_tools.console import say
-from rsra_tools.runs.node_params import node_parameters
+from rsra_tools.runs.params_yaml import node_parameters
 
 if TYPE_CHECKING:
     from rsra_tools.runs.closed_loop import ClosedLoop

@@ -30,9 +30,9 @@ def physical_checks(ev, bounds, hub_force: bool = True) -> dict:
                                  "expect": "about 1 g per rad, within 20 deg of the tilt"}
     Ixx, Iyy, Izz, Ixz = p.inertia
     I = np.array([[Ixx, 0, -Ixz], [0, Iyy, 0], [-Ixz, 0, Izz]])
-    ev_ = np.sort(np.linalg.eigvalsh(I))
-    tri = float(ev_[0] + ev_[1] - ev_[2])
-    out["inertia_triangle"] = {"value": tri / ev_[2], "ok": bool(ev_[0] > 0 and tri >= -1e-3 * ev_[2]),
+    principal = np.sort(np.linalg.eigvalsh(I))
+    tri = float(principal[0] + principal[1] - principal[2])
+    out["inertia_triangle"] = {"value": tri / principal[2], "ok": bool(principal[0] > 0 and tri >= -1e-3 * principal[2]),
                                "expect": "I1 + I2 >= I3 of the principal moments"}
     wb = p.m_blade * p.g
     if "blade_weight_lb" in bounds.constraints:
