@@ -53,7 +53,7 @@ def test_round_trip(bag):
 
 def test_fast_path_matches_rosbags(bag):
     from rsra_tools.bag import cdr_layout, recover
-    raws, types, store, _ = recover._read_anyreader(bag[0])
+    raws, types, store, _ = recover.read_with_anyreader(bag[0])
     for topic in TOPICS:
         if not raws.get(topic):        # the synthetic bag writes no truth topic
             continue

@@ -138,10 +138,10 @@ def test_recorder_log_time_in_either_byte_order():
 
 
 def test_bag_layout_walker_reads_big_endian():
-    from rsra_tools.bag.cdr_layout import _layout
+    from rsra_tools.bag.cdr_layout import message_layout
     from rsra_tools.bag.typestore import repo_typestore
     raw = rotor_bytes("CDR_BE", 11, 22_000_000, [1.5, 2.5, 3.5], [4.5, 5.5, 6.5])
-    fields, _ = _layout(raw, "rsra_msgs/msg/RotorState", repo_typestore())
+    fields, _ = message_layout(raw, "rsra_msgs/msg/RotorState", repo_typestore())
     f = {name: (off, dt, n) for name, off, dt, n in fields}
     off, dt, n = f["mbc"]
     assert np.frombuffer(raw, dt, n, off).tolist() == [1.5, 2.5, 3.5]

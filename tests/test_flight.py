@@ -312,9 +312,9 @@ def test_estimated_rotor_stable_on_perturbed_rotor():
 
 def test_estimator_noise_from_sensor_model_keys():
     """Issue-10 densities -> density^2 rate / 2; per-sample std -> std^2; else the fallback."""
-    from vibration_controller.controller import (DEFAULT_ACCEL_DENSITY, _parse_estimator,
+    from vibration_controller.controller import (DEFAULT_ACCEL_DENSITY, parse_estimator,
                                                  estimator_noise)
-    est = _parse_estimator({}, "estimator")
+    est = parse_estimator({}, "estimator")
     new = {"accelerometer": {"sampling": "mean_over_step",
                              "noise_density": {"w_dot": 0.002, "p_dot": 0.0}}}
     n = estimator_noise(est, T, new)
@@ -351,9 +351,9 @@ def test_estimator_lever_arm_is_omega_dot_cross_r(setup):
 
 
 def test_estimator_designs_with_the_default_densities(setup):
-    from vibration_controller.controller import _parse_estimator, estimator_noise
+    from vibration_controller.controller import parse_estimator, estimator_noise
     model, _ = setup
-    e = RotorEstimator(model, T, estimator_noise(_parse_estimator({}, "estimator"), T, {}))
+    e = RotorEstimator(model, T, estimator_noise(parse_estimator({}, "estimator"), T, {}))
     P = scipy.linalg.solve_discrete_are(e.Phi.T, e.C.T, e.Qd, e.R)
     np.testing.assert_allclose(e.P, P, rtol=0, atol=1e-7 * np.abs(P).max())
 

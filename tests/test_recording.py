@@ -175,7 +175,7 @@ def test_replay_publishes_what_was_recorded(recorded, tmp_path):
     assert got['counts'] == {t: published[t] for t in topics}
     # byte-identical republish: hash of the concatenated CDR bytes per topic
     import hashlib
-    raws, _types, _store, _custom = recover._read_anyreader(bag)
+    raws, _types, _store, _custom = recover.read_with_anyreader(bag)
     for t in topics:
         assert got['sha256'][t] == hashlib.sha256(b''.join(raws[t])).hexdigest(), t
 

@@ -29,6 +29,6 @@ for p in b.fitted:
     print(p.name, zs, "->", good, flush=True)
 e = ev.evaluate(best)
 print("corner nominal", e.robust["nominal"], flush=True)
-e = FP._full_robust(ev, e)
+e = FP.full_robust(ev, e)
 for k, v in e.robust.items(): print(" ", k, v, flush=True)
 json.dump({"one_at_a_time": out, "corner": best, "corner_robust": {k: [v[0], v[1].real, v[1].imag] for k, v in e.robust.items()}}, open(sys.argv[1], "w"), indent=1)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -122,7 +122,7 @@ class DesignSpec:
         Diagonal of the control weight B of Eq. 6 [1/rad^2].
     """
 
-    channels: dict = field(default_factory=dict)
+    channels: dict[str, Any] = field(default_factory=dict)
     harmonics: tuple[float, ...] = (5.0,)
     harmonic_weight_scale: tuple[float, ...] = (1.0,)
     filter_damping: float = 0.0

@@ -21,6 +21,7 @@ cyclic rows and the coning row. Units: rad, s.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -109,8 +110,8 @@ class FlapParameters:
     nu_beta_per_rev: float
     damping_1_s: float
     stiffness_1_s2: float
-    rows: dict
-    residuals: dict
+    rows: dict[str, Any]
+    residuals: dict[str, Any]
 
 
 def _row_entries(F: np.ndarray, r: int, own: int, other: int, own_d: int, other_d: int):

@@ -59,11 +59,11 @@ class AccelerometerSpec:
     sampling: str = "mean_over_step"
     anti_alias_cutoff_hz: float = 100.0
     anti_alias_damping: float = 0.7071
-    noise_density: tuple = (0.0,) * 6
-    bias: tuple = (0.0,) * 6
-    quantisation: tuple = (0.0,) * 6
+    noise_density: tuple[float, ...] = (0.0,) * 6
+    bias: tuple[float, ...] = (0.0,) * 6
+    quantisation: tuple[float, ...] = (0.0,) * 6
     delay_steps: int = 0
-    location_ft: tuple = (0.0, 0.0, 0.0)
+    location_ft: tuple[float, ...] = (0.0, 0.0, 0.0)   # (x, y, z)
     frame_id: str = "cg"
 
     def noise_std(self, rate_hz: float) -> np.ndarray:

@@ -56,11 +56,11 @@ class ServoSpec:
     deadband_rad : tuple of float             command deadband [rad] (0 = none)
     """
 
-    natural_frequency_hz: tuple
-    damping: tuple
-    rate_limit_rad_s: tuple
-    hysteresis_rad: tuple
-    deadband_rad: tuple
+    natural_frequency_hz: tuple[float, ...]
+    damping: tuple[float, ...]
+    rate_limit_rad_s: tuple[float, ...]
+    hysteresis_rad: tuple[float, ...]
+    deadband_rad: tuple[float, ...]
 
 
 class Servo:
@@ -141,12 +141,12 @@ class ActuationSpec:
     missed_command : str                    (idem)
     """
 
-    trim_rad: tuple = (0.0, 0.0, 0.0, 0.0)
-    authority_rad: tuple = (0.1, 0.1, 0.1, 0.1)
-    rate_limit_rad_s: tuple = (2.0, 2.0, 2.0, 2.0)
+    trim_rad: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    authority_rad: tuple[float, ...] = (0.1, 0.1, 0.1, 0.1)
+    rate_limit_rad_s: tuple[float, ...] = (2.0, 2.0, 2.0, 2.0)
     lag_enabled: bool = False
     lag_time_constant_s: float = 0.02
-    sources: tuple = ("sas", "vibration_controller")
+    sources: tuple[str, ...] = ("sas", "vibration_controller")
     stale_after_steps: int = 5
     stale_decay_time_s: float = 0.05
     servo: ServoSpec | None = None

@@ -67,8 +67,8 @@ class AirloadSpec:
         Azimuth of blade 1 at t = 0 [rad].
     """
 
-    flap: tuple = ()
-    hub_shear: tuple = ()
+    flap: tuple[Harmonic, ...] = ()
+    hub_shear: tuple[Harmonic, ...] = ()
     flap_damping: float = 35.5
     flap_stiffness: float = 597.0
     azimuth0_rad: float = 0.0
@@ -165,7 +165,8 @@ class Exosystem:
     w0: np.ndarray
     C_mbc: np.ndarray
     C_w_dot: np.ndarray
-    columns: list = field(default_factory=list)   # (harmonic per rev, 'const'|'cos'|'sin')
+    #: (harmonic per rev, 'const'|'cos'|'sin') of each column
+    columns: list[tuple[int, str]] = field(default_factory=list)
 
     @property
     def n_exo(self) -> int:

@@ -16,7 +16,7 @@ from rsra_common.model import RotorcraftModel
 
 from .airloads import AirloadSpec, Harmonic
 from .plant import LinearPlant
-from .sas import SasGains, _gain_matrices
+from .sas import SasGains, gain_matrices
 
 __all__ = ["steady_state_phasors", "calibrate_airloads"]
 
@@ -29,7 +29,7 @@ def steady_state_phasors(model: RotorcraftModel, airloads: AirloadSpec, gains: S
                      perturbation=RotorPerturbation(omega_rad_s=omega))
     A, B, n, iw = pl.A, pl.B, model.n_states, pl.i_w
     nX = A.shape[0]
-    Kx, kf = _gain_matrices(model, gains)
+    Kx, kf = gain_matrices(model, gains)
     if not gains.enabled:
         Kx, kf = Kx * 0, kf * 0
     tau = 1.0 / (2.0 * np.pi * gains.roll_rate_lowpass_hz)

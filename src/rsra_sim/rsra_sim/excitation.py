@@ -55,10 +55,10 @@ class ExcitationSpec:
     start_s: float = 0.5
     ramp_s: float = 0.5
     period_s: float = 8.0
-    low_band_hz: tuple = (0.2, 3.0)
-    low_rms_rad: tuple = (0.002, 0.002, 0.002, 0.002)
-    rotor_band_per_rev: tuple = (0.5, 6.0)
-    rotor_rms_rad: tuple = (0.002, 0.002, 0.002, 0.002)
+    low_band_hz: tuple[float, float] = (0.2, 3.0)
+    low_rms_rad: tuple[float, ...] = (0.002, 0.002, 0.002, 0.002)
+    rotor_band_per_rev: tuple[float, float] = (0.5, 6.0)
+    rotor_rms_rad: tuple[float, ...] = (0.002, 0.002, 0.002, 0.002)
     harmonic_guard_hz: float = 0.3
 
 

@@ -22,14 +22,14 @@ blade-element plant (``rsra_sim.blade_element``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from rsra_common.interfaces import FUSELAGE_FIELDS
 from rsra_common.mbc import mbc_inverse_matrix, mbc_matrix, mbc_matrix_derivative, mbc_names
 
-__all__ = ["RotorLayout", "jacobians", "mbc_transform", "periodic_linearisation",
+__all__ = ["AtTime", "RotorLayout", "jacobians", "mbc_transform", "periodic_linearisation",
            "reduce_model", "LinearisationResult", "BladePlantMissing", "linearise_plant",
            "linearise_blade_element", "blade_element_plant", "blade_element_state_names",
            "blade_element_layout", "blade_element_loop_model",
@@ -51,10 +51,10 @@ class RotorLayout:
     """
 
     n_blades: int
-    flap_index: tuple
-    rate_index: tuple
-    lag_index: tuple = ()
-    lag_rate_index: tuple = ()
+    flap_index: tuple[int, ...]
+    rate_index: tuple[int, ...]
+    lag_index: tuple[int, ...] = ()
+    lag_rate_index: tuple[int, ...] = ()
 
     def __post_init__(self):
         if len(self.flap_index) != self.n_blades or len(self.rate_index) != self.n_blades:
@@ -172,10 +172,10 @@ class LinearisationResult:
 
     A: np.ndarray
     B: np.ndarray
-    names: list
+    names: list[str]
     periodic_spread: float
     n_psi: int
-    notes: list = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
 
 def periodic_linearisation(f: Callable, trajectory: Callable, u0, omega: float,
@@ -353,17 +353,32 @@ def blade_element_layout(n_blades: int, lag: bool) -> RotorLayout:
                        ix("zeta") if lag else (), ix("zeta_dot") if lag else ())
 
 
-class _AtTime:
-    """A plant view whose ``model_state(y)`` is taken at a fixed time (the orbit's start)."""
+class AtTime:
+    """A plant view whose ``model_state(y)`` is taken at a fixed time (the orbit's start):
+    what :func:`linearise_plant` takes of a plant whose model state depends on time.
 
-    def __init__(self, plant, t0: float = 0.0):
+    Parameters
+    ----------
+    plant
+        Has ``derivative(y, u, t)`` and ``model_state(y, t)`` (the blade-element plant).
+    t0 : float
+        The time [s] every ``model_state`` is taken at.
+    """
+
+    def __init__(self, plant: Any, t0: float = 0.0):
         self._p, self._t0 = plant, float(t0)
 
-    def derivative(self, y, u, t):
+    def derivative(self, y: np.ndarray, u: np.ndarray, t: float) -> np.ndarray:
+        """The plant's state derivative at time ``t``."""
         return self._p.derivative(y, u, t)
 
-    def model_state(self, y):
+    def model_state(self, y: np.ndarray) -> np.ndarray:
+        """The plant's model state of ``y`` at ``t0``."""
         return self._p.model_state(y, self._t0)
+
+
+#: the former private name, kept while rsra_tools.stability.airspeed still imports it
+_AtTime = AtTime
 
 
 def blade_element_plant(speed_kt: float = 0.0, file: str | None = None,
@@ -420,7 +435,7 @@ def linearise_blade_element(speed_kt: float = 0.0, n_psi: int = 60,
                          f"(kernel states: {', '.join(full_names)})")
     res_idx = [full_names.index(n) for n in residualise_names]
     layout = blade_element_layout(int(plant.n_blades), bool(plant.params.lag_enabled))
-    F, G, info = linearise_plant(_AtTime(plant), tr.y0, tr.controls, float(plant.omega),
+    F, G, info = linearise_plant(AtTime(plant), tr.y0, tr.controls, float(plant.omega),
                                  int(plant.n_blades), names, layout=layout,
                                  residualise=res_idx, n_psi=n_psi, psi0=plant.psi0)
     info["trim"] = tr
@@ -443,7 +458,7 @@ def blade_element_loop_model(plant, dt: float, n_psi: int = 20):
     p = plant.params
     lay = blade_element_layout(p.n_blades, p.lag_enabled)
     model_names = list(plant.model.state_names)
-    _, _, info = linearise_plant(_AtTime(plant), tr.y0, tr.controls, float(plant.omega),
+    _, _, info = linearise_plant(AtTime(plant), tr.y0, tr.controls, float(plant.omega),
                                  p.n_blades, model_names, layout=lay, n_psi=n_psi,
                                  psi0=plant.psi0)
     lin = info["full"]

@@ -21,7 +21,7 @@ import numpy as np
 from rsra_common.interfaces import CONTROL_NAMES
 from rsra_common.model import RotorcraftModel
 
-__all__ = ["SasGains", "Sas", "sas_closed_loop_matrix", "sas_closed_loop_eigenvalues",
+__all__ = ["SasGains", "Sas", "gain_matrices", "sas_closed_loop_matrix", "sas_closed_loop_eigenvalues",
            "sas_vibration_closed_loop"]
 
 
@@ -43,8 +43,23 @@ class SasGains:
 _CH = {"B1s": 0, "theta_C": 1, "A1s": 2, "theta_TR": 3}
 
 
-def _gain_matrices(model: RotorcraftModel, g: SasGains):
-    """u = Kx x + kf p_f: Kx (m, n), kf (m,)."""
+def gain_matrices(model: RotorcraftModel, g: SasGains) -> tuple[np.ndarray, np.ndarray]:
+    """The SAS as matrices: ``u = Kx x + kf p_f`` (``p_f`` the low-passed roll rate).
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+        Names the states and controls (rows and columns by name).
+    g : SasGains
+        The six gains.
+
+    Returns
+    -------
+    Kx : ndarray, shape (m, n)
+        Swashplate [rad] per state unit.
+    kf : ndarray, shape (m,)
+        Swashplate [rad] per rad/s of filtered roll rate.
+    """
     m, n = model.n_controls, model.n_states
     Kx = np.zeros((m, n))
     kf = np.zeros(m)
@@ -65,7 +80,7 @@ def sas_closed_loop_matrix(model: RotorcraftModel, gains: SasGains,
     F = model.F if F is None else F
     G = model.G if G is None else G
     n = model.n_states
-    Kx, kf = _gain_matrices(model, gains)
+    Kx, kf = gain_matrices(model, gains)
     if not gains.enabled:
         Kx, kf = 0 * Kx, 0 * kf
     tau = 1.0 / (2.0 * np.pi * gains.roll_rate_lowpass_hz)
@@ -99,7 +114,7 @@ def sas_vibration_closed_loop(model: RotorcraftModel, gains: SasGains, K: np.nda
         mask[groups[g]] = True
     Km = K * mask[None, :]
     n = model.n_states
-    Kx, kf = _gain_matrices(model, gains)
+    Kx, kf = gain_matrices(model, gains)
     Ksas = np.zeros((model.n_controls, na))
     Ksas[:, :n] = Kx
     tau = 1.0 / (2.0 * np.pi * gains.roll_rate_lowpass_hz)
@@ -146,3 +161,7 @@ class Sas:
         u[ic] = g.k_w * w
         self.p_f += self._alpha * (p - self.p_f)
         return u
+
+
+#: the former private name, kept while rsra_tools.runs.closed_loop still imports it
+_gain_matrices = gain_matrices

@@ -50,7 +50,7 @@ class SensorSpec:
 
     truth_points: int = 8
     accelerometer: AccelerometerSpec = AccelerometerSpec()
-    fuselage_noise_std: tuple = (0.0,) * 9
+    fuselage_noise_std: tuple[float, ...] = (0.0,) * 9
     blade_flap_noise_std_rad: float = 0.0
     blade_flap_rate_noise_std_rad_s: float = 0.0
     azimuth_counts_per_rev: int = 0

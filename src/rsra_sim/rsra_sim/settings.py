@@ -139,6 +139,24 @@ def _sensors(d: Mapping, rate: float) -> SensorSpec:
 
 
 def settings_from_dict(d: Mapping, source: str | None = None) -> SimulatorSettings:
+    """Validate a simulator settings mapping (every key required, as in simulator.yaml).
+
+    Parameters
+    ----------
+    d : mapping
+        The settings, as :func:`load_simulator_settings` reads them.
+    source : str, optional
+        The file they came from, named in the error.
+
+    Returns
+    -------
+    SimulatorSettings
+
+    Raises
+    ------
+    ConfigError
+        Naming the dotted field of the first bad, missing or unknown value.
+    """
     try:
         return _parse(d)
     except ConfigError as exc:
@@ -383,6 +401,17 @@ def _has_key(d: Mapping, dotted: str) -> bool:
 def load_simulator_settings(path: str | Path | None = None,
                             overrides: Mapping | None = None) -> SimulatorSettings:
     """Load and validate ``path`` (default config/simulator.yaml), ``overrides`` merged on top.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The settings file (default :data:`DEFAULT_SETTINGS_PATH`).
+    overrides : mapping, optional
+        Merged into the file's mapping before it is validated.
+
+    Returns
+    -------
+    SimulatorSettings
 
     Raises
     ------

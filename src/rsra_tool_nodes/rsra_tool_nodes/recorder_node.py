@@ -288,7 +288,8 @@ def _wait_for_publishers(entries, topics) -> dict[str, int]:
         raise BagDirError(f'parameter wait_for_publishers: {exc}') from None
 
 
-_signalled = []
+#: the signals received (the recorder acts on the first only)
+_signalled: list[int] = []
 
 
 def _sigterm(signum, frame):

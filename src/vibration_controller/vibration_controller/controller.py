@@ -54,7 +54,7 @@ from .kernels import all_finite, warm_up
 # The settings live in .settings and the supervision in .supervisor; re-exported here, where
 # the callers have always found them.
 from .settings import (DEFAULT_ACCEL_DENSITY, DEFAULT_GYRO_DENSITY,  # noqa: F401
-                       FILTER_POLICIES, ControllerSettings, _parse_estimator,
+                       FILTER_POLICIES, ControllerSettings, parse_estimator,
                        load_controller_settings, parse_controller_settings,
                        parse_output_limits, settings_to_dict)
 from .supervisor import (AzimuthCheck, StepResult, SupervisedCounters, Supervisor,  # noqa: F401
@@ -196,7 +196,7 @@ class VibrationController(SupervisedCounters):
     def _build_estimator(self) -> None:
         """Design the estimator now (refused with EstimatorError naming the cause)."""
         if self.estimator is None:
-            noise = estimator_noise(self.settings.estimator or _parse_estimator({}, "estimator"),
+            noise = estimator_noise(self.settings.estimator or parse_estimator({}, "estimator"),
                                     self.period_s, self._sensors)
             self.estimator = RotorEstimator(self.model, self.period_s, noise)
             self._est_rotor_idx = np.asarray(self.model.rotor_state_indices)

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -109,9 +110,9 @@ class AugmentedModel:
     B: np.ndarray
     Q: np.ndarray
     R: np.ndarray
-    state_names: list
-    groups: dict
-    filter_channels: list
+    state_names: list[str]
+    groups: dict[str, np.ndarray]      # fuselage | rotor | filter | servo -> state indices
+    filter_channels: list[tuple[str, float, float, float]]   # (channel, harmonic, omega, gain)
 
     @property
     def n(self) -> int:
@@ -248,7 +249,7 @@ class RootSet:
     """Eigenvalues of one configuration with their fuselage/rotor/filter labels."""
 
     eigenvalues: np.ndarray
-    labels: list
+    labels: list[str]
 
     def of(self, group: str) -> np.ndarray:
         return np.array([e for e, lab in zip(self.eigenvalues, self.labels) if lab == group])
@@ -277,11 +278,11 @@ class DesignResult:
     aug: AugmentedModel
     K: np.ndarray
     P: np.ndarray
-    roots: dict
+    roots: dict[str, RootSet]
     filter_time_constants_s: np.ndarray
     solve_time_s: float
     convention: str = "u = -K x"
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def state_names(self) -> list:

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -93,13 +94,13 @@ class EstimatorNoise:
         sensed linear accelerations are ``a_cg + omega_dot x r`` (linear rigid-body transfer).
     """
 
-    accel_var: tuple
-    gyro_var: tuple
+    accel_var: tuple[float, ...]
+    gyro_var: tuple[float, ...]
     rotor_process_density: float
     fuselage_process_density: float
     measurement: str = "instantaneous"
-    sources: dict | None = None
-    lever_arm_ft: tuple = (0.0, 0.0, 0.0)
+    sources: dict[str, Any] | None = None
+    lever_arm_ft: tuple[float, ...] = (0.0, 0.0, 0.0)
 
 
 def doubling_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray,

@@ -77,16 +77,16 @@ class Gains:
     """
 
     K: np.ndarray
-    state_names: tuple
-    control_names: tuple
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
     omega_rad_s: float
     n_blades: int
-    filters: tuple
+    filters: tuple[FilterSpec, ...]
     sample_rate_hz: float | None = None
     model_name: str = ""
     convention: str = "u = -K x"
     #: servo-augmented design: per control (natural frequency [rad/s], damping), else None
-    servo: tuple | None = None
+    servo: tuple[tuple[float, float], ...] | None = None
     plant_sha256: str | None = None
 
     @property

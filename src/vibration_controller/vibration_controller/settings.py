@@ -6,7 +6,7 @@ its validation from a mapping or a YAML file, and its plain-data form (pure Pyth
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Any, Mapping
 
 from rsra_common.config import (ConfigError, check_keys, get_bool, get_choice, get_int,
                                 get_name_list, get_number, get_number_list)
@@ -17,7 +17,7 @@ from .estimator import GYRO_STATES, MEASUREMENTS
 
 __all__ = ["ControllerSettings", "FILTER_POLICIES", "DEFAULT_ACCEL_DENSITY",
            "DEFAULT_GYRO_DENSITY", "parse_output_limits", "parse_controller_settings",
-           "load_controller_settings", "settings_to_dict"]
+           "load_controller_settings", "settings_to_dict", "parse_estimator"]
 
 FILTER_POLICIES = ("reset", "warm")
 
@@ -31,15 +31,15 @@ class ControllerSettings:
     switch_on_time_s: float = 1.0        # [s] sim time; 0 = on from the start
     fade_time_s: float = 0.02            # [s]
     filter_policy: str = "reset"
-    outputs: tuple = ("B1s", "theta_C", "A1s")
-    authority_rad: tuple = (0.035, 0.035, 0.035, 0.035)   # |u| limit per channel [rad]
-    rate_limit_rad_s: tuple = (2.0, 2.0, 2.0, 2.0)        # |du/dt| limit per channel [rad/s]
+    outputs: tuple[str, ...] = ("B1s", "theta_C", "A1s")
+    authority_rad: tuple[float, ...] = (0.035, 0.035, 0.035, 0.035)   # |u| limit [rad]
+    rate_limit_rad_s: tuple[float, ...] = (2.0, 2.0, 2.0, 2.0)        # |du/dt| limit [rad/s]
     stale_after_periods: int = 5
     gains_file: str = ""                 # empty: design at start-up from the model file
     loop_delay_steps: float = 1.0        # N/rev delay compensated [periods]; see phase_compensate
     filter_domain: str = "time"          # time | azimuth; the shipped default is config/controller.yaml's (azimuth)
-    estimator: dict | None = None        # raw ``estimator`` mapping (validated), None = defaults
-    design: dict | None = None           # overrides merged into the model file's design section
+    estimator: dict[str, Any] | None = None   # raw ``estimator`` mapping (validated), None = defaults
+    design: dict[str, Any] | None = None      # overrides merged into the model file's design section
 
 
 _KEYS = {"mode", "enabled", "switch_on_time_s", "fade_time_s", "filter_policy", "outputs",
@@ -57,8 +57,26 @@ DEFAULT_ACCEL_DENSITY = {"u_dot": 9.7e-5, "v_dot": 9.7e-5, "w_dot": 9.7e-5,
 DEFAULT_GYRO_DENSITY = {"p": 6.3e-5, "q": 6.3e-5, "r": 6.3e-5}
 
 
-def _parse_estimator(d, prefix: str) -> dict:
-    """Validate the ``estimator`` mapping; returns a plain dict with every key."""
+def parse_estimator(d: object, prefix: str) -> dict[str, Any]:
+    """Validate the ``estimator`` mapping.
+
+    Parameters
+    ----------
+    d : mapping or None
+        The section as read (None or empty: every default).
+    prefix : str
+        The dotted name of the section, for the errors.
+
+    Returns
+    -------
+    dict
+        A plain dict with every key, defaults filled in.
+
+    Raises
+    ------
+    ConfigError
+        Naming the field: not a mapping, an unknown key, or a bad value.
+    """
     d = d or {}
     if not isinstance(d, Mapping):
         raise ConfigError(prefix, "expected a mapping")
@@ -113,7 +131,7 @@ def parse_controller_settings(d: Mapping, control_names, prefix: str = "controll
     gains_file = d.get("gains_file", base.gains_file)
     if not isinstance(gains_file, str):
         raise ConfigError(f"{prefix}.gains_file", f"expected a path string, got {gains_file!r}")
-    estimator = _parse_estimator(d.get("estimator", base.estimator), f"{prefix}.estimator")
+    estimator = parse_estimator(d.get("estimator", base.estimator), f"{prefix}.estimator")
     design = d.get("design", base.design) or {}
     if not isinstance(design, Mapping):
         raise ConfigError(f"{prefix}.design", "expected a mapping of design-section overrides")

@@ -34,7 +34,7 @@ class Series:
     """
     name: str
     t: np.ndarray
-    y: dict
+    y: dict[str, np.ndarray]
     sample_period_s: float
     points: int = 1
 

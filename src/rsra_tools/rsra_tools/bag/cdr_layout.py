@@ -18,11 +18,12 @@ _PRIM = {
 }
 
 
-class _Unsupported(Exception):
-    pass
+class UnsupportedLayout(Exception):
+    """A message whose layout :func:`message_layout` does not walk (the generic decoder
+    reads it instead)."""
 
 
-def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
+def message_layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
     """Field offsets of one CDR message (byte order and alignment from its encapsulation,
     :func:`rsra_common.cdr.encoding`: CDR or CDR2, either byte order).
 
@@ -36,7 +37,7 @@ def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
     try:
         enc = encoding(raw)
     except CdrError as err:
-        raise _Unsupported(str(err)) from None
+        raise UnsupportedLayout(str(err)) from None
     fields: list = []
     prefixes: list = []
     pos = 0                     # offset in the body (after the encapsulation header)
@@ -52,7 +53,7 @@ def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
         align(4)
         prefixes.append(pos + HEADER_SIZE)      # offset in the raw message
         if pos + 4 > len(body):
-            raise _Unsupported('walked past end')
+            raise UnsupportedLayout('walked past end')
         (n,) = np.frombuffer(body, u4, 1, pos)
         pos += 4
         return int(n)
@@ -74,7 +75,7 @@ def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
                     fields.append((full, pos + HEADER_SIZE, enc.dtype(dt), None))
                     pos += size
                 else:
-                    raise _Unsupported(tname)
+                    raise UnsupportedLayout(tname)
             elif ntype in (Nodetype.SEQUENCE, Nodetype.ARRAY):
                 (etype, edetail), count = detail
                 if ntype == Nodetype.SEQUENCE:
@@ -85,16 +86,16 @@ def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
                         pos += n
                     continue
                 if etype != Nodetype.BASE or edetail[0] not in _PRIM:
-                    raise _Unsupported('sequence of non-primitive')
+                    raise UnsupportedLayout('sequence of non-primitive')
                 dt, size = _PRIM[edetail[0]]
                 if count:
                     align(size)
                 fields.append((full, pos + HEADER_SIZE, enc.dtype(dt), count))
                 pos += size * count
             else:
-                raise _Unsupported(str(ntype))
+                raise UnsupportedLayout(str(ntype))
             if pos > len(body):
-                raise _Unsupported('walked past end')
+                raise UnsupportedLayout('walked past end')
 
     walk(msgtype, '')
     return fields, prefixes
@@ -102,7 +103,7 @@ def _layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
 
 def _flatten(msg, prefix='') -> dict[str, Any]:
     """Numeric leaves of a deserialized message by flattened name."""
-    out = {}
+    out: dict[str, Any] = {}
     for name in getattr(msg, '__dataclass_fields__', ()):
         v = getattr(msg, name)
         if isinstance(v, (bool, int, float, np.integer, np.floating, np.bool_)):
@@ -115,17 +116,17 @@ def _flatten(msg, prefix='') -> dict[str, Any]:
 
 
 def _decode_numpy(raws: list[bytes], msgtype: str, store, first, last) -> dict[str, np.ndarray]:
-    fields, prefixes = _layout(raws[0], msgtype, store)
+    fields, prefixes = message_layout(raws[0], msgtype, store)
     size = len(raws[0])
     buf = b''.join(raws)
     n = len(raws)
     if len(buf) != n * size:
-        raise _Unsupported('messages differ in length')
+        raise UnsupportedLayout('messages differ in length')
     rows = np.frombuffer(buf, np.uint8).reshape(n, size)
     for off in prefixes:  # same string/sequence lengths => same layout
         col = rows[:, off:off + 4]
         if not (col == col[0]).all():
-            raise _Unsupported('length prefixes differ')
+            raise UnsupportedLayout('length prefixes differ')
     out = {}
     for name, off, dt, count in fields:
         if count is None:
@@ -138,7 +139,7 @@ def _decode_numpy(raws: list[bytes], msgtype: str, store, first, last) -> dict[s
         for name, value in _flatten(ref).items():
             if name not in out or not np.array_equal(np.asarray(out[name][idx]),
                                                      np.asarray(value)):
-                raise _Unsupported(f'self-check failed on {name}')
+                raise UnsupportedLayout(f'self-check failed on {name}')
     return out
 
 
@@ -154,7 +155,29 @@ def _decode_rosbags(raws: list[bytes], msgtype: str, store) -> dict[str, np.ndar
     return out
 
 
-def _decode_topic(raws: list[bytes], msgtype: str, store) -> tuple[TopicData, str]:
+def decode_topic(raws: list[bytes], msgtype: str, store: Any) -> tuple[TopicData, str]:
+    """Every message of one topic into arrays: as strided views of a fixed layout when the
+    messages have one, else through the generic decoder.
+
+    Parameters
+    ----------
+    raws : list of bytes
+        The topic's serialized messages, in order (at least one).
+    msgtype : str
+        Its message type (``rsra_msgs/msg/RotorState``).
+    store
+        The rosbags typestore that knows the type.
+
+    Returns
+    -------
+    (TopicData, str)
+        The fields by flattened name, and which decoder read them.
+
+    Raises
+    ------
+    BagError
+        An encapsulation the reader does not decode (only XCDR1, either byte order).
+    """
     from rsra_common.cdr import CdrError, encoding
     try:
         enc = encoding(raws[0])
@@ -168,7 +191,7 @@ def _decode_topic(raws: list[bytes], msgtype: str, store) -> tuple[TopicData, st
     last = store.deserialize_cdr(raws[-1], msgtype)
     try:
         fields, how = _decode_numpy(raws, msgtype, store, first, last), 'numpy'
-    except _Unsupported:
+    except UnsupportedLayout:
         fields, how = _decode_rosbags(raws, msgtype, store), 'rosbags'
     if 'header.stamp.sec' in fields:
         t = fields['header.stamp.sec'] + 1e-9 * fields['header.stamp.nanosec']
@@ -177,3 +200,8 @@ def _decode_topic(raws: list[bytes], msgtype: str, store) -> tuple[TopicData, st
     else:
         t = np.arange(len(raws), dtype=float)
     return TopicData(msgtype, np.asarray(t, float), fields, last, first), how
+
+
+#: the former private names, kept while bag/cdr_batch.py still imports them
+_layout = message_layout
+_Unsupported = UnsupportedLayout

@@ -38,9 +38,9 @@ import os
 from pathlib import Path
 from typing import Iterable
 
-from .cdr_layout import _decode_topic
+from .cdr_layout import decode_topic
 from .containers import RunData, TopicData
-from .recover import _mcap_files, _read_anyreader, _read_stream
+from .recover import list_mcap_files, read_with_anyreader, read_mcap_stream
 from .typestore import (READ_TOPICS, RECEIVED_COUNTS_KEY, REQUIRED_TOPICS, TOPICS, BagError,
                         msg_dirs, parse_received_counts, received_counts_custom_data,
                         repo_typestore)
@@ -74,7 +74,7 @@ def resolve_bag(path: str | os.PathLike) -> Path:
     p = Path(path)
     if not p.exists():
         raise BagError(f'bag not found: {p}')
-    if (p.is_dir() and not (p / 'metadata.yaml').exists() and not _mcap_files(p)
+    if (p.is_dir() and not (p / 'metadata.yaml').exists() and not list_mcap_files(p)
             and (p / 'bag').is_dir()):
         return p / 'bag'
     return p
@@ -97,7 +97,7 @@ def read_raw(bag: str | os.PathLike):
     from rosbags.rosbag2 import ReaderError
     path = resolve_bag(bag)
     warnings: list[str] = []
-    files = _mcap_files(path)
+    files = list_mcap_files(path)
     if path.is_dir() and not files:
         if (path / 'metadata.yaml').exists():
             raise BagError(f'bag {path} has metadata.yaml but no .mcap file '
@@ -114,7 +114,7 @@ def read_raw(bag: str | os.PathLike):
                         'reading the .mcap stream')
     else:
         try:
-            raws, msgtypes, store, custom = _read_anyreader(path)
+            raws, msgtypes, store, custom = read_with_anyreader(path)
         except (AnyReaderError, ReaderError) as err:
             text = str(err)
             if 'magic' in text.lower() and 'end magic' not in text.lower():
@@ -129,7 +129,7 @@ def read_raw(bag: str | os.PathLike):
         except Exception as err:  # noqa: BLE001 - surface as a bag problem
             raise BagError(f'cannot read bag {path}: {type(err).__name__}: {err}') from None
     if use_stream:
-        raws, msgtypes, store, truncated = _read_stream(files)
+        raws, msgtypes, store, truncated = read_mcap_stream(files)
         if truncated:
             warnings.append('bag is truncated (no MCAP summary/footer or partial last '
                             'chunk): analysed as far as it goes')
@@ -180,7 +180,7 @@ def read_run(bag: str | os.PathLike, topics: Iterable[str] | None = None,
     for topic in sorted(want):
         if raws.get(topic):
             try:
-                run.topics[topic], run.decoder[topic] = _decode_topic(
+                run.topics[topic], run.decoder[topic] = decode_topic(
                     raws[topic], msgtypes[topic], store)
             except Exception as err:  # noqa: BLE001
                 raise BagError(f'cannot decode {topic} ({msgtypes[topic]}): {err}') from None

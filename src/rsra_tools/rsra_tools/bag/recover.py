@@ -11,7 +11,7 @@ from .typestore import BagError, repo_typestore
 _MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
-def _read_anyreader(path: Path) -> tuple[dict, dict, Any, dict | None]:
+def read_with_anyreader(path: Path) -> tuple[dict, dict, Any, dict | None]:
     """Raw messages per topic via rosbags: ``(raws, msgtypes, typestore, custom)``."""
     from rosbags.highlevel import AnyReader
     with AnyReader([path], default_typestore=repo_typestore()) as reader:
@@ -26,7 +26,7 @@ def _read_anyreader(path: Path) -> tuple[dict, dict, Any, dict | None]:
         return raws, msgtypes, reader.typestore, custom
 
 
-def _read_stream(mcap_files: list[Path]) -> tuple[dict, dict, Any, bool]:
+def read_mcap_stream(mcap_files: list[Path]) -> tuple[dict, dict, Any, bool]:
     """Raw messages per topic from possibly truncated MCAP files (non-seeking).
 
     Returns ``(raws, msgtypes, typestore, truncated)``.
@@ -79,5 +79,6 @@ def _read_stream(mcap_files: list[Path]) -> tuple[dict, dict, Any, bool]:
     return raws, msgtypes, store, truncated
 
 
-def _mcap_files(path: Path) -> list[Path]:
+def list_mcap_files(path: Path) -> list[Path]:
+    """The ``*.mcap`` files of a bag directory, sorted (a file path: itself)."""
     return sorted(path.glob('*.mcap')) if path.is_dir() else [path]

@@ -32,11 +32,15 @@ from __future__ import annotations
 import struct
 import tempfile
 import time
+from io import BytesIO
 from pathlib import Path
-from typing import Iterable, Mapping
+from typing import TYPE_CHECKING, Iterable, Iterator, Mapping
 
 from rsra_common.cdr import CdrError, header_stamp_ns
 from rsra_tools.bag.read import TOPICS, received_counts_custom_data, repo_typestore
+
+if TYPE_CHECKING:
+    from rosbags.rosbag2.storage_mcap import McapWriter
 
 __all__ = ['RunBagWriter', 'BagDirError', 'check_bag_dir', 'stamp_ns_from_cdr']
 
@@ -71,11 +75,11 @@ class _SpilledChunkIndex:
 
     _LEN = struct.Struct('<I')
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._file = tempfile.TemporaryFile(prefix='rsra-mcap-index-')
         self._n = 0
 
-    def append(self, record) -> None:
+    def append(self, record: BytesIO | _IndexRecord) -> None:
         data = record.getvalue() if hasattr(record, 'getvalue') else bytes(record.getbuffer())
         self._file.write(self._LEN.pack(len(data)))
         self._file.write(data)
@@ -84,7 +88,7 @@ class _SpilledChunkIndex:
     def __len__(self) -> int:
         return self._n
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[_IndexRecord]:
         f = self._file
         f.flush()
         f.seek(0)
@@ -98,7 +102,7 @@ class BagDirError(Exception):
     """The output bag directory cannot be used (message names the problem)."""
 
 
-def stamp_ns_from_cdr(raw) -> int:
+def stamp_ns_from_cdr(raw: bytes | memoryview) -> int:
     """Header stamp (or Clock value) [ns] of a serialized run message.
 
     Every run topic's first field is a ``builtin_interfaces/Time`` (header
@@ -149,10 +153,11 @@ class RunBagWriter:
         Chunk policy (see module docstring).
     """
 
-    def __init__(self, path, topics: Iterable[str] | None = None,
+    def __init__(self, path: str | Path, topics: Iterable[str] | None = None,
                  types: Mapping[str, str] | None = None, chunk_bytes: int = 256 * 1024,
-                 chunk_period_s: float = 0.1):
+                 chunk_period_s: float = 0.1) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.rosbag2.storage_mcap import McapWriter
         self.path = check_bag_dir(path)
         alltypes = dict(TOPICS)
         alltypes.update(types or {})
@@ -169,16 +174,20 @@ class RunBagWriter:
                       for t in self.topics}
         self.counts = {t: 0 for t in self.topics}
         storage = self._writer.storage
-        self.small_chunks = all(hasattr(storage, a) for a in ('close_chunk', 'chunk', 'bio',
-                                                               'chunks'))
-        if self.small_chunks and isinstance(storage.chunks, list) and not storage.chunks:
-            storage.chunks = _SpilledChunkIndex()
+        #: rosbags' MCAP storage when it has the chunk API the chunk policy uses, else None
+        self._mcap: McapWriter | None = storage if isinstance(storage, McapWriter) and all(
+            hasattr(storage, a) for a in ('close_chunk', 'chunk', 'bio', 'chunks')) else None
+        self.small_chunks = self._mcap is not None
+        if self._mcap is not None and isinstance(self._mcap.chunks, list) \
+                and not self._mcap.chunks:
+            # rosbags types the index a list of BytesIO; this duck type has what it uses
+            self._mcap.chunks = _SpilledChunkIndex()  # type: ignore[assignment]
         self._chunk_started = time.monotonic()
         self._nchunks = 0
         self.closed = False
         # the message record written here, not through rosbags' Writer.write (a BytesIO and
         # five writes per message): the same bytes and counts, without the objects
-        self.direct = self.small_chunks and self.chunk_bytes <= 2**20 and all(
+        self.direct = self._mcap is not None and self.chunk_bytes <= 2**20 and all(
             hasattr(storage, a) for a in ('channel_stats', 'message_start_time',
                                           'message_end_time')) and hasattr(self._writer, 'counts')
         self._cid = {t: c.id for t, c in self._conn.items()}
@@ -190,7 +199,7 @@ class RunBagWriter:
     def mcap_path(self) -> Path:
         return Path(self._writer.storage.path) if self._writer.storage else self.path
 
-    def write(self, topic: str, raw, stamp_ns: int | None = None) -> None:
+    def write(self, topic: str, raw: bytes | memoryview, stamp_ns: int | None = None) -> None:
         """Append one serialized message (log time = its header stamp unless given)."""
         if stamp_ns is None:
             stamp_ns = stamp_ns_from_cdr(raw)
@@ -199,14 +208,16 @@ class RunBagWriter:
         else:
             self._writer.write(self._conn[topic], stamp_ns, raw)
         self.counts[topic] += 1
-        if self.small_chunks and self._writer.storage.chunk.bio.tell() >= self.chunk_bytes:
+        if self._mcap is not None and self._mcap.chunk.bio.tell() >= self.chunk_bytes:
             self._close_chunk()
 
-    def _write_record(self, cid: int, ts: int, raw) -> None:
+    def _write_record(self, cid: int, ts: int, raw: bytes | memoryview) -> None:
         """What rosbags' ``Writer.write`` + ``McapWriter.write`` do for one message (no
         per-message compression; chunks close here at ``chunk_bytes``, below rosbags' 1 MiB)."""
         w = self._writer
-        st = w.storage
+        st = self._mcap
+        if st is None:
+            raise RuntimeError('direct writes need the MCAP chunk API')
         ch = st.chunk
         bio = ch.bio
         ch.msgs[cid].append((ts, bio.tell()))
@@ -235,9 +246,9 @@ class RunBagWriter:
 
     def _close_chunk(self) -> None:
         self._chunk_started = time.monotonic()
-        if not self.small_chunks:
+        storage = self._mcap
+        if storage is None:
             return
-        storage = self._writer.storage
         if storage.chunk.bio.tell():
             if not storage.chunk.msgs:  # schemas/channels only: a valid empty time range
                 storage.chunk.message_start_time = storage.chunk.message_end_time = 0

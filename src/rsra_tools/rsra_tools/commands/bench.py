@@ -37,6 +37,7 @@ import platform
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from rsra_tools.console import say
 
@@ -75,7 +76,7 @@ def run(args) -> int:
     lock_s = 2.0 if quick else args.lockstep_s
     rt_s = 3.0 if quick else args.realtime_s
     env = isolated_env(pick_domain_id())
-    machine = {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
+    machine: dict[str, Any] = {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                "python": platform.python_version(), "rmw": env.get("RMW_IMPLEMENTATION"),
                "load_avg_at_start": list(os.getloadavg())}
     repeats = []

@@ -17,6 +17,7 @@ import math
 import statistics
 import sys
 from pathlib import Path
+from typing import Any
 
 from rsra_tools.studies.judge import AXES, CONTROLS
 
@@ -92,7 +93,7 @@ def sweep_columns(path: Path) -> list[dict]:
     """One column per controller of a sweep: median over its ok cases."""
     with open(path / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    groups = {}
+    groups: dict[str, list[dict[str, str]]] = {}
     for r in rows:
         groups.setdefault(r.get("controller") or "base", []).append(r)
     cols = []
@@ -230,7 +231,7 @@ def run(args) -> int:
     text = table(cols, wc)
     if low:
         text = "**LOW MARGIN: " + "; ".join(low) + "**\n\n" + text
-    out = {"columns": [{k: c[k] for k in ("label", "source", "kind", "controller", "n", "row")}
+    out: dict[str, Any] = {"columns": [{k: c[k] for k in ("label", "source", "kind", "controller", "n", "row")}
                        for c in cols], "worst_case": wc}
     if args.plots:
         d = Path(args.plots)

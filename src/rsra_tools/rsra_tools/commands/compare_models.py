@@ -63,7 +63,7 @@ def run(args) -> int:
         return EXIT_BAD_INPUT
     try:
         models = []
-        seen = {}
+        seen: dict[str, int] = {}
         for path in args.models:
             mdl, _ = load_model(path)
             if mdl.name in seen:   # keep columns apart when two files share a name

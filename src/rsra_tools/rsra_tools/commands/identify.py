@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 from rsra_common.config import ConfigError
 
 EXIT_BAD_INPUT = 2
@@ -89,13 +89,13 @@ def run_arrays(run, model, truth_location=None):
     step-mean derivative at the c.g., or None) and notes, on the longest run of consecutive
     steps present in all topics."""
     from rsra_tools.bag.read import BagError
-    need = (io.FUSELAGE_STATE, io.ROTOR_STATE, io.CMD_APPLIED)
+    need = (interfaces.FUSELAGE_STATE, interfaces.ROTOR_STATE, interfaces.CMD_APPLIED)
     missing = [t for t in need if t not in run.topics]
     if missing:
         raise BagError("bag lacks " + ", ".join(missing) + " (identification needs the states "
                        "and the applied command)")
     fus, rot, cmd = (run.topics[t] for t in need)
-    truth = run.topics.get(io.TRUTH)
+    truth = run.topics.get(interfaces.TRUTH)
     maps = [_by_step(fus, "FuselageState"), _by_step(rot, "RotorState"),
             _by_step(cmd, "applied command")]
     common = sorted(set(maps[0]).intersection(*maps[1:]))
@@ -116,7 +116,7 @@ def run_arrays(run, model, truth_location=None):
     N = int(rot["n_blades"][0])
     if N < 3:
         raise BagError(f"rotor with {N} blades has no beta_1c/beta_1s")
-    fx = {name: fus[name][fi] for name in io.FUSELAGE_MODEL_FIELDS}
+    fx = {name: fus[name][fi] for name in interfaces.FUSELAGE_MODEL_FIELDS}
     mbc, rate = rot["mbc"][ri], rot["mbc_rate"][ri]
     cols = dict(fx, beta_0=mbc[:, 0], beta_1c=mbc[:, 1], beta_1s=mbc[:, 2],
                 beta_0_dot=rate[:, 0], beta_1c_dot=rate[:, 1], beta_1s_dot=rate[:, 2])
@@ -124,7 +124,7 @@ def run_arrays(run, model, truth_location=None):
         x = np.column_stack([cols[s] for s in model.state_names])
     except KeyError as exc:
         raise ConfigError("--template", f"state {exc.args[0]!r} is not recorded in a run") from None
-    u = np.column_stack([cmd[f][ci] for f in io.COMMAND_FIELDS])
+    u = np.column_stack([cmd[f][ci] for f in interfaces.COMMAND_FIELDS])
     t = rot.t[ri]
     dt = float(np.median(np.diff(t)))
     if not dt > 0:
@@ -163,8 +163,8 @@ def identify_bag(bag, method: str = "auto", template: str | None = None,
     from rsra_tools.studies.identification import identify
     template = template or str(config_dir() / "rsra_hover_model.yaml")
     tmodel, _ = load_model(template)
-    run = read_run(bag, topics=[io.FUSELAGE_STATE, io.ROTOR_STATE, io.CMD_APPLIED, io.TRUTH],
-                   required=(io.FUSELAGE_STATE, io.ROTOR_STATE, io.CMD_APPLIED))
+    run = read_run(bag, topics=[interfaces.FUSELAGE_STATE, interfaces.ROTOR_STATE, interfaces.CMD_APPLIED, interfaces.TRUTH],
+                   required=(interfaces.FUSELAGE_STATE, interfaces.ROTOR_STATE, interfaces.CMD_APPLIED))
     mask = None
     if structure is not None:
         if method == "discrete":

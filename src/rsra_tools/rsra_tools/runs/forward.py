@@ -54,6 +54,7 @@ import sys
 import time
 from concurrent.futures import BrokenExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
+from typing import Any
 from pathlib import Path
 
 __all__ = ["Forwarder", "ForwardProcess", "PortBusy", "start", "netns_path", "CHUNK",
@@ -101,26 +102,28 @@ class Forwarder:
     """
 
     listen_host: str
-    ports: dict
+    ports: dict[int, int]                    # listening port -> target port
     target_host: str = "127.0.0.1"
     netns: str | None = None
     max_connections: int = MAX_CONNECTIONS
     chunk: int = CHUNK
-    counters: dict = field(default_factory=lambda: dict(
+    counters: dict[str, int] = field(default_factory=lambda: dict(
         connections=0, active=0, peak_active=0, rejected=0, connect_failed=0,
         bytes_to_server=0, bytes_to_client=0))
-    _listeners: list = field(default_factory=list)
+    _listeners: list[tuple[socket.socket, int]] = field(default_factory=list)
     _pool: ThreadPoolExecutor | None = None
-    _conns: set = field(default_factory=set)
+    _conns: set[asyncio.Task[None]] = field(default_factory=set)   # the open connections
     _last_fail_log: float = 0.0
 
     def open(self) -> "Forwarder":
         """Bind every listening port and enter the namespace (worker thread); checked."""
         for lport, tport in self.ports.items():
             self._listeners.append((self._listen(int(lport)), int(tport)))
-        init = (enter_netns, (self.netns,)) if self.netns else (None, ())
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="netns", initializer=init[0],
-                                        initargs=init[1])
+        if self.netns:
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="netns",
+                                            initializer=enter_netns, initargs=(self.netns,))
+        else:
+            self._pool = ThreadPoolExecutor(1, thread_name_prefix="netns")
         if self.netns:      # the worker really is in that namespace (not assumed)
             try:
                 got = self._pool.submit(_thread_netns).result(5.0)
@@ -326,9 +329,9 @@ class ForwardProcess:
     popen: subprocess.Popen
     log: Path
     listen_host: str
-    ports: dict
+    ports: dict[int, int]
     netns: str | None
-    counters: dict | None = None
+    counters: dict[str, Any] | None = None
 
     def stop(self, timeout_s: float = 3.0) -> dict | None:
         if self.popen.poll() is None:

@@ -28,13 +28,20 @@ connection into it, so the URLs the run prints work from the host.
 """
 from __future__ import annotations
 
+import argparse
 import re
 import subprocess
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any
 
 from rsra_common.config import ConfigError
+
+if TYPE_CHECKING:
+    from .forward import ForwardProcess
+    from .netns import HilLink
 
 __all__ = ["HIL_MODES", "FC_NODES", "HilPlan", "HilSession", "plan_from_args",
            "parse_link_fault", "parse_link_rate", "add_arguments"]
@@ -47,8 +54,8 @@ _RATE_RX = re.compile(r"^([0-9.eE+-]+)\s*([kKmMgG]?)(?:bit)?(?:/s)?$")
 _UNIT = {"": 1.0, "k": 1e3, "m": 1e6, "g": 1e9}
 
 
-def add_arguments(parser) -> None:
-    """The three options of ``rsra run`` (compact: one group)."""
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--hil``, ``--link-fault`` and ``--link-rate`` to ``rsra run``'s parser (one group)."""
     g = parser.add_argument_group("hardware in the loop across hosts (needs root)")
     g.add_argument("--hil", default="none", metavar="MODE",
                    help="none (default) | netns: rig and flight computer in two network "
@@ -104,8 +111,27 @@ class HilPlan:
         return self.mode == "netns"
 
 
-def plan_from_args(args, duration_s: float) -> HilPlan:
-    """Check ``--hil``, ``--link-fault``, ``--link-rate`` (ConfigError naming the option)."""
+def plan_from_args(args: argparse.Namespace, duration_s: float) -> HilPlan:
+    """Check ``--hil``, ``--link-fault`` and ``--link-rate``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``rsra run``'s options (absent ones count as not given).
+    duration_s : float
+        The run's duration [s] (the fault must end within it).
+
+    Returns
+    -------
+    HilPlan
+        What to start; nothing is started here.
+
+    Raises
+    ------
+    ConfigError
+        Naming the option: an unknown mode, a bad fault or rate, a link option without
+        ``--hil netns``, or ``--hil netns`` with ``--inproc``.
+    """
     mode = getattr(args, "hil", None) or "none"
     if mode not in HIL_MODES:
         raise ConfigError("--hil", f"unknown mode {mode!r} (one of {', '.join(HIL_MODES)})")
@@ -132,53 +158,62 @@ class HilSession:
 
     plan: HilPlan
     out: Path
-    say: object = print
-    link: object = None
+    say: Callable[[str], object] = print
+    link: HilLink | None = None
     reaper: subprocess.Popen | None = None
     profile: Path | None = None
     tc: str | None = None
-    events: list = field(default_factory=list)
-    _pending: list = field(default_factory=list)
-    _c0: dict | None = None
-    _c1: dict | None = None
-    _t0: float | None = None
+    #: the link actions taken: ``{"link": "up"|"down", "planned_s", "run_time_s"}``
+    events: list[dict[str, Any]] = field(default_factory=list)
+    #: the link actions still due: ``(run time [s], up)``, in time order
+    _pending: list[tuple[float, bool]] = field(default_factory=list)
+    _c0: dict[str, int] | None = None
+    _c1: dict[str, int] | None = None
+    _t0: float = 0.0
     #: ``(host, port)``: forward the live view (ports P, P+1) from the host into the rig
-    live: tuple | None = None
-    forward: object = None
+    live: tuple[str, int] | None = None
+    forward: ForwardProcess | None = None
 
     def start(self) -> "HilSession":
         from rsra_common.paths import config_dir
         from . import netns
-        self.link = netns.create()      # NetnsUnavailable: the caller exits 2 with the reason
-        self.reaper = netns.start_reaper(self.link)
-        self.profile = netns.write_profile(self.link, Path(config_dir()) / netns.PROFILE_TEMPLATE,
+        self.link = link = netns.create()   # NetnsUnavailable: the caller exits 2 with the reason
+        self.reaper = netns.start_reaper(link)
+        self.profile = netns.write_profile(link, Path(config_dir()) / netns.PROFILE_TEMPLATE,
                                            self.out / "fastdds_profile.xml")
         if self.plan.rate_bit_s is not None:
-            self.tc = self.link.set_rate(self.plan.rate_bit_s)
+            self.tc = link.set_rate(self.plan.rate_bit_s)
         if self.plan.fault is not None:
             t1, t2 = self.plan.fault
             self._pending = [(t1, False), (t2, True)]
-        self.say(f"hil netns: rig {self.link.rig_ns} ({self.link.rig_addr}) <-> flight computer "
-                 f"{self.link.fc_ns} ({self.link.fc_addr}), DDS over UDP"
+        self.say(f"hil netns: rig {link.rig_ns} ({link.rig_addr}) <-> flight computer "
+                 f"{link.fc_ns} ({link.fc_addr}), DDS over UDP"
                  + (f", tc {self.tc}" if self.tc else ""))
         if self.live is not None:
             self._start_forward(*self.live)
         return self
 
+    def _started(self) -> HilLink:
+        """The link :meth:`start` made (RuntimeError before it)."""
+        if self.link is None:
+            raise RuntimeError("HilSession: start() first")
+        return self.link
+
     def _start_forward(self, host: str, port: int) -> None:
         """The live view's ports on the host, forwarded to the rig's 127.0.0.1 (ConfigError
         naming the port if one was taken since the check)."""
         from . import forward
+        rig_ns = self._started().rig_ns
         ports = {int(port): int(port), int(port) + 1: int(port) + 1}
         try:
             self.forward = forward.start(host, ports, self.out / "logs" / "live_forward.log",
-                                         netns=self.link.rig_ns)
+                                         netns=rig_ns)
         except forward.PortBusy as exc:
             raise ConfigError("--live-port", str(exc)) from None
         self.say(f"hil netns: live view {host}:{port},{port + 1} on this host forwarded to "
-                 f"127.0.0.1:{port},{port + 1} in {self.link.rig_ns}")
+                 f"127.0.0.1:{port},{port + 1} in {rig_ns}")
 
-    def env(self, base: dict) -> dict:
+    def env(self, base: Mapping[str, str]) -> dict[str, str]:
         """The nodes' environment: the UDP-only profile, discovery beyond localhost."""
         env = dict(base)
         env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(self.profile)
@@ -188,16 +223,18 @@ class HilSession:
         return env
 
     def wrap(self, node_name: str) -> list[str]:
-        return self.link.exec_prefix("fc" if node_name in FC_NODES else "rig")
+        """The command prefix that runs node ``node_name`` on its host (rig or flight computer)."""
+        return self._started().exec_prefix("fc" if node_name in FC_NODES else "rig")
 
     def tick(self, t_run_s: float) -> None:
         """Called from the watch loop with the run time [s]: due link actions happen now."""
+        link = self._started()
         if self._c0 is None:
             self._t0 = time.monotonic() - t_run_s      # before the counters' subprocesses
-            self._c0 = self.link.counters()
+            self._c0 = link.counters()
         while self._pending and t_run_s >= self._pending[0][0]:
             t_plan, up = self._pending.pop(0)
-            t_done = self.link.set_up(up) - self._t0
+            t_done = link.set_up(up) - self._t0
             self.events.append({"link": "up" if up else "down", "planned_s": t_plan,
                                 "run_time_s": round(t_done, 4)})
             self.say(f"  link {'up' if up else 'down'} at run time {t_done:.3f} s")
@@ -207,8 +244,9 @@ class HilSession:
         if self.link is not None and self._c1 is None and self._c0 is not None:
             self._c1 = self.link.counters()
 
-    def record(self, steps: int | None = None) -> dict:
-        d = {"mode": self.plan.mode}
+    def record(self, steps: int | None = None) -> dict[str, Any]:
+        """The run.json ``hil`` section (``steps``: the simulator's steps, for bytes per step)."""
+        d: dict[str, Any] = {"mode": self.plan.mode}
         if self.link is None:
             return d
         d.update(self.link.describe())

@@ -41,6 +41,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 __all__ = ["PREFIX", "HilLink", "NetnsUnavailable", "unavailable_reason", "create",
            "sweep_stale", "owned_namespaces", "write_profile", "start_reaper", "PROFILE_TEMPLATE"]
@@ -144,7 +145,8 @@ class HilLink:
         """``ip netns exec NAME`` for ``host`` ("rig" or "fc")."""
         return ["ip", "netns", "exec", self.rig_ns if host == "rig" else self.fc_ns]
 
-    def _sides(self):
+    def _sides(self) -> tuple[tuple[str, str], tuple[str, str]]:
+        """``((namespace, interface) of the rig, of the flight computer)``."""
         return ((self.rig_ns, self.rig_if), (self.fc_ns, self.fc_if))
 
     def set_up(self, up: bool) -> float:
@@ -169,7 +171,7 @@ class HilLink:
             _run(["ip", "netns", "exec", ns, "tc", "qdisc", "replace", "dev", dev, "root", *args])
         return " ".join(args)
 
-    def counters(self) -> dict:
+    def counters(self) -> dict[str, int]:
         """Bytes and packets the rig end sent (to the flight computer) and received [counts]."""
         p = _run(["ip", "-n", self.rig_ns, "-s", "-j", "link", "show", self.rig_if])
         st = json.loads(p.stdout)[0]["stats64"]
@@ -186,7 +188,8 @@ class HilLink:
                 out[f"{side}_qdisc_drops"] = 0
         return out
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
+        """The link for run.json: the transport, the namespaces, interfaces and addresses."""
         return {"transport": "UDPv4 (Fast DDS, shared memory off)", **asdict(self)}
 
     def exists(self) -> bool:

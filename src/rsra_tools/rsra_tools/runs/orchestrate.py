@@ -239,11 +239,11 @@ class NodeProcess:
     name: str
     package: str
     executable: str
-    args: list = field(default_factory=list)
+    args: list[str] = field(default_factory=list)
     log_dir: Path = Path(".")
     popen: subprocess.Popen | None = None
     #: Command prefix, e.g. ``ip netns exec NAME`` (it execs the node in place: same pid).
-    wrap: list = field(default_factory=list)
+    wrap: list[str] = field(default_factory=list)
     #: SCHED_FIFO priority given to the process right after it starts (0: normal); the
     #: threads it creates later (its DDS threads) inherit it, across an exec too
     rt_priority: int = 0
@@ -289,11 +289,13 @@ class NodeProcess:
 
     def _exited(self) -> bool:
         """The group leader has exited. It is not reaped here: as a zombie its pid, the
-        group's id, cannot be reused, so the group can still be signalled safely."""
-        if self.popen.returncode is not None:
+        group's id, cannot be reused, so the group can still be signalled safely (a node
+        never started counts as exited)."""
+        p = self.popen
+        if p is None or p.returncode is not None:
             return True
         try:
-            return os.waitid(os.P_PID, self.popen.pid,
+            return os.waitid(os.P_PID, p.pid,
                              os.WEXITED | os.WNOHANG | os.WNOWAIT) is not None
         except ChildProcessError:           # reaped elsewhere
             return True
@@ -309,11 +311,14 @@ class NodeProcess:
 
     def _reap(self) -> int | None:
         """Kill what is left of the group while the leader is a zombie (its pgid still
-        reserved), then reap the leader; its exit code."""
-        if self.popen.returncode is None:
+        reserved), then reap the leader; its exit code (None: never started)."""
+        p = self.popen
+        if p is None:
+            return None
+        if p.returncode is None:
             self._signal(signal.SIGKILL)
-            self.popen.wait()
-        return self.popen.returncode
+            p.wait()
+        return p.returncode
 
     def wait_for_log(self, pattern: str, timeout_s: float) -> None:
         """Wait until ``pattern`` (regex) appears in the log; NodeDied if the node exits first."""
@@ -328,13 +333,14 @@ class NodeProcess:
                 raise TimeoutError(f"node {self.name} not ready after {timeout_s:g} s:\n{self.tail()}")
             time.sleep(0.05)
 
-    def _signal(self, sig) -> None:
+    def _signal(self, sig: int) -> None:
         """``sig`` to the node's process group; never once the leader is reaped (its pgid
-        may then belong to another process)."""
-        if self.popen.returncode is not None:
+        may then belong to another process), nor before it started."""
+        p = self.popen
+        if p is None or p.returncode is not None:
             return
         try:
-            os.killpg(self.popen.pid, sig)
+            os.killpg(p.pid, sig)
         except (ProcessLookupError, PermissionError):
             pass
 

@@ -57,7 +57,23 @@ class LoopCheck:
 
 
 def parse_loop_check(d: object) -> LoopCheck:
-    """The scenario's ``loop_check`` mapping, validated (ConfigError naming the field)."""
+    """The scenario's ``loop_check`` mapping, validated.
+
+    Parameters
+    ----------
+    d : mapping or None
+        ``min_damping``, ``warn_damping`` (>= min_damping), ``allow_low_margin``; None: the
+        defaults.
+
+    Returns
+    -------
+    LoopCheck
+
+    Raises
+    ------
+    ConfigError
+        Naming the field: not a mapping, an unknown key, or a bad value.
+    """
     if d is None:
         return LoopCheck()
     if not isinstance(d, dict):
@@ -107,14 +123,32 @@ class Scenario:
 
 
 def scenario_dir() -> Path:
+    """The shipped scenarios' directory (``config/scenarios``)."""
     return config_dir() / "scenarios"
 
 
 def scenario_names() -> list[str]:
+    """The shipped scenarios' names, sorted."""
     return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
 
 
 def scenario_path(name_or_path: str) -> Path:
+    """The file of a scenario.
+
+    Parameters
+    ----------
+    name_or_path : str
+        A ``.yaml``/``.yml`` path that exists, or the name of a shipped scenario.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ConfigError
+        ``--scenario``: neither, naming the known scenarios.
+    """
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") and p.exists():
         return p
@@ -150,6 +184,21 @@ def realtime_defaults(sim_over: dict[str, Any], ctl_over: dict[str, Any], contro
       moves on in phase instead of standing still), for up to
       ``advance_nrev_max_steps: 25`` missed steps (50 ms at 500 Hz) before it goes stale: a
       stall of a few tens of ms rides through (docs/notes/stalls.md).
+
+    Parameters
+    ----------
+    sim_over, ctl_over : dict
+        The scenario's simulator.yaml and controller.yaml overrides (not modified).
+    controller_file : str
+        controller.yaml, for the loop delay the scenario does not set.
+    control_names : sequence of str
+        The model's controls.
+
+    Returns
+    -------
+    (dict, dict)
+        The two overrides with the defaults filled in; unchanged when controller.yaml
+        with ``ctl_over`` does not load (the caller's load then names the field).
     """
     from vibration_controller.controller import load_controller_settings
     act = dict(sim_over.get("actuation") or {})

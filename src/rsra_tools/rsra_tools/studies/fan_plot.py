@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["FanPlot", "fan_plot", "table_markdown", "draw", "main"]
 
@@ -117,8 +118,13 @@ def draw(fan: FanPlot, path: str | Path) -> None:
     ax.set_ylim(0, 8)
     ax.set_xlabel("rotor speed [% of nominal]")
     ax.set_ylabel("frequency [per rev of the nominal speed]")
-    hz = ax.secondary_yaxis("right", functions=(lambda y: y * fan.omega_nominal / (2 * np.pi),
-                                                lambda f: f * 2 * np.pi / fan.omega_nominal))
+    def to_hz(y: ArrayLike) -> np.ndarray:
+        return np.asarray(y) * fan.omega_nominal / (2 * np.pi)
+
+    def to_per_rev(f: ArrayLike) -> np.ndarray:
+        return np.asarray(f) * 2 * np.pi / fan.omega_nominal
+
+    hz = ax.secondary_yaxis("right", functions=(to_hz, to_per_rev))
     hz.set_ylabel("frequency [Hz]")
     ax.set_title("S-61-class blade (class EI, the plant's mass and hinge): rotating modes",
                  fontsize=10)

@@ -32,11 +32,17 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
 from rsra_common.config import ConfigError, load_yaml
+
+if TYPE_CHECKING:
+    from rsra_sim.blade_element.trim import TrimResult
+    from rsra_tools.runs.scenario import Scenario
+
+    from .fit_plant_robust import LoopCase, RobustLoopSpec
 
 __all__ = ["FitParameter", "FitBounds", "FitError", "FitResult", "Evaluation", "PATH_INPUTS",
            "PATH_OUTPUTS", "DOMINANT", "load_bounds", "target_transfer", "PlantEvaluator",
@@ -84,7 +90,7 @@ def _transfer(A, B, names, w):
     return H
 
 
-def _trim_key(values: Mapping) -> tuple:
+def _trim_key(values: Mapping[str, float]) -> tuple[tuple[str, float], ...]:
     """What a hover trim depends on: every value but the fuselage inertias."""
     return tuple(sorted((k, round(float(v), 12)) for k, v in values.items()
                         if k not in _INERTIA))
@@ -118,12 +124,13 @@ class PlantEvaluator:
         self.base_overrides = dict(base_overrides or {})
         self.n_psi = int(n_psi)
         self.model, _ = load_model(config_path("rsra_hover_model.yaml"))
-        self._trim = None
-        self._trim_key = None
+        self._trim: TrimResult | None = None
+        self._trim_key: tuple[tuple[str, float], ...] | None = None
         self.n_eval = 0
-        self._scenario = None
-        self.cases: list = []          # LoopCase: the perturbed plants of the robust loop
-        self._case_trims: dict = {}    # case label -> (trim key, its plant's last trim)
+        self._scenario: Scenario | None = None
+        self.cases: list[LoopCase] = []    # the perturbed plants of the robust loop
+        #: case label -> (trim key, its plant's last trim)
+        self._case_trims: dict[str, tuple[tuple[tuple[str, float], ...], TrimResult]] = {}
         if bounds.closed_loop_scenario:
             import dataclasses
             from rsra_tools.runs.scenario import load_scenario
@@ -158,7 +165,7 @@ class PlantEvaluator:
                           self.base_overrides)
 
     def _base_key(self, key: str) -> float:
-        node = self._base_data()
+        node: Any = self._base_data()      # the parsed YAML tree
         for part in key.split("."):
             node = node[part]
         return float(node)
@@ -194,7 +201,7 @@ class PlantEvaluator:
         ev.checks = physical_checks(ev, self.bounds, hub_force=False)
         if self._scenario is not None:
             ev.closed_loop = self._loop(lin, params)
-            self._robust(ev)
+            self.add_robust(ev)
         return ev
 
     def _linearised(self, phys: Mapping, initial, reuse, values: Mapping):
@@ -203,7 +210,7 @@ class PlantEvaluator:
         from rsra_sim.blade_element.params import TrimError, load_blade_element_params
         from rsra_sim.blade_element.plant import BladeElementPlant
         from rsra_sim.blade_element.trim import trim
-        from rsra_sim.linearise import (_AtTime, blade_element_layout, blade_element_state_names,
+        from rsra_sim.linearise import (AtTime, blade_element_layout, blade_element_state_names,
                                         linearise_plant, state_names_mbc)
         params = load_blade_element_params(self.base_file,
                                            overrides=_nested(self.base_overrides, phys))
@@ -216,7 +223,7 @@ class PlantEvaluator:
                 raise FitError("trim", f"the plant does not trim at {txt}: {exc}") from None
         plant = BladeElementPlant(params, self.model, trim_result=tr)
         lay = blade_element_layout(params.n_blades, params.lag_enabled)
-        _, _, info = linearise_plant(_AtTime(plant), tr.y0, tr.controls, float(params.omega),
+        _, _, info = linearise_plant(AtTime(plant), tr.y0, tr.controls, float(params.omega),
                                      params.n_blades, self.model.state_names, layout=lay,
                                      n_psi=self.n_psi, psi0=plant.psi0)
         lin = info["full"]
@@ -229,6 +236,8 @@ class PlantEvaluator:
         from rsra_sim.linearise import discrete_loop_model
         from rsra_tools.runs.closed_loop import closed_loop
         sc = self._scenario
+        if sc is None:
+            raise FitError("closed_loop", "the bounds have no robust closed loop")
         Ad, Bd, _ = discrete_loop_model(lin.A, lin.B, lin.names, self.model.state_names,
                                         1.0 / sc.step_rate_hz)
         return closed_loop(sc, loop_model=(Ad, Bd, params.omega))
@@ -237,11 +246,24 @@ class PlantEvaluator:
         """Every case of the robust set at ``ev`` (:func:`all_cases`)."""
         return all_cases(self, ev)
 
-    def _robust(self, ev: Evaluation) -> None:
-        """ev.robust: case label -> (zeta_min, root) for the nominal loop and every case in
-        ``self.cases`` not yet in it (each trim warm-started from the nominal one)."""
-        from .fit_plant_robust import case_overrides, loop_damping
+    def robust_spec(self) -> RobustLoopSpec:
+        """The bounds' robust closed-loop constraint (FitError 'closed_loop' if none)."""
         spec = self.bounds.closed_loop
+        if spec is None:
+            raise FitError("closed_loop", "the bounds have no robust closed loop")
+        return spec
+
+    def add_robust(self, ev: Evaluation) -> None:
+        """Fill ``ev.robust``: case label -> (zeta_min, root) for the nominal loop and every
+        case in ``self.cases`` not yet in it (each trim warm-started from the nominal one).
+
+        Raises
+        ------
+        FitError
+            'closed_loop' when the bounds have none; 'trim' when a case's plant does not trim.
+        """
+        from .fit_plant_robust import case_overrides, loop_damping
+        spec = self.robust_spec()
         if "nominal" not in ev.robust:
             ev.robust["nominal"] = loop_damping(ev.closed_loop, spec.min_frequency)
         for case in self.cases:
@@ -296,8 +318,8 @@ def fit_plant(target_model, bounds: FitBounds, *, target_file: str = "", base_fi
     """
     from scipy.optimize import least_squares
     Ht = target_transfer(target_model)
-    evalr = PlantEvaluator(bounds, base_file, base_overrides, n_psi)
-    base = _start_values(evalr, bounds, start)
+    evaluator = PlantEvaluator(bounds, base_file, base_overrides, n_psi)
+    base = _start_values(evaluator, bounds, start)
     fitted = bounds.fitted
     z = np.array([p.to_unit(base[p.name]) for p in fitted])
     best_seen = {"cost": math.inf}
@@ -312,7 +334,7 @@ def fit_plant(target_model, bounds: FitBounds, *, target_file: str = "", base_fi
     def run(z):
         key = tuple(np.round(z, 12))
         if key not in cache:
-            ev = evalr.evaluate(values_of(z))
+            ev = evaluator.evaluate(values_of(z))
             res = np.concatenate([path_residuals(ev.H, Ht, bounds.phase_weight),
                                   constraint_residuals(ev, bounds)])
             cache.clear()
@@ -324,9 +346,9 @@ def fit_plant(target_model, bounds: FitBounds, *, target_file: str = "", base_fi
             if log:
                 zt = (f", zeta_min {min(v[0] for v in ev.robust.values()):.4f}"
                       if ev.robust else "")
-                log(f"  eval {evalr.n_eval:3d}: cost {cost:.5f}{zt}")
+                log(f"  eval {evaluator.n_eval:3d}: cost {cost:.5f}{zt}")
         return cache[key]
-    ev0 = _select_cases(evalr, values_of(z), log)
+    ev0 = select_cases(evaluator, values_of(z), log)
     cache.clear()
     ev0, r0 = run(z)
     sol = None
@@ -335,17 +357,19 @@ def fit_plant(target_model, bounds: FitBounds, *, target_file: str = "", base_fi
                             diff_step=1e-3, x_scale=1.0, max_nfev=max_nfev, xtol=1e-6,
                             ftol=1e-8)
         z = sol.x
-        if bounds.closed_loop is None or not _add_violated(evalr, values_of(z), log):
+        if bounds.closed_loop is None or not add_violated(evaluator, values_of(z), log):
             break
         cache.clear()
+    if sol is None:     # stages >= 1: least_squares ran at least once
+        raise FitError("fit", "no least-squares stage ran")
     best, rb = run(z)
     if bounds.closed_loop is not None:
-        best = _full_robust(evalr, best)
+        best = full_robust(evaluator, best)
     for e in (ev0, best):
         e.checks = physical_checks(e, bounds)
     sig, corr, at = _uncertainty(sol, rb, fitted)
     return FitResult(bounds, target_file, Ht, ev0, best, 0.5 * float(r0 @ r0),
-                     0.5 * float(rb @ rb), sig, corr, at, evalr.n_eval, str(sol.message))
+                     0.5 * float(rb @ rb), sig, corr, at, evaluator.n_eval, str(sol.message))
 
 
 def evaluation_result(target_model, bounds: FitBounds, *, target_file: str = "",
@@ -356,11 +380,11 @@ def evaluation_result(target_model, bounds: FitBounds, *, target_file: str = "",
     writes (``sigma``: the 1-sigma of the fit that found ``start``, kept in the report).
     With a robust closed loop in the bounds every case is evaluated."""
     Ht = target_transfer(target_model)
-    evalr = PlantEvaluator(bounds, base_file, None, n_psi)
-    values = _start_values(evalr, bounds, start)
-    ev = evalr.evaluate(values)
+    evaluator = PlantEvaluator(bounds, base_file, None, n_psi)
+    values = _start_values(evaluator, bounds, start)
+    ev = evaluator.evaluate(values)
     if bounds.closed_loop is not None:
-        ev = _full_robust(evalr, ev)
+        ev = full_robust(evaluator, ev)
     ev.checks = physical_checks(ev, bounds)
     r = np.concatenate([path_residuals(ev.H, Ht, bounds.phase_weight),
                         constraint_residuals(ev, bounds)])
@@ -368,14 +392,14 @@ def evaluation_result(target_model, bounds: FitBounds, *, target_file: str = "",
     cost = 0.5 * float(r @ r)
     return FitResult(bounds, target_file, Ht, ev, ev, cost, cost,
                      {p.name: float((sigma or {}).get(p.name, math.nan)) for p in bounds.fitted},
-                     np.full((n, n), np.nan), bound_flags(bounds, values), evalr.n_eval,
+                     np.full((n, n), np.nan), bound_flags(bounds, values), evaluator.n_eval,
                      "evaluated (no fit)")
 
 
-def _start_values(evalr: PlantEvaluator, bounds: FitBounds, start) -> dict:
+def _start_values(evaluator: PlantEvaluator, bounds: FitBounds, start) -> dict:
     """The base file's values (updated by ``start``), fitted ones clipped into their bounds;
     ConfigError for a fixed one outside its bound or no fitted parameter."""
-    base = evalr.base_values()
+    base = evaluator.base_values()
     if start:
         base.update({k: float(v) for k, v in start.items() if k in base})
     for p in bounds.parameters:
@@ -394,67 +418,6 @@ def _write_checkpoint(path, values: Mapping, cost: float) -> None:
     if path:
         import json
         Path(path).write_text(json.dumps({"cost": cost, "values": dict(values)}, indent=1))
-
-
-def all_cases(evalr: PlantEvaluator, ev: Evaluation) -> list:
-    """Every case of the robust set at ``ev``: one at a time and the corners (``worst``:
-    from ``ev``'s one-at-a-time dampings, evaluated if missing)."""
-    from .fit_plant_robust import cases, worst_corner_cases
-    spec = evalr.bounds.closed_loop
-    base = cases(spec)
-    if spec.corners != "worst":
-        return base
-    if any(c.label not in ev.robust for c in base):
-        keep = evalr.cases
-        evalr.cases = base
-        evalr._robust(ev)
-        evalr.cases = keep
-    return base + worst_corner_cases(spec, {k: v[0] for k, v in ev.robust.items()})
-
-
-def _full_robust(evalr: PlantEvaluator, ev: Evaluation) -> Evaluation:
-    """``ev`` with ``robust`` holding every case of the set."""
-    keep = evalr.cases
-    evalr.cases = all_cases(evalr, ev)
-    evalr._robust(ev)
-    evalr.cases = keep
-    return ev
-
-
-#: the robust cases a fit carries at most (the least damped): each costs a trim and a
-#: linearisation per evaluation; the others are checked at each stage's end
-MAX_CARRIED = 2
-
-
-def _select_cases(evalr: PlantEvaluator, values: Mapping, log) -> Evaluation | None:
-    """Calibration (b): every case at the start point, and the fit's active set (the cases
-    within 0.02 of min_damping) in ``evalr.cases``."""
-    spec = evalr.bounds.closed_loop
-    if spec is None:
-        return None
-    ev = _full_robust(evalr, evalr.evaluate(values))
-    near = sorted((ev.robust[c.label][0], k, c) for k, c in enumerate(evalr.cases_all(ev))
-                  if ev.robust[c.label][0] < spec.min_damping + 0.02)
-    evalr.cases = [c for _, _, c in near[:MAX_CARRIED]]
-    if log:
-        log("  robust set at the start: " + "; ".join(
-            f"{k} zeta {z:.4f}" for k, (z, _) in ev.robust.items()))
-        log("  carried in the fit: nominal + " + ("; ".join(c.label for c in evalr.cases)
-                                                  or "none"))
-    return ev
-
-
-def _add_violated(evalr: PlantEvaluator, values: Mapping, log) -> bool:
-    """Evaluate every case at ``values``; add the violated ones not carried. True if any."""
-    spec = evalr.bounds.closed_loop
-    ev = _full_robust(evalr, evalr.evaluate(values))
-    carried = {c.label for c in evalr.cases}
-    new = [c for c in evalr.cases_all(ev) if c.label not in carried and
-           ev.robust[c.label][0] < spec.min_damping]
-    if new and log:
-        log("  violated at the stage's end, added: " + ", ".join(c.label for c in new))
-    evalr.cases = list(evalr.cases) + new
-    return bool(new)
 
 
 def _uncertainty(sol, rb, fitted) -> tuple:
@@ -481,6 +444,8 @@ def _uncertainty(sol, rb, fitted) -> tuple:
 
 
 # the checks and reports, re-exported for the CLI and tests
+from .fit_plant_cases import (MAX_CARRIED, add_violated, all_cases,  # noqa: E402,F401
+                              full_robust, select_cases)
 from .fit_plant_checks import constraint_residuals, physical_checks  # noqa: E402,F401
 from .fit_plant_report import (acceptance, at_bound_text, bound_flags,  # noqa: E402,F401
                                calibrated_text, calibration_line, checks_table,

@@ -55,7 +55,7 @@ class RobustLoopSpec:
     min_damping: float = 0.03
     min_frequency: float = 1.0            # rad/s: roots with |Im s| at or below are not judged
     weight: float = 300.0
-    perturbations: dict = field(default_factory=dict)   # name -> size (fraction or ft)
+    perturbations: dict[str, float] = field(default_factory=dict)   # name -> size (fraction or ft)
     corners: str = "worst"
 
 
@@ -63,7 +63,7 @@ class RobustLoopSpec:
 class LoopCase:
     """One plant of the robust set: ``signs`` name -> -1 | +1 (absent: nominal)."""
 
-    signs: tuple = ()
+    signs: tuple[tuple[str, int], ...] = ()     # (name, -1 | +1)
 
     @property
     def label(self) -> str:
@@ -72,7 +72,7 @@ class LoopCase:
         return ", ".join(f"{n} {'+' if s > 0 else '-'}" for n, s in self.signs)
 
 
-def parse_robust_loop(obj: Mapping, where: str, path: str) -> RobustLoopSpec | None:
+def parse_robust_loop(obj: object, where: str, path: str) -> RobustLoopSpec | None:
     """The ``objective.closed_loop`` mapping validated (None when absent or null)."""
     if obj is None:
         return None

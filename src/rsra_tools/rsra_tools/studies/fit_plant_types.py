@@ -6,8 +6,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from rsra_sim.blade_element.params import BladeElementParams
+    from rsra_sim.blade_element.trim import TrimResult
+    from rsra_sim.linearise import LinearisationResult
+    from rsra_tools.runs.closed_loop import ClosedLoop
+
+    from .fit_plant_robust import RobustLoopSpec
 
 __all__ = ["PATH_INPUTS", "PATH_OUTPUTS", "DOMINANT", "CROSS_NAMED", "CROSS_FLOOR_DB", "KNOWN",
            "RELATIVE", "KNOWN_CONSTRAINTS", "FitError", "FitParameter", "FitBounds",
@@ -88,15 +97,16 @@ class FitParameter:
 
 @dataclass(frozen=True)
 class FitBounds:
-    parameters: tuple            # FitParameter, in file order
-    constraints: dict            # name -> (lower, upper, source)
+    parameters: tuple[FitParameter, ...]          # in file order
+    constraints: dict[str, tuple[float, float, str]]   # name -> (lower, upper, source)
     path: str
     phase_weight: float
     speed_kt: float
-    closed_loop: object = None   # RobustLoopSpec (calibration b) | None (a: F, G only)
+    #: the robust closed-loop constraint (calibration b), or None (a: F, G only)
+    closed_loop: RobustLoopSpec | None = None
 
     @property
-    def fitted(self) -> list:
+    def fitted(self) -> list[FitParameter]:
         return [p for p in self.parameters if p.fit]
 
     @property
@@ -112,15 +122,17 @@ class FitBounds:
 
 @dataclass
 class Evaluation:
-    values: dict                 # name -> physical value
+    values: dict[str, float]     # name -> physical value
     H: np.ndarray                # (6, 3)
-    lin: object                  # LinearisationResult (full MBC model)
-    trim: object                 # TrimResult
-    params: object               # BladeElementParams
+    lin: LinearisationResult     # the full MBC model
+    trim: TrimResult
+    params: BladeElementParams
     checks: dict = field(default_factory=dict)
-    closed_loop: object = None   # ClosedLoop of bounds.closed_loop_scenario, if any
-    physical: dict = field(default_factory=dict)   # blade_element.yaml key -> value
-    robust: dict = field(default_factory=dict)     # case label -> (zeta_min, root s)
+    #: the loop of bounds.closed_loop_scenario, if any
+    closed_loop: ClosedLoop | None = None
+    physical: dict[str, float] = field(default_factory=dict)   # blade_element.yaml key -> value
+    #: case label -> (zeta_min, root s)
+    robust: dict[str, tuple[float, complex]] = field(default_factory=dict)
 
 
 @dataclass

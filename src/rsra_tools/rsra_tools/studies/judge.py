@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 
 __all__ = ["AXES", "CONTROLS", "summary_row", "time_to_fraction", "envelope_source"]
 
@@ -39,21 +39,47 @@ def _get(d, *keys):
 def envelope_source(data, axis: str):
     """``(t [s], y)`` of the signal judged: the truth mean over each step if recorded, else
     the sensed acceleration."""
-    tr = data.topics.get(io.TRUTH)
+    tr = data.topics.get(interfaces.TRUTH)
     if tr is not None and "mean" in tr.fields and len(tr.t) > 16:
         dt = float(np.median(np.diff(tr.t)))
-        return tr.t + 0.5 * dt, np.asarray(tr["mean"])[:, io.ACCEL_FIELDS.index(axis)]
-    acc = data.topics[io.ACCEL]
+        return tr.t + 0.5 * dt, np.asarray(tr["mean"])[:, interfaces.ACCEL_FIELDS.index(axis)]
+    acc = data.topics[interfaces.ACCEL]
     return acc.t, acc[axis]
 
 
-def time_to_fraction(t, y, t_on: float, w_nrev: float, before: float, after: float,
-                     omega: float, phase0: float = 0.0, fraction: float = 0.9):
+def time_to_fraction(t: np.ndarray, y: np.ndarray, t_on: float, w_nrev: float,
+                     before: float | None, after: float | None, omega: float,
+                     phase0: float = 0.0, fraction: float = 0.9) -> float | None:
     """Seconds after ``t_on`` until the N/rev amplitude has made ``fraction`` of its way
-    from ``before`` to the final ``after`` and stays there: the first window end after
-    which every one-revolution sliding fit is <= ``before - fraction (before - after)``
-    (the 90 % "rise time" of the attenuation, robust to a noise floor). None if never or
-    if the level did not fall."""
+    from ``before`` to the final ``after`` and stays there.
+
+    That is the first window end after which every one-revolution sliding fit is
+    <= ``before - fraction (before - after)``: the 90 % "rise time" of the attenuation,
+    robust to a noise floor.
+
+    Parameters
+    ----------
+    t, y : ndarray
+        Times [s] and the signal (one axis' acceleration).
+    t_on : float
+        Switch-on time [s].
+    w_nrev : float
+        The N/rev frequency [rad/s].
+    before, after : float or None
+        The N/rev amplitude before switch-on and at the end (None: not measured).
+    omega : float
+        Rotor speed [rad/s] (the sliding window is one revolution).
+    phase0 : float
+        The N/rev phase at t = 0 [rad].
+    fraction : float
+        The part of the way from ``before`` to ``after``.
+
+    Returns
+    -------
+    float or None
+        Seconds after ``t_on``; None if never reached, if the level did not fall, or if
+        either amplitude is None.
+    """
     from rsra_tools.analysis import sliding_harmonic
     if after is None or before is None or not before > after >= 0:
         return None
@@ -81,7 +107,7 @@ def summary_row(data, result: dict) -> dict:
     omega = result.get("omega_rad_s")
     nb = result.get("n_blades")
     psi0 = 0.0
-    rs = data.topics.get(io.ROTOR_STATE) if data is not None else None
+    rs = data.topics.get(interfaces.ROTOR_STATE) if data is not None else None
     if rs is not None and "azimuth" in rs.fields and omega:
         psi0 = float(np.angle(np.mean(np.exp(1j * (rs["azimuth"] - omega * rs.t)))))
     for ax in AXES:

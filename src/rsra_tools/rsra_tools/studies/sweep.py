@@ -39,12 +39,12 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import yaml
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 from rsra_common.config import ConfigError, check_keys, deep_merge, get_int, get_number, load_yaml
 
 __all__ = ["KNOBS", "Knob", "SweepSpec", "load_spec", "parse_spec", "expand_cases",
@@ -58,8 +58,8 @@ class Knob:
     """One sweepable parameter: ``apply(scenario_dict, value)`` edits the scenario layer."""
 
     doc: str
-    apply: Callable
-    choices: tuple | None = None     # categorical knobs
+    apply: Callable[[dict[str, Any], Any], None]
+    choices: tuple[str, ...] | None = None     # categorical knobs
     late: bool = False               # applied after the others (reads what they set)
 
 
@@ -152,7 +152,7 @@ KNOBS.update({
                             "link's mean delay) or hhc", _link_controller,
                             ("fs_lqr", "fs_lqr_compensated", "hhc"), late=True),
 })
-for _ax in io.ACCEL_FIELDS:
+for _ax in interfaces.ACCEL_FIELDS:
     KNOBS[f"accel_noise_density.{_ax}"] = Knob(
         f"accelerometer noise density of {_ax} [unit/sqrt(Hz)] "
         f"(simulator.sensors.accelerometer.noise_density.{_ax})",
@@ -168,11 +168,11 @@ _SPEC_KEYS = {"base", "duration_s", "step_rate_hz", "seed", "samples", "paramete
 class SweepSpec:
     base: str
     base_path: Path
-    overrides: dict           # duration_s / step_rate_hz onto the base scenario
+    overrides: dict[str, float]   # duration_s / step_rate_hz onto the base scenario
     seed: int
     samples: int
-    grid: dict                # name -> list
-    random: dict              # name -> (dist, args)
+    grid: dict[str, list[Any]]                  # name -> values
+    random: dict[str, tuple[str, list[Any]]]    # name -> (dist, args)
     description: str = ""
     source: str = ""
     raw: dict = field(default_factory=dict)
@@ -210,7 +210,8 @@ def parse_spec(d: dict, base_dir: Path | None = None) -> SweepSpec:
     if not isinstance(params, dict) or not params:
         raise ConfigError("parameters", "expected a mapping of at least one parameter "
                                         f"(known: {', '.join(KNOBS)})")
-    grid, rnd = {}, {}
+    grid: dict[str, list[Any]] = {}                  # name -> values
+    rnd: dict[str, tuple[str, list[Any]]] = {}       # name -> (distribution, its arguments)
     for name, dist in params.items():
         p = f"parameters.{name}"
         if name not in KNOBS:
@@ -235,8 +236,10 @@ def parse_spec(d: dict, base_dir: Path | None = None) -> SweepSpec:
                 if knob.choices is None and (isinstance(v, bool)
                                              or not isinstance(v, (int, float))):
                     raise ConfigError(f"{pk}[{i}]", f"expected a number, got {v!r}")
-            (grid if kind == "grid" else rnd)[name] = (kind, list(args)) if kind == "choice" \
-                else list(args)
+            if kind == "grid":
+                grid[name] = list(args)
+            else:
+                rnd[name] = (kind, list(args))
         else:
             if knob.choices is not None:
                 raise ConfigError(pk, f"{name} is categorical: use grid or choice")
@@ -373,7 +376,7 @@ def run_case(case: dict, t_text: str | None = None, write_bag: bool = False,
             sc = load_scenario(str(p))
             if sc.vibration_controller and sc.controller_type == "hhc":
                 from rsra_tools.studies.t_matrix import nominal_t_file, with_t_file
-                tf = sc.hhc_settings.t_file
+                tf: str | Path = sc.hhc_settings.t_file
                 if not tf and t_text:
                     tf = Path(td) / "T.yaml"
                     tf.write_text(t_text)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 from pathlib import Path
 
 from rsra_tools.studies.judge import AXES
@@ -31,7 +32,7 @@ def worst_case(rows: list[dict]) -> dict:
     A diverged or failed case is the worst possible outcome of its group: it is counted and
     its attenuation is taken as None (reported as "diverged/failed" by the caller).
     """
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for r in rows:
         g = out.setdefault(group_key(r), {"cases": 0, "ok": 0, "not_ok": 0,
                                           "worst": {ax: None for ax in AXES},

@@ -33,13 +33,13 @@ class HhcSettings:
     enabled: bool = True
     switch_on_time_s: float = 1.0
     fade_time_s: float = 0.02
-    outputs: tuple = ("B1s", "theta_C", "A1s")
-    authority_rad: tuple = (0.035, 0.035, 0.035, 0.035)
-    rate_limit_rad_s: tuple = (2.0, 2.0, 2.0, 2.0)
+    outputs: tuple[str, ...] = ("B1s", "theta_C", "A1s")
+    authority_rad: tuple[float, ...] = (0.035, 0.035, 0.035, 0.035)
+    rate_limit_rad_s: tuple[float, ...] = (2.0, 2.0, 2.0, 2.0)
     stale_after_periods: int = 5
     harmonic: int = 0                      # 0: the blade count N
-    channels: tuple = ("w_dot", "p_dot", "q_dot")
-    z_scale: tuple = (0.3, 0.026, 0.002)   # typical N/rev level per channel: W_z = 1/scale^2
+    channels: tuple[str, ...] = ("w_dot", "p_dot", "q_dot")
+    z_scale: tuple[float, ...] = (0.3, 0.026, 0.002)   # typical N/rev level per channel: W_z = 1/scale^2
     u_scale_rad: float = 0.0035            # W_u = control_weight / u_scale^2
     control_weight: float = 0.0
     rate_weight: float = 0.0               # Johnson's W_du = rate_weight / u_scale^2

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping
+from typing import Any, Mapping
 
 import numpy as np
 import yaml
@@ -64,9 +64,9 @@ class TMatrix:
     omega_rad_s: float
     harmonic: int
     step_rate_hz: float
-    channels: tuple
-    controls: tuple
-    meta: dict = field(default_factory=dict)
+    channels: tuple[str, ...]
+    controls: tuple[str, ...]
+    meta: dict[str, Any] = field(default_factory=dict)
     T_se: np.ndarray | None = None
 
     def to_dict(self) -> dict:
