@@ -20,6 +20,7 @@ from __future__ import annotations
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import yaml
@@ -29,6 +30,10 @@ from rsra_common.interfaces import ACCEL_FIELDS
 
 from rsra_tools.analysis.report import attenuation_text
 from rsra_tools.studies.judge import AXES as JUDGED_AXES
+
+if TYPE_CHECKING:
+    from rsra_common.model import RotorcraftModel
+    from rsra_sim.settings import SimulatorSettings
 
 __all__ = ["parse_speeds", "sweep_airspeed", "plot_sweep", "loop_check", "AXES"]
 
@@ -72,7 +77,9 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
     """Trim, run and analyse ``base_scenario`` at each speed [kt]; one row per speed.
 
     ``overrides``: merged into the blade-element parameters (``simulator.blade_element.
-    overrides``) of every case, e.g. ``{"fuselage": {"weight_lb": 18000}}``.
+    overrides``) of every case, e.g. ``{"fuselage": {"weight_lb": 18000}}``, after the base
+    scenario's own. The plant is the base scenario's (its ``blade_element.file``, e.g. a
+    calibration beside the default), trimmed and flown on the same file.
     """
     from rsra_sim.blade_element.params import TrimError
     from rsra_sim.linearise import blade_element_plant
@@ -81,12 +88,16 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
     from rsra_tools.bag.memory import run_data
     from rsra_tools.runs.scenario import load_scenario, scenario_path
     base = load_yaml(scenario_path(base_scenario))
+    be_base = (base.get("simulator") or {}).get("blade_element") or {}
+    be_file = be_base.get("file") or None
+    own = {k: v for k, v in (be_base.get("overrides") or {}).items() if k != "trim"}
+    overrides = deep_merge(own, overrides or {})     # the trim speed is each case's own
     rows, prev = [], None
     for v in speeds:
         t0 = time.perf_counter()
-        row = {"speed_kt": float(v), "ok": False, "error": ""}
+        row: dict[str, Any] = {"speed_kt": float(v), "ok": False, "error": ""}
         try:
-            _, tr = blade_element_plant(v, overrides=overrides, initial=prev)
+            _, tr = blade_element_plant(v, file=be_file, overrides=overrides, initial=prev)
         except TrimError as exc:
             row["error"] = f"trim failed: {exc}"
             rows.append(row)
@@ -112,7 +123,8 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
             sc = load_scenario(str(p))
         # the plant trims itself cold at V; hand it the continued trim instead
         from rsra_sim.simulation import make_plant
-        plant = make_plant(sc.model, sc.simulator_settings, trim_result=tr)
+        plant = make_plant(cast(RotorcraftModel, sc.model),
+                           cast(SimulatorSettings, sc.simulator_settings), trim_result=tr)
         if sc.vibration_controller:
             row["loop"] = loop_check(sc, plant)
         r = run_inproc(sc, plant=plant)

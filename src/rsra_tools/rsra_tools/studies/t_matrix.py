@@ -26,47 +26,56 @@ import numpy as np
 from rsra_common.interfaces import period_ns
 
 __all__ = ["identify_t", "nominal_t_file", "run_t_file", "with_t_file",
-           "with_check_reference", "nominal_scenario"]
+           "with_check_reference", "nominal_scenario", "nominal_overrides",
+           "NOMINAL_KEYS"]
 
 
-def identify_t(scenario, hhc_settings, *, amplitude_rad: float = 0.002, settle_revs: int = 2,
-               measure_revs: int = 2, progress=None):
-    """Identify T on ``scenario``'s simulator core; returns a :class:`TMatrix`.
+class _Rig:
+    """The simulator core, the SAS and the controller's demodulator of one identification,
+    with the harmonic excitation synthesised as the controller synthesises it.
 
-    Parameters
-    ----------
-    scenario : rsra_tools.runs.scenario.Scenario
-    hhc_settings : HhcSettings
-        Channels, outputs and harmonic of the controller.
-    amplitude_rad : float
-        Harmonic amplitude of each step [rad].
-    settle_revs, measure_revs : int
-        Revolutions left to settle after each change, and measured.
+    State carried from one :meth:`measure` to the next: the plant, the SAS and the rate- and
+    authority-limited swashplate command ``u_cmd`` (so a step from one excitation to the next
+    is rate limited as in flight).
     """
-    from rsra_sim.sas import Sas
-    from rsra_sim.simulation import SimulatorCore
-    from vibration_controller.hhc import Demodulator, TMatrix
 
-    if not 0 < amplitude_rad <= 0.03:
-        raise ValueError(f"amplitude_rad must be in (0, 0.03] rad, got {amplitude_rad:g}")
-    s = hhc_settings
-    model = scenario.model
-    dt = period_ns(scenario.step_rate_hz) * 1e-9
-    core = SimulatorCore(model, scenario.simulator_settings, seed=scenario.seed)
-    sas = Sas(scenario.simulator_settings.sas, dt) if scenario.sas else None
-    N = s.harmonic or model.n_blades
-    names = tuple(model.control_names)
-    out_idx = [names.index(c) for c in s.outputs]
-    ch_idx = [model_accel_index(c) for c in s.channels]
-    m, nc = len(s.outputs), len(s.channels)
-    demod = Demodulator(nc, N)
-    rate = np.array(s.rate_limit_rad_s) * dt
-    auth = np.array(s.authority_rad)
-    u_cmd = np.zeros(len(names))
-    cmds = {}
-    t0 = time.perf_counter()
+    def __init__(self, scenario, hhc_settings) -> None:
+        from rsra_sim.sas import Sas
+        from rsra_sim.simulation import SimulatorCore
+        from vibration_controller.hhc import Demodulator
+        s = hhc_settings
+        model = scenario.model
+        self.dt = period_ns(scenario.step_rate_hz) * 1e-9
+        self.core = SimulatorCore(model, scenario.simulator_settings, seed=scenario.seed)
+        self.sas = Sas(scenario.simulator_settings.sas, self.dt) if scenario.sas else None
+        self.N = s.harmonic or model.n_blades
+        self.names = tuple(model.control_names)
+        self.out_idx = [self.names.index(c) for c in s.outputs]
+        self.ch_idx = [model_accel_index(c) for c in s.channels]
+        self.m, self.nc = len(s.outputs), len(s.channels)
+        self.demod = Demodulator(self.nc, self.N)
+        self.rate = np.array(s.rate_limit_rad_s) * self.dt
+        self.auth = np.array(s.authority_rad)
+        self.u_cmd = np.zeros(len(self.names))
+        self.cmds: dict = {}
 
-    def run(u_harm: np.ndarray, revs_settle: int, revs_measure: int) -> np.ndarray:
+    def _step(self, u_harm: np.ndarray, psi: float, fr) -> None:
+        if self.sas is not None:
+            f = fr.fuselage
+            self.cmds["sas"] = self.sas.command(f[3], f[4], f[5], f[6], f[7], f[2])
+        x = self.N * psi
+        target = np.zeros(len(self.names))
+        target[self.out_idx] = u_harm[:self.m] * math.cos(x) + u_harm[self.m:] * math.sin(x)
+        du = np.clip(target - self.u_cmd, -self.rate, self.rate)
+        self.u_cmd[:] = np.clip(self.u_cmd + du, -self.auth, self.auth)
+        self.cmds["vibration_controller"] = self.u_cmd
+        self.core.apply(self.core.k, self.cmds)
+
+    def measure(self, u_harm: np.ndarray, revs_settle: int, revs_measure: int):
+        """``(z, se)``: the harmonics of the channels (and their standard errors) over
+        ``revs_measure`` revolutions after ``revs_settle`` at the excitation ``u_harm``
+        ([cos of each output, sin of each output], rad)."""
+        demod, core = self.demod, self.core
         demod.reset()
         wraps = 0
         while True:
@@ -79,40 +88,75 @@ def identify_t(scenario, hhc_settings, *, amplitude_rad: float = 0.002, settle_r
                 elif wraps == revs_settle + revs_measure + 1:
                     return demod.solve().copy(), demod.std_errors()
             if wraps > revs_settle:
-                demod.accumulate(fr.accel[ch_idx], psi)
-            if sas is not None:
-                f = fr.fuselage
-                cmds["sas"] = sas.command(f[3], f[4], f[5], f[6], f[7], f[2])
-            x = N * psi
-            target = np.zeros(len(names))
-            target[out_idx] = u_harm[:m] * math.cos(x) + u_harm[m:] * math.sin(x)
-            du = np.clip(target - u_cmd, -rate, rate)
-            u_cmd[:] = np.clip(u_cmd + du, -auth, auth)
-            cmds["vibration_controller"] = u_cmd
-            core.apply(core.k, cmds)
+                demod.accumulate(fr.accel[self.ch_idx], psi)
+            self._step(u_harm, psi, fr)
 
-    z0, _ = run(np.zeros(2 * m), settle_revs, measure_revs)
+
+def _central_differences(rig: _Rig, amplitude_rad: float, settle_revs: int,
+                         measure_revs: int, progress=None):
+    """``(T, T_se)``: each column the central difference of the harmonics at +amplitude and
+    -amplitude of one output's cos or sin, and its standard error."""
+    m, nc = rig.m, rig.nc
     T = np.zeros((2 * nc, 2 * m))
     T_se = np.zeros((2 * nc, 2 * m))
     for j in range(2 * m):
         e = np.zeros(2 * m)
         e[j] = amplitude_rad
-        zp, sp = run(e, settle_revs, measure_revs)
-        zm, sm = run(-e, settle_revs, measure_revs)
+        zp, sp = rig.measure(e, settle_revs, measure_revs)
+        zm, sm = rig.measure(-e, settle_revs, measure_revs)
         T[:, j] = (zp - zm) / (2.0 * amplitude_rad)
         T_se[:, j] = np.hypot(sp, sm) / (2.0 * amplitude_rad)
         if progress:
             progress(j + 1, 2 * m)
-    z_end, _ = run(np.zeros(2 * m), settle_revs, measure_revs)
+    return T, T_se
+
+
+def identify_t(scenario, hhc_settings, *, amplitude_rad: float = 0.002, settle_revs: int = 2,
+               measure_revs: int = 2, progress=None):
+    """Identify T on ``scenario``'s simulator core (the procedure of the module docstring).
+
+    Parameters
+    ----------
+    scenario : rsra_tools.runs.scenario.Scenario
+    hhc_settings : HhcSettings
+        Channels, outputs and harmonic of the controller.
+    amplitude_rad : float
+        Harmonic amplitude of each step [rad].
+    settle_revs, measure_revs : int
+        Revolutions left to settle after each change, and measured.
+    progress : callable, optional
+        ``progress(done, total)`` after each column.
+
+    Returns
+    -------
+    TMatrix
+        T, its standard error, the mean of the baselines before and after as ``z0``, and the
+        identification's meta (method, sizes, plant Omega, baseline drift).
+
+    Raises
+    ------
+    ValueError
+        ``amplitude_rad`` outside (0, 0.03] rad.
+    """
+    from vibration_controller.hhc import TMatrix
+    if not 0 < amplitude_rad <= 0.03:
+        raise ValueError(f"amplitude_rad must be in (0, 0.03] rad, got {amplitude_rad:g}")
+    t0 = time.perf_counter()
+    rig = _Rig(scenario, hhc_settings)
+    zero = np.zeros(2 * rig.m)
+    z0, _ = rig.measure(zero, settle_revs, measure_revs)
+    T, T_se = _central_differences(rig, amplitude_rad, settle_revs, measure_revs, progress)
+    z_end, _ = rig.measure(zero, settle_revs, measure_revs)
     meta = {"method": "offline: +-amplitude N/rev cos/sin steps per control, central difference",
             "amplitude_rad": amplitude_rad, "settle_revs": settle_revs,
             "measure_revs": measure_revs, "scenario": scenario.name, "seed": scenario.seed,
-            "plant_omega_rad_s": float(core.omega),
-            "z0_drift": float(np.linalg.norm(z_end - z0) / max(np.linalg.norm(z0), 1e-300)),
-            "simulated_s": core.k * dt, "wall_s": time.perf_counter() - t0}
-    return TMatrix(T=T, z0=0.5 * (z0 + z_end), omega_rad_s=float(model.omega), harmonic=N,
-                   step_rate_hz=float(scenario.step_rate_hz), channels=tuple(s.channels),
-                   controls=tuple(s.outputs), meta=meta, T_se=T_se)
+            "plant_omega_rad_s": float(rig.core.omega),
+            "z0_drift": float(np.linalg.norm(z_end - z0)) / max(float(np.linalg.norm(z0)), 1e-300),
+            "simulated_s": rig.core.k * rig.dt, "wall_s": time.perf_counter() - t0}
+    return TMatrix(T=T, z0=0.5 * (z0 + z_end), omega_rad_s=float(scenario.model.omega),
+                   harmonic=rig.N, step_rate_hz=float(scenario.step_rate_hz),
+                   channels=tuple(hhc_settings.channels), controls=tuple(hhc_settings.outputs),
+                   meta=meta, T_se=T_se)
 
 
 def model_accel_index(channel: str) -> int:
@@ -120,18 +164,61 @@ def model_accel_index(channel: str) -> int:
     return ACCEL_FIELDS.index(channel)
 
 
+#: Simulator keys of a scenario that are its instrument and its design condition, kept in
+#: :func:`nominal_scenario`: the step rate, the sensors and the plant (its type).
+NOMINAL_KEYS = ("step_rate_hz", "sensors", "plant")
+
+
+def nominal_overrides(overrides: dict | None) -> dict:
+    """The part of a scenario's simulator overrides that a T is identified with.
+
+    Parameters
+    ----------
+    overrides : dict or None
+        ``scenario.simulator_overrides``.
+
+    Returns
+    -------
+    dict
+        ``NOMINAL_KEYS`` as given, and of ``blade_element`` its ``file`` (the calibration)
+        and its ``overrides.trim`` (the flight condition, e.g. ``speed_kt``). Every other
+        key (``rotor`` perturbations, changed blade-element parameters, delays, servo,
+        excitation) is left out.
+    """
+    over = overrides or {}
+    keep: dict = {k: v for k, v in over.items() if k in NOMINAL_KEYS}
+    be = over.get("blade_element") or {}
+    be_keep: dict = {}
+    if be.get("file"):
+        be_keep["file"] = be["file"]
+    trim = (be.get("overrides") or {}).get("trim")
+    if trim:
+        be_keep["overrides"] = {"trim": trim}
+    if be_keep:
+        keep["blade_element"] = be_keep
+    return keep
+
+
 def nominal_scenario(scenario):
     """The scenario's nominal plant, on which a T is identified for it.
 
-    ``config/simulator.yaml`` with only the scenario's step rate and sensor settings (the
-    instrument): rotor perturbations and other plant changes are not applied, so a
-    robustness case flies the T a user would have identified on the design condition.
+    Parameters
+    ----------
+    scenario : rsra_tools.runs.scenario.Scenario
+
+    Returns
+    -------
+    Scenario
+        ``config/simulator.yaml`` with the scenario's :func:`nominal_overrides`: the same
+        plant (linear or blade-element, the same calibration file, trimmed at the same flight
+        condition) with the scenario's step rate and sensors (the instrument), and no rotor
+        perturbation or other plant change, so a robustness case flies the T a user would
+        have identified on the design condition of the plant it flies.
     """
-    from rsra_sim.settings import load_simulator_settings
-    keep = {k: v for k, v in scenario.simulator_overrides.items()
-            if k in ("step_rate_hz", "sensors")}
-    settings = load_simulator_settings(scenario.simulator_file, keep)
     import dataclasses
+    from rsra_sim.settings import load_simulator_settings
+    keep = nominal_overrides(scenario.simulator_overrides)
+    settings = load_simulator_settings(scenario.simulator_file, keep)
     return dataclasses.replace(scenario, name=f"{scenario.name}-nominal",
                                simulator_overrides=keep, simulator_settings=settings)
 
