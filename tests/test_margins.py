@@ -254,3 +254,28 @@ def test_hhc_update_radius_on_a_scaled_plant_is_its_closed_form():
     T = rng.normal(size=(2 * n, 2 * len(s.outputs)))
     for c in (2.0, 0.5, 3.0):
         assert update_radius(s, T, c * T) == pytest.approx(abs(1 - 0.5 * c), abs=1e-9)
+
+
+def test_the_paper_gains_fly_on_calibration_b_but_miss_its_robust_goal():
+    """Issue 27's headline on calibration (b) (fitted so that the paper's gains fly; the
+    robust constraint has no solution inside the bounds, docs/notes/fit_plant.md): nominal,
+    their least damping clears ``loop_check.min_damping`` (2 %) but not the 3 % goal (doc:
+    2.62 %, the 5/rev filter mode); at the corner Omega +2 %, lag damper -20 %, weight +5 %,
+    hub +0.5 ft the loop is unstable (doc: zeta -0.19 %, the lag mode near 29 rad/s).
+
+    Mutations tried: the hub raised the wrong way (``perturb._blade_change`` z + value):
+    fails (the corner is stable); the lag damper perturbation skipped (``keys`` emptied):
+    fails (the corner is stable).
+    """
+    from rsra_tools.runs.scenario import load_scenario
+    from rsra_tools.stability.margins import least_damped_mode
+    from rsra_tools.stability.perturb import perturbed_scenario
+    from rsra_tools.stability.search import loop_on
+    sc = load_scenario("hover_blade_element_robust")
+    nominal = least_damped_mode(loop_on(sc))
+    assert nominal is not None and 0.02 <= nominal.zeta < 0.03, nominal
+    corner = perturbed_scenario(sc, {"omega": 2.0, "lag_damper": -20.0, "weight": 5.0,
+                                     "hub_height": 0.5})
+    worst = least_damped_mode(loop_on(corner))
+    assert worst is not None and worst.zeta < 0.0, worst
+    assert 25.0 < abs(worst.s.imag) < 32.0, worst

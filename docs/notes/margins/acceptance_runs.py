@@ -54,14 +54,21 @@ def main() -> int:
         cmd = ["rsra", "run", "--inproc", "--scenario", str(f), "--out", str(out / tag),
                "--json", *extra]
         p = subprocess.run(cmd, capture_output=True, text=True)
-        loop = next((ln for ln in p.stderr.splitlines() if "loop" in ln.lower()), "")
+        note = ""
+        if p.returncode == 2 and "--allow-low-margin" not in cmd:
+            note = "refused: " + p.stderr.strip().splitlines()[-1][:220] + "; with --allow-low-margin: "
+            p = subprocess.run(cmd + ["--allow-low-margin"], capture_output=True, text=True)
+        loop = next((ln for ln in p.stderr.splitlines() if "least damp" in ln.lower()
+                     or "loop" in ln.lower()), "")
         if p.returncode != 0:
-            print(f"| {label} | exit {p.returncode} | | | {p.stderr.strip().splitlines()[-1][:200]} |")
+            print(f"| {label} | exit {p.returncode} | | | {note}"
+                  f"{p.stderr.strip().splitlines()[-1][:200]} |", flush=True)
             continue
         res = json.loads(p.stdout.strip().splitlines()[-1])
         ax = res["axes"]
+        ring = res.get("off_harmonic_flagged") or []
         print(f"| {label} | {_db(ax['w_dot'])} | {_db(ax['p_dot'])} | {_db(ax['q_dot'])} | "
-              f"{loop.strip()[:160]} |", flush=True)
+              f"{note}{loop.strip()[:200]}; off-harmonic flagged: {ring or 'none'} |", flush=True)
     return 0
 
 
