@@ -64,3 +64,41 @@ def test_the_linear_plant_keeps_its_nominal_plant_and_instrument():
     nom = nominal_scenario(delayed).simulator_settings
     assert nom.sensors == delayed.simulator_settings.sensors
     assert nom.plant == "linear"
+
+
+def test_an_accelerometer_delay_rotates_the_identified_t_by_its_phase():
+    """A pure delay of d steps on the accelerometer is, at N/rev, a rotation of every channel's
+    (cos, sin) pair by phi = N Omega d dt: the T identified with the delay is R(phi) T, and
+    ||T_d - T|| / ||T|| = 2 sin(phi / 2) (0.437 for 2 steps at 500 Hz and N Omega = 110 rad/s:
+    the HHC table's "+2 steps" row, docs/notes/margins.md). Closed form, linear hover plant.
+
+    Mutations tried: the delay perturbation not applied (``perturb.simulator_overrides``
+    writes ``now`` for ``now + value``): fails (no rotation); the accelerometer's delay line
+    one step longer when a delay is set (``rsra_sim.accelerometer``, ``d + 1``): fails (3
+    steps' rotation). Not a mutation: the same delay on the command path passes, as it should
+    (T is a complex matrix in real form; an input rotation by phi equals the output one).
+    """
+    import math
+
+    import numpy as np
+
+    from rsra_common.interfaces import period_ns
+    from rsra_tools.runs.scenario import load_scenario
+    from rsra_tools.stability.perturb import perturbed_scenario
+    from rsra_tools.studies.t_matrix import identify_t
+    sc = load_scenario("hover", controller_type="hhc")
+    d = 2
+    dly = perturbed_scenario(sc, {"accel_delay": float(d)})
+    kw = dict(settle_revs=2, measure_revs=1)
+    T = identify_t(sc, sc.hhc_settings, **kw).T
+    Td = identify_t(dly, dly.hhc_settings, **kw).T
+    N = sc.hhc_settings.harmonic or sc.model.n_blades
+    phi = N * sc.model.omega * d * period_ns(sc.step_rate_hz) * 1e-9
+    nc = T.shape[0] // 2
+    c, s = math.cos(phi), math.sin(phi)
+    # a(t - tau): zc' = c zc - s zs, zs' = s zc + c zs  (rows: cos of each channel, then sin)
+    R = np.block([[c * np.eye(nc), -s * np.eye(nc)], [s * np.eye(nc), c * np.eye(nc)]])
+    rel = np.linalg.norm(Td - R @ T) / np.linalg.norm(T)
+    assert rel < 0.02, rel
+    change = np.linalg.norm(Td - T) / np.linalg.norm(T)
+    assert change == pytest.approx(2 * math.sin(phi / 2), rel=0.02)
