@@ -178,3 +178,16 @@ def test_airspeed_sweep_names_a_speed_that_rsra_run_would_refuse():
     assert paper["unstable_sas_only"] and own["unstable_sas_only"]   # the airframe's own mode
     # the paper's gains make it faster than the SAS-only airframe's by more than the tolerance
     assert max(r for r, _ in paper["unstable"]) > max(r for r, _ in paper["unstable_sas_only"]) + 0.02
+
+
+def test_airspeed_sweep_trims_the_base_scenarios_own_calibration():
+    """A base scenario on calibration (b) (``blade_element.file: blade_element_robust.yaml``)
+    is trimmed on (b): hover pitch +1.51 deg, against +2.87 deg on the default (a)
+    (docs/notes/fit_plant.md, the calibrations' table), and flown on the plant it trimmed.
+
+    Mutation tried: the trim without the scenario's file (``blade_element_plant(v,
+    overrides=...)``, the earlier code): fails (theta 2.87 deg, the default plant's).
+    """
+    from rsra_tools.studies.airspeed_sweep import sweep_airspeed
+    rows = sweep_airspeed([0.0], base_scenario="hover_blade_element_robust", duration_s=1.2)
+    assert rows[0]["trim"]["theta_deg"] == pytest.approx(1.51, abs=0.03), rows[0]["trim"]

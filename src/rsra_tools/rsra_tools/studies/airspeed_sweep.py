@@ -123,8 +123,8 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
             sc = load_scenario(str(p))
         # the plant trims itself cold at V; hand it the continued trim instead
         from rsra_sim.simulation import make_plant
-        plant = make_plant(cast(RotorcraftModel, sc.model),
-                           cast(SimulatorSettings, sc.simulator_settings), trim_result=tr)
+        plant = make_plant(cast("RotorcraftModel", sc.model),
+                           cast("SimulatorSettings", sc.simulator_settings), trim_result=tr)
         if sc.vibration_controller:
             row["loop"] = loop_check(sc, plant)
         r = run_inproc(sc, plant=plant)
