@@ -67,7 +67,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_link_fault(text: str, duration_s: float) -> tuple[float, float]:
-    """``down@T1:T2`` -> (T1, T2) [s]; ConfigError("--link-fault") unless 0 <= T1 < T2 <= duration."""
+    """The ``--link-fault`` option: when the veth goes down and comes up again.
+
+    Parameters
+    ----------
+    text : str
+        ``down@T1:T2``, run times in seconds.
+    duration_s : float
+        The run's duration [s].
+
+    Returns
+    -------
+    (float, float)
+        ``(T1, T2)`` [s].
+
+    Raises
+    ------
+    ConfigError
+        ``--link-fault``: not that form, or not ``0 <= T1 < T2 <= duration_s``.
+    """
     m = _FAULT_RX.match(text.strip())
     if m is None:
         raise ConfigError("--link-fault", f"expected down@T1:T2 (seconds), got {text!r}")
@@ -84,7 +102,23 @@ def parse_link_fault(text: str, duration_s: float) -> tuple[float, float]:
 
 
 def parse_link_rate(text: str) -> float:
-    """``R`` [bit/s, k/M/G suffix] -> bit/s; ConfigError("--link-rate") unless a finite R > 0."""
+    """The ``--link-rate`` option: the token-bucket rate of the veth, each way.
+
+    Parameters
+    ----------
+    text : str
+        A rate in bit/s with an optional k/M/G suffix (10^3/10^6/10^9): ``500k``, ``2M``.
+
+    Returns
+    -------
+    float
+        The rate [bit/s].
+
+    Raises
+    ------
+    ConfigError
+        ``--link-rate``: not a finite rate > 0, or below 8 kbit/s (tc tbf cannot shape it).
+    """
     m = _RATE_RX.match(str(text).strip())
     try:
         rate = float(m.group(1)) * _UNIT[m.group(2).lower()] if m else float("nan")

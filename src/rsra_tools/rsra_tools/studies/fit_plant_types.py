@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -127,7 +127,8 @@ class Evaluation:
     lin: LinearisationResult     # the full MBC model
     trim: TrimResult
     params: BladeElementParams
-    checks: dict = field(default_factory=dict)
+    #: check name -> {"value", "ok", "expect"} (:func:`.fit_plant_checks.physical_checks`)
+    checks: dict[str, dict[str, Any]] = field(default_factory=dict)
     #: the loop of bounds.closed_loop_scenario, if any
     closed_loop: ClosedLoop | None = None
     physical: dict[str, float] = field(default_factory=dict)   # blade_element.yaml key -> value
@@ -144,9 +145,9 @@ class FitResult:
     best: Evaluation
     cost_start: float
     cost: float
-    sigma: dict                   # name -> 1-sigma [unit] (Hessian J^T J, residual variance)
+    sigma: dict[str, float]       # name -> 1-sigma [unit] (Hessian J^T J, residual variance)
     correlation: np.ndarray       # (n_fit, n_fit)
-    at_bound: dict                # name -> 'lower' | 'upper' | ''
+    at_bound: dict[str, str]      # name -> 'lower' | 'upper' | ''
     n_eval: int
     message: str
 

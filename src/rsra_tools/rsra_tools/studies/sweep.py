@@ -175,7 +175,7 @@ class SweepSpec:
     random: dict[str, tuple[str, list[Any]]]    # name -> (dist, args)
     description: str = ""
     source: str = ""
-    raw: dict = field(default_factory=dict)
+    raw: dict[str, Any] = field(default_factory=dict)    # the spec file as read
     settle_s: float = 1.0     # switch-on to the analysis "after" window [s]
 
 
