@@ -99,6 +99,19 @@ def summary_table(result: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """``rsra analyze BAG``: analyse a recorded run and print (or ``--json``) the result.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0, or 2 when the bag cannot be read or analysed, or for a bad
+        ``--foxglove-prefix`` (the reason printed).
+    """
     from rsra_tools.analysis import analyze
     from rsra_tools.bag.read import BagError, read_run, resolve_bag
     prog = 'rsra analyze'

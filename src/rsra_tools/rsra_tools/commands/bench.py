@@ -64,6 +64,18 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    """``rsra bench``: the benchmarks in repeats, medians against their goals.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0, 2 for a bad option, 128 + the signal when interrupted.
+    """
     from rsra_tools.bench.suite import ROWS, goal_status, one_repeat, summarize
     from rsra_tools.runs.orchestrate import isolated_env, pick_domain_id, stop_signals
     quick = args.quick

@@ -203,6 +203,20 @@ def plot(cols: list[dict], wc: dict, path: Path) -> Path:
 
 
 def run(args) -> int:
+    """``rsra compare RUN...``: one table of several runs or sweeps, side by side.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0, or :data:`EXIT_BAD_INPUT` (2) for a run or sweep that cannot be read
+        (named), labels that do not match the runs, or runs flown below
+        ``loop_check.min_damping`` without ``--allow-low-margin``.
+    """
     from rsra_tools.bag.read import BagError
     labels = args.label or []
     if labels and len(labels) != len(args.runs):

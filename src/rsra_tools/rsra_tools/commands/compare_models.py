@@ -56,6 +56,20 @@ def format_table(d: dict) -> str:
 
 
 def run(args) -> int:
+    """``rsra compare-models MODEL...``: the dominant F and G entries of two or more models
+    and their eigenvalues, against the first.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0, or :data:`EXIT_BAD_INPUT` (2) for fewer than two models or one that
+        does not load.
+    """
     from rsra_common.model import load_model
     from rsra_tools.studies.model_compare import compare_models
     if len(args.models) < 2:

@@ -95,6 +95,19 @@ def _start(path: str) -> tuple:
 
 
 def run(args) -> int:
+    """``rsra fit-plant``: calibrate the blade-element plant to a target model within sourced bounds.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0, or :data:`EXIT_BAD_INPUT` (2) for bounds, a target, a start or a
+        ``--scenario`` refused, or a fit that failed (the reason printed).
+    """
     from rsra_tools.studies import fit_plant as study
     t0 = time.monotonic()
     try:

@@ -221,6 +221,19 @@ def format_report(res, model, notes) -> str:
 
 
 def run(args) -> int:
+    """``rsra identify BAG``: identify the fuselage-rotor model F, G from a recorded run.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: 0, or :data:`EXIT_BAD_INPUT` (2) for a bag or option refused, rows
+        the run did not excite (named), or an ``--out`` that cannot be written.
+    """
     from rsra_tools.bag.read import BagError
     from rsra_tools.studies.identification import IdentificationError
     try:

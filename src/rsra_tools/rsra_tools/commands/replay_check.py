@@ -185,6 +185,20 @@ def replay_check(ctrl, raws, types, store):
 
 
 def run(args) -> int:
+    """``rsra replay-check BAG``: the control law run offline over a recorded run, against
+    the recorded commands.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        The exit code: :data:`EXIT_OK` (0) when the replay matches, :data:`EXIT_DIFF` (1) when
+        it does not, :data:`EXIT_BAD_INPUT` (2) for a bag or option refused.
+    """
     try:
         bag, run_json = locate(Path(args.bag))
         record = None
