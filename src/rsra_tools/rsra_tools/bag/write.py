@@ -197,10 +197,22 @@ class RunBagWriter:
 
     @property
     def mcap_path(self) -> Path:
+        """The MCAP file being written (the bag directory if rosbags has not opened one)."""
         return Path(self._writer.storage.path) if self._writer.storage else self.path
 
     def write(self, topic: str, raw: bytes | memoryview, stamp_ns: int | None = None) -> None:
-        """Append one serialized message (log time = its header stamp unless given)."""
+        """Append one serialized message.
+
+        Parameters
+        ----------
+        topic : str
+            One of the writer's topics (KeyError for another).
+        raw : bytes or memoryview
+            The message's CDR bytes, encapsulation header included.
+        stamp_ns : int, optional
+            Its MCAP log and publish time [ns]; default its header stamp
+            (:func:`stamp_ns_from_cdr`).
+        """
         if stamp_ns is None:
             stamp_ns = stamp_ns_from_cdr(raw)
         if self.direct:
@@ -258,7 +270,14 @@ class RunBagWriter:
             storage.bio.flush()
 
     def close(self, received: Mapping[str, int] | None = None) -> None:
-        """Finalize: received counts into ``custom_data``, MCAP summary, ``metadata.yaml``."""
+        """Finalize: received counts into ``custom_data``, MCAP summary, ``metadata.yaml``
+        (idempotent).
+
+        Parameters
+        ----------
+        received : mapping, optional
+            Topic -> messages received; default the counts written.
+        """
         if self.closed:
             return
         counts = dict(self.counts if received is None else received)

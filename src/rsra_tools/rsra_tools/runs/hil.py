@@ -209,6 +209,18 @@ class HilSession:
     forward: ForwardProcess | None = None
 
     def start(self) -> "HilSession":
+        """Create the namespaces and the veth, the reaper, the UDP-only profile, the rate
+        limit and (with ``live``) the forwarder; returns ``self``.
+
+        Raises
+        ------
+        NetnsUnavailable
+            The namespaces cannot be made here (the caller exits 2 with the reason).
+        ConfigError
+            ``--live-port``: a live port was taken since the check.
+        RuntimeError
+            A namespace command or the forwarder failed to start.
+        """
         from rsra_common.paths import config_dir
         from . import netns
         self.link = link = netns.create()   # NetnsUnavailable: the caller exits 2 with the reason
@@ -248,7 +260,8 @@ class HilSession:
                  f"127.0.0.1:{port},{port + 1} in {rig_ns}")
 
     def env(self, base: Mapping[str, str]) -> dict[str, str]:
-        """The nodes' environment: the UDP-only profile, discovery beyond localhost."""
+        """The nodes' environment: ``base`` with the UDP-only profile and discovery beyond
+        localhost (a copy; ``base`` is not changed)."""
         env = dict(base)
         env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(self.profile)
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"   # LOCALHOST would bind to lo only
