@@ -67,7 +67,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_link_fault(text: str, duration_s: float) -> tuple[float, float]:
-    """``down@T1:T2`` -> (T1, T2) [s]; ConfigError("--link-fault") unless 0 <= T1 < T2 <= duration."""
+    """The ``--link-fault`` option: when the veth goes down and comes up again.
+
+    Parameters
+    ----------
+    text : str
+        ``down@T1:T2``, run times in seconds.
+    duration_s : float
+        The run's duration [s].
+
+    Returns
+    -------
+    (float, float)
+        ``(T1, T2)`` [s].
+
+    Raises
+    ------
+    ConfigError
+        ``--link-fault``: not that form, or not ``0 <= T1 < T2 <= duration_s``.
+    """
     m = _FAULT_RX.match(text.strip())
     if m is None:
         raise ConfigError("--link-fault", f"expected down@T1:T2 (seconds), got {text!r}")
@@ -84,7 +102,23 @@ def parse_link_fault(text: str, duration_s: float) -> tuple[float, float]:
 
 
 def parse_link_rate(text: str) -> float:
-    """``R`` [bit/s, k/M/G suffix] -> bit/s; ConfigError("--link-rate") unless a finite R > 0."""
+    """The ``--link-rate`` option: the token-bucket rate of the veth, each way.
+
+    Parameters
+    ----------
+    text : str
+        A rate in bit/s with an optional k/M/G suffix (10^3/10^6/10^9): ``500k``, ``2M``.
+
+    Returns
+    -------
+    float
+        The rate [bit/s].
+
+    Raises
+    ------
+    ConfigError
+        ``--link-rate``: not a finite rate > 0, or below 8 kbit/s (tc tbf cannot shape it).
+    """
     m = _RATE_RX.match(str(text).strip())
     try:
         rate = float(m.group(1)) * _UNIT[m.group(2).lower()] if m else float("nan")
@@ -175,6 +209,18 @@ class HilSession:
     forward: ForwardProcess | None = None
 
     def start(self) -> "HilSession":
+        """Create the namespaces and the veth, the reaper, the UDP-only profile, the rate
+        limit and (with ``live``) the forwarder; returns ``self``.
+
+        Raises
+        ------
+        NetnsUnavailable
+            The namespaces cannot be made here (the caller exits 2 with the reason).
+        ConfigError
+            ``--live-port``: a live port was taken since the check.
+        RuntimeError
+            A namespace command or the forwarder failed to start.
+        """
         from rsra_common.paths import config_dir
         from . import netns
         self.link = link = netns.create()   # NetnsUnavailable: the caller exits 2 with the reason
@@ -214,7 +260,8 @@ class HilSession:
                  f"127.0.0.1:{port},{port + 1} in {rig_ns}")
 
     def env(self, base: Mapping[str, str]) -> dict[str, str]:
-        """The nodes' environment: the UDP-only profile, discovery beyond localhost."""
+        """The nodes' environment: ``base`` with the UDP-only profile and discovery beyond
+        localhost (a copy; ``base`` is not changed)."""
         env = dict(base)
         env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(self.profile)
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"   # LOCALHOST would bind to lo only
