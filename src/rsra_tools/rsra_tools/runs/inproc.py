@@ -59,6 +59,7 @@ class RunArrays:
     diverged: str = ""
     plant_note: str = ""        # e.g. the blade-element plant's trim table
     command_age: tuple = (0, 0, 0)   # steps whose command was 0, 1, 2+ steps late (link)
+    loop: str = ""              # which loop ran: "compiled", or "python (why)"
 
 
 def build_cores(scenario, plant=None):
@@ -88,29 +89,24 @@ def scenario_sensors(scenario) -> dict:
     return deep_merge(base, (scenario.simulator_overrides or {}).get("sensors") or {})
 
 
-def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
-               plant=None, observer=None, intake=None) -> RunArrays:
-    """Run a scenario in one process; returns the published streams (if ``record``).
-    ``plant``: a prebuilt plant (e.g. on a continued trim), default the scenario's.
-    ``observer``: called once with the RunArrays before step 0 (rows ``< steps`` are valid
-    as the loop runs; the live view follows them from its own thread).
-    ``intake``: ``intake(k, cmds) -> (cmds, sent)``, what reaches the simulator for step k
-    and the step each command answers (default: every command on time, as in lockstep; a
-    study injects a stall's gap and backlog, :mod:`rsra_tools.studies.stalls`)."""
-    from rsra_sim.simulation import Diverged
-    core, sas, ctrl = build_cores(scenario, plant=plant)
+#: ``run_inproc(loop=...)``: "auto" (compiled when it can serve the cores), "python", "compiled"
+LOOPS = ("auto", "python", "compiled")
+#: steps per compiled call when an observer follows the rows (the live view's refresh)
+_OBSERVED_CHUNK = 250
+
+
+def _run_arrays(scenario, core, sas, ctrl, n: int, record: bool) -> RunArrays:
+    """The empty RunArrays of a run of ``n`` steps (0 rows unless ``record``)."""
     tr = getattr(core.plant, "trim_result", None)
-    pns = period_ns(scenario.step_rate_hz)
-    n = scenario.n_steps if n_steps is None else n_steps
     N = core.n_blades
     rows = n if record else 0
 
     def buf(*shape):
         return np.zeros((rows,) + shape)
-    out = RunArrays(
-        period_ns=pns, n_blades=N, accel=buf(6), fuselage=buf(9), azimuth=buf(), omega=buf(),
-        blade_flap=buf(N), blade_flap_rate=buf(N), mbc=buf(N), mbc_rate=buf(N),
-        sas=buf(4) if sas else None, vibration=buf(4) if ctrl else None,
+    return RunArrays(
+        period_ns=period_ns(scenario.step_rate_hz), n_blades=N, accel=buf(6), fuselage=buf(9),
+        azimuth=buf(), omega=buf(), blade_flap=buf(N), blade_flap_rate=buf(N), mbc=buf(N),
+        mbc_rate=buf(N), sas=buf(4) if sas else None, vibration=buf(4) if ctrl else None,
         vib_flags=buf(3) if ctrl else None, vib_fade=buf() if ctrl else None,
         vib_filters=buf(len(ctrl.filter_names)) if ctrl else None,
         vib_switched_on=np.zeros(rows, dtype=bool) if ctrl else None,
@@ -120,64 +116,164 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
         truth_samples=buf(core.plant.truth_points, 6), truth_mean=buf(6),
         truth_velocity=buf(6), frame_id=core.frame_id,
         plant_note=tr.table() if tr is not None else "")
-    if observer is not None:
-        observer(out)
+
+
+def _req(a: np.ndarray | None) -> np.ndarray:
+    """``a``, which the run's configuration allocated (a missing one is a bug)."""
+    if a is None:
+        raise ValueError("a row array this run should have is missing")
+    return a
+
+
+def _record_sensed(out: RunArrays, k: int, fr, cmds: dict, r) -> None:
+    """Step k's published rows before the simulator applies the commands."""
+    out.accel[k] = fr.accel
+    out.fuselage[k] = fr.fuselage
+    out.azimuth[k] = fr.azimuth
+    out.omega[k] = fr.omega
+    out.blade_flap[k] = fr.blade_flap
+    out.blade_flap_rate[k] = fr.blade_flap_rate
+    out.mbc[k] = fr.mbc
+    out.mbc_rate[k] = fr.mbc_rate
+    if out.sas is not None:
+        out.sas[k] = cmds["sas"]
+    if out.vibration is not None:
+        out.vibration[k] = r.u
+        _req(out.vib_flags)[k] = (r.saturated, r.rate_limited, r.stale)
+        _req(out.vib_fade)[k] = r.fade
+        _req(out.vib_switched_on)[k] = r.switched_on
+        _req(out.vib_filters)[k] = r.filter_states
+
+
+def _record_applied(out: RunArrays, k: int, core, u, sources: list) -> None:
+    """Step k's truth and applied command, after the simulator's step."""
+    act = core.actuation
+    _req(out.truth_samples)[k] = core.truth_samples
+    _req(out.truth_mean)[k] = core.truth_mean
+    _req(out.truth_velocity)[k] = core.truth_velocity
+    out.applied[k] = u
+    # (lists: numpy's any() on a 4-vector costs more than the rest of the row)
+    out.applied_flags[k] = (any(act.saturated.tolist()), any(act.rate_limited.tolist()),
+                            any([src.decaying for src in sources]))
+
+
+def _python_loop(core, sas, ctrl, out: RunArrays, n: int, record: bool, intake) -> None:
+    """The loop over the cores in Python (every plant, controller and option)."""
     rotor6 = np.zeros(6)
     fus8 = np.zeros(8)
-    cmds = {}
+    cmds: dict = {}
     hhc = ctrl is not None and ctrl.settings.mode == "hhc"
     sources = list(core.actuation.sources.values())
+    pns = out.period_ns
+    r = None
+    for k in range(n):
+        fr = core.sensors(k, copy=False)
+        t = k * pns * 1e-9
+        f = fr.fuselage
+        if sas is not None:
+            cmds["sas"] = sas.command(f[3], f[4], f[5], f[6], f[7], f[2])
+        if hhc:
+            r = ctrl.step(t, fr.accel, t, fr.azimuth, t)
+            cmds["vibration_controller"] = r.u
+        elif ctrl is not None:
+            rotor6[:3] = fr.mbc[:3]
+            rotor6[3:] = fr.mbc_rate[:3]
+            f.take(FUSELAGE_TO_MODEL, out=fus8)
+            # azimuth: RotorState.azimuth; u_applied: the input applied over the previous
+            # step (the estimator's input; a servo-position measurement on an aircraft)
+            r = ctrl.step(t, fr.accel, t, rotor6, t, fus8, t, fr.azimuth, core.u_prev)
+            cmds["vibration_controller"] = r.u
+        if record:
+            _record_sensed(out, k, fr, cmds, r)
+        if intake is None:
+            u = core.apply(k, cmds)
+        else:
+            u = core.apply(k, *intake(k, cmds))
+        if record:
+            _record_applied(out, k, core, u, sources)
+        out.steps = k + 1
+
+
+def _compiled_loop(loop, core, sas, ctrl, out: RunArrays, n: int, observer) -> None:
+    """The compiled loop ``loop`` (:class:`rsra_tools.runs.inproc_kernel.CompiledLoop`), in
+    chunks when observed; raises Diverged as ``SimulatorCore.apply`` does."""
+    chunk = _OBSERVED_CHUNK if observer is not None else max(n, 1)
+    k = 0
+    while k < n:
+        k_next, status = loop.run(k, min(n, k + chunk))
+        if status:
+            out.steps = k_next
+            _count_age(core, k_next + 1, sas, ctrl)
+            core._check_guard()           # raises the Diverged the Python loop would
+            raise RuntimeError("the compiled guard tripped but the core's guard did not")
+        k = out.steps = k_next
+    _count_age(core, n, sas, ctrl)
+
+
+def _count_age(core, applied: int, sas, ctrl) -> None:
+    """The command ages of ``applied`` steps of on-time commands (``CommandPath`` without a
+    link: every step with a command delivered counts 0 steps late)."""
+    if sas is not None or ctrl is not None:
+        core.command_path.age.counts[0] += applied
+
+
+def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
+               plant=None, observer=None, intake=None, loop: str = "auto") -> RunArrays:
+    """Run a scenario in one process; returns the published streams (if ``record``).
+
+    Parameters
+    ----------
+    scenario : rsra_tools.runs.scenario.Scenario
+    n_steps : int, optional
+        Steps to run (default the scenario's).
+    record : bool
+        Keep every step's rows (else only the counts and the wall time).
+    plant : Plant, optional
+        A prebuilt plant (e.g. on a continued trim), default the scenario's.
+    observer : callable, optional
+        Called once with the RunArrays before step 0 (rows ``< steps`` are valid as the loop
+        runs; the live view follows them from its own thread).
+    intake : callable, optional
+        ``intake(k, cmds) -> (cmds, sent)``, what reaches the simulator for step k and the
+        step each command answers (default: every command on time, as in lockstep; a study
+        injects a stall's gap and backlog, :mod:`rsra_tools.studies.stalls`).
+    loop : {"auto", "python", "compiled"}
+        The compiled loop (:mod:`rsra_tools.runs.inproc_kernel`) when it serves the cores
+        ("auto"), or the Python loop over them; both give bit-identical rows.
+
+    Returns
+    -------
+    RunArrays
+        ``loop`` says which loop ran ("compiled", or "python" and why).
+
+    Raises
+    ------
+    ValueError
+        ``loop`` unknown, or "compiled" asked for cores it cannot serve.
+    """
+    from rsra_sim.simulation import Diverged
+    from rsra_tools.runs.inproc_kernel import CompiledLoop, unsupported
+    if loop not in LOOPS:
+        raise ValueError(f"loop must be one of {LOOPS}, got {loop!r}")
+    core, sas, ctrl = build_cores(scenario, plant=plant)
+    n = scenario.n_steps if n_steps is None else n_steps
+    why = unsupported(core, sas, ctrl, intake) if loop != "python" else "asked for"
+    if loop == "compiled" and why:
+        raise ValueError(f"the compiled loop cannot run this scenario: {why}")
+    out = _run_arrays(scenario, core, sas, ctrl, n, record)
+    out.loop = "compiled" if not why else f"python ({why})"
+    compiled = None
+    if not why:
+        compiled = CompiledLoop(core, sas, ctrl, out, record, out.period_ns, n)
+        compiled.run(0, 0)                # compiled or loaded now, not inside the timing
+    if observer is not None:
+        observer(out)
     t0 = time.perf_counter()
     try:
-        for k in range(n):
-            fr = core.sensors(k, copy=False)
-            t = k * pns * 1e-9
-            f = fr.fuselage
-            if sas is not None:
-                cmds["sas"] = sas.command(f[3], f[4], f[5], f[6], f[7], f[2])
-            if hhc:
-                r = ctrl.step(t, fr.accel, t, fr.azimuth, t)
-                cmds["vibration_controller"] = r.u
-            elif ctrl is not None:
-                rotor6[:3] = fr.mbc[:3]
-                rotor6[3:] = fr.mbc_rate[:3]
-                f.take(FUSELAGE_TO_MODEL, out=fus8)
-                # azimuth: RotorState.azimuth; u_applied: the input applied over the previous
-                # step (the estimator's input; a servo-position measurement on an aircraft)
-                r = ctrl.step(t, fr.accel, t, rotor6, t, fus8, t, fr.azimuth, core.u_prev)
-                cmds["vibration_controller"] = r.u
-            if record:
-                out.accel[k] = fr.accel
-                out.fuselage[k] = f
-                out.azimuth[k] = fr.azimuth
-                out.omega[k] = fr.omega
-                out.blade_flap[k] = fr.blade_flap
-                out.blade_flap_rate[k] = fr.blade_flap_rate
-                out.mbc[k] = fr.mbc
-                out.mbc_rate[k] = fr.mbc_rate
-                if sas is not None:
-                    out.sas[k] = cmds["sas"]
-                if ctrl is not None:
-                    out.vibration[k] = r.u
-                    out.vib_flags[k] = (r.saturated, r.rate_limited, r.stale)
-                    out.vib_fade[k] = r.fade
-                    out.vib_switched_on[k] = r.switched_on
-                    out.vib_filters[k] = r.filter_states
-            if intake is None:
-                u = core.apply(k, cmds)
-            else:
-                u = core.apply(k, *intake(k, cmds))
-            if record:
-                act = core.actuation
-                out.truth_samples[k] = core.truth_samples
-                out.truth_mean[k] = core.truth_mean
-                out.truth_velocity[k] = core.truth_velocity
-                out.applied[k] = u
-                # (lists: numpy's any() on a 4-vector costs more than the rest of the row)
-                out.applied_flags[k] = (any(act.saturated.tolist()),
-                                        any(act.rate_limited.tolist()),
-                                        any([src.decaying for src in sources]))
-            out.steps = k + 1
+        if compiled is None:
+            _python_loop(core, sas, ctrl, out, n, record, intake)
+        else:
+            _compiled_loop(compiled, core, sas, ctrl, out, n, observer)
     except Diverged as exc:
         out.diverged = str(exc)
     out.wall_s = time.perf_counter() - t0
@@ -210,7 +306,7 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
     from rsra_common import interfaces as io
     Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
     N = run.n_blades
-    nf, M = len(run.filter_names), run.truth_samples.shape[1]
+    nf, M = len(run.filter_names), _req(run.truth_samples).shape[1]
 
     def hdr(frame):
         return Header(stamp=Time(sec=0, nanosec=0), frame_id=frame)
@@ -238,10 +334,12 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
                            "blade_flap_rate": run.blade_flap_rate[sl], "mbc": run.mbc[sl],
                            "mbc_rate": run.mbc_rate[sl]})]
     if run.sas is not None:
-        out.append((io.CMD_SAS, cmd("sas"), lambda sl, h: _cmd_columns(h, run.sas[sl], None)))
+        out.append((io.CMD_SAS, cmd("sas"),
+                     lambda sl, h: _cmd_columns(h, _req(run.sas)[sl], None)))
     if run.vibration is not None:
         out.append((io.CMD_VIBRATION, cmd("vibration_controller"),
-                    lambda sl, h: _cmd_columns(h, run.vibration[sl], run.vib_flags[sl])))
+                    lambda sl, h: _cmd_columns(h, _req(run.vibration)[sl],
+                                               _req(run.vib_flags)[sl])))
         out.append((io.CONTROLLER_STATUS, T["rsra_msgs/msg/ControllerStatus"](
             header=hdr(""), step=0, mode=run.mode, enabled=False, fade=0.0,
             filter_names=list(run.filter_names), filter_states=np.zeros(nf), saturated=False,
@@ -258,19 +356,20 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
 
 
 def _status_columns(run: RunArrays, sl: slice, head: dict) -> dict:
-    fl = np.asarray(run.vib_flags[sl]) != 0
-    return {**head, "enabled": run.vib_switched_on[sl].astype(bool), "fade": run.vib_fade[sl],
-            "filter_states": run.vib_filters[sl], "saturated": fl[:, 0],
+    fl = np.asarray(_req(run.vib_flags)[sl]) != 0
+    return {**head, "enabled": _req(run.vib_switched_on)[sl].astype(bool),
+            "fade": _req(run.vib_fade)[sl],
+            "filter_states": _req(run.vib_filters)[sl], "saturated": fl[:, 0],
             "rate_limited": fl[:, 1], "stale": fl[:, 2], "nonfinite_input": False,
             "stale_events": 0, "nonfinite_events": 0, "compute_time_us": 0.0}
 
 
 def _truth_columns(run: RunArrays, sl: slice, head: dict) -> dict:
     from rsra_common import interfaces as io
-    s = run.truth_samples[sl]
+    s = _req(run.truth_samples)[sl]
     return {**head, "sample_period_s": run.period_ns * 1e-9 / s.shape[1],
             "points": s.shape[1], **{f: s[:, :, i] for i, f in enumerate(io.ACCEL_FIELDS)},
-            "mean": run.truth_mean[sl], "velocity": run.truth_velocity[sl]}
+            "mean": _req(run.truth_mean)[sl], "velocity": _req(run.truth_velocity)[sl]}
 
 
 def _write_steps(writer, conns: dict, run: RunArrays, store, topics: dict) -> None:

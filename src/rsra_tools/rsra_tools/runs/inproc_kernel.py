@@ -1,0 +1,524 @@
+"""The in-process loop as one compiled call: linear plant + sensors + actuation + SAS +
+supervised FS-LQR controller, step after step, without Python between them (issue 29).
+
+:func:`rsra_tools.runs.inproc.run_inproc` runs a scenario through here when
+:func:`unsupported` finds nothing it cannot serve, else through the Python loop over the
+cores. The compiled step is the same arithmetic as the cores, in the same order, on the same
+arrays (the plant's joint state, the accelerometer's delay ring, the controller's filter
+states are the cores' own buffers) and the same ``numpy.random.Generator`` (numba draws
+from it exactly as numpy does, one value at a time in the cores' order), so the two loops
+give bit-identical runs (``tests/test_inproc_kernel.py``). Numba without fastmath: no
+contraction into fused multiply-adds, NaN and inf as in numpy.
+
+What it serves: the linear plant without a rotor-speed ramp; the accelerometer sampling the
+mean over the step at the c.g. lever arm (identity), any bias, noise, quantisation and
+delay; every sensor noise and the azimuth encoder; the SAS (on or off); the FS-LQR
+controller with time-domain filters, in any mode but ``estimated_rotor``, without a servo
+model; the mixer with ``missed_command: hold``, no servo, with or without the first-order
+lag; no link model, pipeline or excitation; every command on time (no ``intake``). What it
+does not (the HHC, the blade-element plant, the rest) runs in Python, and
+:func:`unsupported` names why.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from rsra_sim.plant_kernels import linear_step, scaled_abs_max_below_one
+from rsra_sim.sensor_kernels import accel_errors, blade_sensing, fuselage_sensing
+from vibration_controller.kernels import all_finite, filter_step, law_output, limit_output
+
+__all__ = ["unsupported", "CompiledLoop", "run_steps"]
+
+_TWO_PI = 2.0 * math.pi
+
+# fst (float state): [sas p_f, controller fade, last valid input stamp]
+# ist (int state): [accelerometer ring head, controller was active, filters primed]
+# status: 0 ran to k1; 1 diverged (guard) at step k (returned)
+
+
+@njit(cache=True)
+def _sense(k, P, S, A, out_rows, rec):
+    """sensors(k): the encoder azimuth, the fuselage and blade sensors (noise drawn now)."""
+    z, mbc_take, mbc_rate_take, i_psi, n = P[2], P[10], P[11], P[12], P[13]
+    az0, omega, dt, counts = P[14], P[15], P[16], P[17]
+    rng, noise, nscale = S[0], S[1], S[2]
+    mbc_t, mbc_rate_t = S[13], S[14]
+    for i in range(mbc_take.shape[0]):
+        mbc_t[i] = z[mbc_take[i]]
+        mbc_rate_t[i] = z[mbc_rate_take[i]]
+    psi = az0 + omega * k * dt
+    if counts > 0:
+        q = 2.0 * math.pi / counts
+        psi = (math.floor(psi / q) + 0.5) * q
+    for i in range(noise.shape[0]):
+        noise[i] = rng.standard_normal()
+    for i in range(noise.shape[0]):
+        noise[i] *= nscale[i]
+    fus, bf, bfr, mbc, mbc_rate = S[7], S[8], S[9], S[10], S[11]
+    fuselage_sensing(z[:n], S[3], z[i_psi], noise, S[4], fus)
+    blade_sensing(psi, omega, mbc_t, mbc_rate_t, noise, S[5], S[6], S[12], S[15], S[16], S[17],
+                  bf, bfr, mbc, mbc_rate)
+    if not S[18]:               # no blade sensors: NaN after the draw
+        bf[:] = np.nan
+        bfr[:] = np.nan
+        mbc[:] = np.nan
+        mbc_rate[:] = np.nan
+    az = psi % _TWO_PI
+    if rec:
+        out_rows[0][k] = A[5]
+        out_rows[1][k] = fus
+        out_rows[2][k] = az
+        out_rows[3][k] = omega
+        out_rows[4][k] = bf
+        out_rows[5][k] = bfr
+        out_rows[6][k] = mbc
+        out_rows[7][k] = mbc_rate
+    return az
+
+
+@njit(cache=True)
+def _sas(S, G, fst, u):
+    """The SAS command from the sensed fuselage (``Sas.command``)."""
+    f = S[7]
+    if not G[0]:
+        u[:] = 0.0
+        return
+    ib, ic, ia, it = G[1][0], G[1][1], G[1][2], G[1][3]
+    kg = G[2]           # k_p, k_phi, k_q, k_theta, k_r, k_w, alpha
+    p, q, r, phi, theta, w = f[3], f[4], f[5], f[6], f[7], f[2]
+    u[ib] = kg[2] * q + kg[3] * theta
+    u[ia] = kg[0] * fst[0] + kg[1] * phi
+    u[it] = kg[4] * r
+    u[ic] = kg[5] * w
+    fst[0] += kg[6] * (p - fst[0])
+
+
+@njit(cache=True)
+def _faded(fade, target, period_s, fade_time_s):
+    if fade_time_s <= 0.0:
+        return target
+    if fade < target:
+        return min(target, fade + period_s / fade_time_s)
+    if fade > target:
+        return max(target, fade - period_s / fade_time_s)
+    return fade
+
+
+@njit(cache=True)
+def _azimuth_filters(accel, src, a_prev, mats, z):
+    """``AzimuthFilterBank.step`` with the step's matrices ``mats`` (nf, 6)."""
+    for i in range(src.shape[0]):
+        a = accel[src[i]]
+        s_ = a_prev[i] + a
+        z1, z2 = z[2 * i], z[2 * i + 1]
+        z[2 * i] = mats[i, 0] * z1 + mats[i, 1] * z2 + mats[i, 4] * s_
+        z[2 * i + 1] = mats[i, 2] * z1 + mats[i, 3] * z2 + mats[i, 5] * s_
+        a_prev[i] = a
+
+
+@njit(cache=True)
+def _control(k, t, S, A, C, fst, ist):
+    """``VibrationController.step`` (FS-LQR, no estimator or servo): returns
+    (switched_on, stale, rate_limited, saturated)."""
+    accel, fus, mbc, mbc_rate = A[5], S[7], S[10], S[11]
+    rotor6, fus8, f2m = C[0], C[1], C[2]
+    for i in range(3):
+        rotor6[i] = mbc[i]
+        rotor6[3 + i] = mbc_rate[i]
+    for i in range(f2m.shape[0]):
+        fus8[i] = fus[f2m[i]]
+    use_fus = C[3]
+    finite = all_finite(accel) and all_finite(rotor6) and (not use_fus or all_finite(fus8))
+    if finite:
+        fst[2] = t
+    stale = t - fst[2] > C[4]                    # the stamp watchdog (all stamps are t)
+    az_domain = C[27]
+    mi = C[28][k] if az_domain else 0              # the step's azimuth matrices (-1: fault)
+    az_fault = az_domain and mi < 0
+    switched_on = C[5] and t >= C[6]
+    active = switched_on and not stale and not az_fault
+    if active and ist[1] == 0 and C[7] == 0:      # rising, filter_policy reset
+        C[9][:] = 0.0
+        ist[2] = 0
+    z, src, a_prev, u_raw = C[9], C[10], C[11], C[16]
+    if finite and not stale and not az_fault and (active or C[7] == 1):
+        if ist[2] == 0:
+            for i in range(src.shape[0]):
+                a_prev[i] = accel[src[i]]
+            ist[2] = 1
+        if az_domain:
+            _azimuth_filters(accel, src, a_prev, C[29][mi], z)
+        else:
+            filter_step(accel, src, a_prev, C[12], C[13], z, C[14])
+        law_output(C[15], C[17], rotor6, C[18], fus8, C[19], use_fus, z, C[20], C[21])
+        u_raw[:] = C[21]
+    ist[1] = 1 if active else 0
+    fst[1] = _faded(fst[1], 1.0 if active else 0.0, C[8], C[22])
+    if fst[1] == 0.0:
+        u_raw[:] = 0.0
+    rl, sat = limit_output(u_raw, C[23], fst[1], C[24], C[25], C[26])
+    return switched_on, stale, rl, sat
+
+
+@njit(cache=True)
+def _mix(X, cmd, have):
+    """``Actuation.mix`` for commands on time under ``hold``, no servo: returns whether any
+    source is decaying. ``cmd`` (2, m): SAS, controller; ``have`` which of them came."""
+    trim, lo, hi, max_du, decay, lag_a = X[0], X[1], X[2], X[3], X[4], X[5]
+    src_of, value, last_k, decaying, y, u, sat, rl = X[6], X[7], X[8], X[9], X[10], X[11], \
+        X[12], X[13]
+    m = trim.shape[0]
+    total = trim.copy()
+    any_decay = False
+    for s in range(src_of.shape[0]):
+        c = src_of[s]
+        if c >= 0 and have[c]:
+            ok = True
+            acc = 0.0
+            for i in range(m):
+                if not math.isfinite(cmd[c, i]):
+                    ok = False
+                acc += abs(cmd[c, i])
+            if ok and not acc < 1.7e308:      # math.fsum would overflow: not finite
+                ok = False
+            if ok:
+                value[s, :] = cmd[c]
+                last_k[s] += 1                # (received; only >= 0 matters here)
+                decaying[s] = False
+            else:
+                decaying[s] = True
+        if decaying[s]:
+            for i in range(m):
+                value[s, i] = value[s, i] * decay
+            any_decay = True
+        for i in range(m):
+            total[i] += value[s, i]
+    for i in range(m):
+        y[i] = y[i] + lag_a * (total[i] - y[i]) if lag_a != 1.0 else total[i]
+    for i in range(m):
+        du = y[i] - u[i]
+        lim = max_du[i]
+        rl[i] = du > lim or du < -lim
+        du = lim if du > lim else (-lim if du < -lim else du)
+        ui = u[i] + du
+        sat[i] = ui > hi[i] or ui < lo[i]
+        u[i] = hi[i] if ui > hi[i] else (lo[i] if ui < lo[i] else ui)
+    return any_decay
+
+
+@njit(cache=True)
+def _guard_ok(P):
+    """``SimulatorCore._check_guard`` without raising: True when every bound holds."""
+    z, g_inv = P[2], P[18]
+    if scaled_abs_max_below_one(z, g_inv):
+        return True
+    g_idx, g_bound, mbc_take = P[19], P[20], P[10]
+    for j in range(g_idx.shape[0]):
+        if not abs(z[g_idx[j]]) < g_bound[j]:
+            return False
+    for j in range(3, mbc_take.shape[0]):
+        if not abs(z[mbc_take[j]]) < g_bound[g_idx.shape[0] + j - 3]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _apply(k, P, A, X, cmd, have):
+    """apply(k): mix, the plant's exact step, the guard, the accelerometer. Returns
+    (any source decaying, guard ok)."""
+    any_decay = _mix(X, cmd, have)
+    Md, T, z, nX, vel_idx, inv_dt, truth_flat, v0, tmp, mean = (P[0], P[1], P[2], P[3], P[4],
+                                                               P[5], P[6], P[7], P[8], P[9])
+    u = X[11]
+    vstart = A[6]
+    for i in range(vel_idx.shape[0]):
+        vstart[i] = z[vel_idx[i]]
+    for i in range(u.shape[0]):
+        z[nX + i] = u[i]
+    linear_step(Md, T, z, nX, vel_idx, inv_dt, truth_flat, v0, tmp, mean)
+    if not _guard_ok(P):
+        return any_decay, False
+    rng, std, noisy, noise6, raw, bias, lsb, ring, out6 = (A[0], A[1], A[2], A[3], A[4], A[7],
+                                                           A[8], A[9], A[5])
+    raw[:] = mean
+    if noisy:
+        for i in range(6):
+            noise6[i] = rng.standard_normal()
+        for i in range(6):
+            noise6[i] *= std[i]
+    head = accel_errors(raw, bias, noise6, lsb, ring, A[10][0])
+    A[10][0] = head
+    out6[:] = ring[head]
+    return any_decay, True
+
+
+@njit(cache=True, nogil=True)
+def run_steps(k0, k1, P, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns):
+    """Steps ``k0 .. k1 - 1``; returns (next step, status): status 1 = the guard tripped on
+    the step returned (its pre-apply rows written, as the Python loop leaves them)."""
+    m = X[0].shape[0]
+    cmd = np.zeros((2, m))
+    have = np.array([has_sas, has_ctrl])
+    on = stale = rl = sat = False
+    for k in range(k0, k1):
+        _sense(k, P, S, A, R[0], rec)
+        t = k * pns * 1e-9
+        if has_sas:
+            _sas(S, G, fst, cmd[0])
+        if has_ctrl:
+            on, stale, rl, sat = _control(k, t, S, A, C, fst, ist)
+            cmd[1, :] = C[26]
+        if rec:
+            if has_sas:
+                R[1][0][k] = cmd[0]
+            if has_ctrl:
+                R[1][1][k] = cmd[1]
+                fl = R[1][2]
+                fl[k, 0] = 1.0 if sat else 0.0
+                fl[k, 1] = 1.0 if rl else 0.0
+                fl[k, 2] = 1.0 if stale else 0.0
+                R[1][3][k] = fst[1]
+                R[1][4][k] = on
+                R[1][5][k] = C[9]
+        any_decay, ok = _apply(k, P, A, X, cmd, have)
+        if not ok:
+            return k, 1
+        if rec:
+            R[2][0][k] = P[21]
+            R[2][1][k] = P[9]
+            R[2][2][k] = A[6]
+            R[2][3][k] = X[11]
+            af = R[2][4]
+            af[k, 0] = 1.0 if X[12].any() else 0.0
+            af[k, 1] = 1.0 if X[13].any() else 0.0
+            af[k, 2] = 1.0 if any_decay else 0.0
+    return k1, 0
+
+
+def unsupported(core, sas, ctrl, intake=None) -> str:
+    """Why the compiled loop cannot run these cores ('' when it can).
+
+    Parameters
+    ----------
+    core : rsra_sim.simulation.SimulatorCore
+    sas : rsra_sim.sas.Sas or None
+    ctrl : the supervised controller or None
+    intake : callable or None
+        ``run_inproc``'s command intake (any: not compiled).
+
+    Returns
+    -------
+    str
+        The first reason found, or '' when every part is served.
+    """
+    from rsra_sim.plant import LinearPlant
+    from vibration_controller.control_law import AzimuthFilterBank, FilterBank
+    from vibration_controller.controller import VibrationController
+    st = core.settings
+    act = core.actuation
+    acc = core.accelerometer
+    checks = (
+        (intake is not None, "a command intake"),
+        (not isinstance(core.plant, LinearPlant), f"plant {type(core.plant).__name__}"),
+        (getattr(core.plant, "omega_ramp", None) is not None, "a rotor-speed ramp"),
+        (acc._aa, "anti-alias accelerometer sampling"),
+        (not acc._identity_lever, "an accelerometer off the c.g."),
+        (core.excitation is not None, "an excitation"),
+        (core.command_path.link is not None, "a link model or pipeline"),
+        (act.predictor is not None or act.servo is not None, "advance_nrev or a servo"),
+        (set(act.sources) - {"sas", "vibration_controller"} != set(), "another source"),
+        (ctrl is not None and not isinstance(ctrl, VibrationController),
+         f"controller {type(ctrl).__name__}"),
+    )
+    for bad, why in checks:
+        if bad:
+            return why
+    if ctrl is not None:
+        if ctrl.settings.mode == "estimated_rotor" or ctrl.estimator is not None:
+            return "the estimator"
+        if not isinstance(ctrl.law.filters, (FilterBank, AzimuthFilterBank)):
+            return f"filters {type(ctrl.law.filters).__name__}"
+        if ctrl._servo is not None or ctrl.law.x_servo.size:
+            return "a servo model in the controller"
+    if not st.sensors.accelerometer.sampling == "mean_over_step":
+        return "accelerometer sampling"
+    return ""
+
+
+def _plant_pack(core) -> tuple:
+    p = core.plant
+    n = core.model.n_states
+    return (p._Md, p._T, p._z, p._nX, p._vel_idx, 1.0 / p.dt, p._truth_flat, p._v0, p._tmp,
+            p._mean, p._mbc_take, p._mbc_rate_take, p.i_psi, n, p.airloads.azimuth0_rad,
+            p.omega, p.dt, int(core.settings.sensors.azimuth_counts_per_rev),
+            core._g_inv, core._g_idx, core._g_bound, p._truth)
+
+
+def _sensor_pack(core) -> tuple:
+    sm = core.sensor_model
+    return (core.rng, sm._noise, sm._noise_scale, sm._if, sm._at_f, sm._at_b, sm._at_r,
+            sm.fuselage, sm.blade_flap, sm.blade_flap_rate, sm.mbc, sm.mbc_rate, sm._winv,
+            core._mbc, core._mbc_rate, sm._L, sm._dL, sm._tmp, bool(core.settings.blade_sensors))
+
+
+def _accel_pack(core) -> tuple:
+    a = core.accelerometer
+    return (core.rng, a._std, a._noisy, a._noise, a.raw, a.output, core.truth_velocity,
+            a._bias, a._lsb, a._ring, np.array([a._head], dtype=np.int64))
+
+
+def _sas_pack(sas) -> tuple:
+    if sas is None:
+        return (False, np.zeros(4, np.int64), np.zeros(7))
+    g = sas.gains
+    return (bool(g.enabled), np.array(sas._i, dtype=np.int64),
+            np.array([g.k_p, g.k_phi, g.k_q, g.k_theta, g.k_r, g.k_w, sas._alpha], float))
+
+
+def azimuth_table(core, ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The azimuth-domain filters' matrices of steps 0 .. n - 1, precomputed: the published
+    azimuth does not depend on the state (no ramp), so neither do ``AzimuthCheck``'s
+    increments. Returns (index (n,) into the table, -1 where the check faults; table
+    (K, nf, 6) of ``azimuth_filter_matrices`` per distinct increment)."""
+    from vibration_controller.control_law import azimuth_filter_matrices
+    p = core.plant
+    k = np.arange(n, dtype=float)
+    psi = p.airloads.azimuth0_rad + p.omega * k * p.dt        # LinearPlant.azimuth
+    c = int(core.settings.sensors.azimuth_counts_per_rev)
+    if c > 0:                                                 # sensors.encoder_azimuth
+        q = 2.0 * math.pi / c
+        psi = (np.floor(psi / q) + 0.5) * q
+    az = np.remainder(psi, _TWO_PI)                           # SensorFrame.azimuth
+    d = np.full(n, np.nan)
+    x = az[1:] - az[:-1]
+    # math.remainder(x, 2 pi) for |x| < 2 pi (exact: Sterbenz), ties to the even quotient 0
+    d[1:] = np.where(x > math.pi, x - _TWO_PI, np.where(x < -math.pi, x + _TWO_PI, x))
+    nom = ctrl._azimuth.dpsi_nominal
+    ok = (d > 0.0) & (0.5 * nom <= d) & (d <= 1.5 * nom)
+    keys, idx = np.unique(d[ok], return_inverse=True)
+    index = np.full(n, -1, dtype=np.int64)
+    index[ok] = idx
+    f = ctrl.law.filters
+    table = np.array([[azimuth_filter_matrices(h, z, g, f.omega0, float(dp))
+                       for h, z, g in f._spec] for dp in keys], dtype=float)
+    return index, table.reshape(len(keys), len(f._spec), 6)
+
+
+def _ctrl_pack(ctrl, core, n: int) -> tuple:
+    from rsra_tools.runs.inproc import FUSELAGE_TO_MODEL
+    from vibration_controller.control_law import AzimuthFilterBank
+    from types import SimpleNamespace
+    if ctrl is None:
+        z1, i1 = np.zeros(1), np.zeros(1, np.int64)
+        f = SimpleNamespace(z=np.zeros(2), _src=i1, _a_prev=z1, Phi=np.zeros((2, 2)),
+                            Gamma=np.zeros((2, 1)), _tmp=np.zeros(2))
+        law = SimpleNamespace(filters=f, K=np.zeros((4, 4)), _x=np.zeros(4), rotor_idx=i1,
+                              fuselage_idx=i1, n_model=2, _u=np.zeros(4), needs_fuselage=False)
+        st = SimpleNamespace(stale_after_periods=0, enabled=False, switch_on_time_s=0.0,
+                             filter_policy="reset", fade_time_s=0.0)
+        sup = SimpleNamespace(u_raw=np.zeros(4), _out_mask=np.zeros(4), _rate_step=np.zeros(4),
+                              _authority=np.zeros(4), u=np.zeros(4))
+        T = 1.0
+    else:
+        law, st, sup, T = ctrl.law, ctrl.settings, ctrl.supervisor, ctrl.period_s
+    f = law.filters
+    az = isinstance(f, AzimuthFilterBank)
+    index, table = azimuth_table(core, ctrl, n) if az else (np.zeros(1, np.int64),
+                                                            np.zeros((1, 1, 6)))
+    if az:      # the bank's Python state as arrays (z is its own array, kept equal to _zl)
+        f = SimpleNamespace(z=f.z, _src=np.array(f._src, dtype=np.int64),
+                            _a_prev=np.array(f._a_prev, dtype=float), Phi=np.zeros((2, 2)),
+                            Gamma=np.zeros((2, 1)), _tmp=np.zeros(2))
+    limit = st.stale_after_periods * T + 1e-9 * T
+    policy = {"reset": 0, "warm": 1}.get(st.filter_policy, 2)
+    return (np.zeros(6), np.zeros(8), FUSELAGE_TO_MODEL.astype(np.int64),
+            bool(law.needs_fuselage), limit, bool(st.enabled), st.switch_on_time_s - 1e-9 * T,
+            policy, T, f.z, f._src.astype(np.int64), f._a_prev, f.Phi, f.Gamma, f._tmp, law.K,
+            sup.u_raw, law._x, law.rotor_idx.astype(np.int64),
+            law.fuselage_idx.astype(np.int64), int(law.n_model), law._u, float(st.fade_time_s),
+            sup._out_mask, sup._rate_step, sup._authority, sup.u, az, index, table)
+
+
+def _act_pack(core) -> tuple:
+    a = core.actuation
+    names = list(a.sources)
+    src_of = np.array([{"sas": 0, "vibration_controller": 1}.get(s, -1) for s in names],
+                      dtype=np.int64)
+    srcs = list(a.sources.values())
+    value = np.array([s.value_l for s in srcs], dtype=float).reshape(len(srcs), a.m)
+    return (a.trim, a.lo, a.hi, a.max_du, float(a.decay), float(a.lag_alpha), src_of, value,
+            np.array([s.last_k for s in srcs], dtype=np.int64),
+            np.array([s.decaying for s in srcs], dtype=bool), np.array(a._y_l, dtype=float),
+            a.u, a.saturated, a.rate_limited)
+
+
+def _rows_pack(out, record: bool) -> tuple:
+    """The RunArrays rows the loop writes (dummies of the right kind where absent)."""
+    def f(a, *shape):
+        return a if (record and a is not None) else np.zeros((1,) + shape)
+    sw = out.vib_switched_on if (record and out.vib_switched_on is not None) else \
+        np.zeros(1, dtype=bool)
+    N = out.n_blades
+    return ((f(out.accel, 6), f(out.fuselage, 9), f(out.azimuth), f(out.omega),
+             f(out.blade_flap, N), f(out.blade_flap_rate, N), f(out.mbc, N), f(out.mbc_rate, N)),
+            (f(out.sas, 4), f(out.vibration, 4), f(out.vib_flags, 3), f(out.vib_fade), sw,
+             f(out.vib_filters, 2)),
+            (f(out.truth_samples, 8, 6), f(out.truth_mean, 6), f(out.truth_velocity, 6),
+             f(out.applied, 4), f(out.applied_flags, 3)))
+
+
+class CompiledLoop:
+    """The compiled loop over built cores, writing into ``out``'s rows (if ``record``).
+
+    Parameters
+    ----------
+    core, sas, ctrl
+        The cores :func:`rsra_tools.runs.inproc.build_cores` built (``unsupported`` '').
+    out : rsra_tools.runs.inproc.RunArrays
+        The rows it fills.
+    record : bool
+        Whether to write the rows.
+    pns : int
+        The step period [ns] (control time ``k * pns * 1e-9``, as the Python loop).
+    n : int
+        The steps the run will take (the azimuth filters' matrices are tabled for them).
+    """
+
+    def __init__(self, core, sas, ctrl, out, record: bool, pns: int, n: int):
+        self.core, self.sas, self.ctrl = core, sas, ctrl
+        self._fst = np.array([sas.p_f if sas is not None else 0.0,
+                              ctrl.supervisor.fade if ctrl is not None else 0.0,
+                              -math.inf if ctrl is None else
+                              min(ctrl.supervisor._last_valid.values())])
+        self._ist = np.array([0, int(ctrl.supervisor._was_active) if ctrl else 0,
+                              int(ctrl.law.filters.primed) if ctrl else 0], dtype=np.int64)
+        self._A = _accel_pack(core)
+        self._args = (_plant_pack(core), _sensor_pack(core), self._A, _sas_pack(sas),
+                      _ctrl_pack(ctrl, core, n), _act_pack(core), _rows_pack(out, record), bool(record),
+                      sas is not None, ctrl is not None, self._fst, self._ist,
+                      int(pns))
+
+    def run(self, k0: int, k1: int) -> tuple[int, int]:
+        """Steps ``k0 .. k1 - 1``: (next step, status), status 1 = the guard tripped at the
+        returned step (the core is left as ``SimulatorCore.apply`` leaves it before raising)."""
+        a = self._args
+        k, status = run_steps(k0, k1, *a[:-1], a[-1])
+        core = self.core
+        core.k = k + status
+        core.plant._k = k + status
+        self._sync()
+        return int(k), int(status)
+
+    def _sync(self) -> None:
+        """The Python-side scalars the compiled loop kept in arrays, back into the cores."""
+        self.core.accelerometer._head = int(self._A[10][0])
+        if self.sas is not None:
+            self.sas.p_f = float(self._fst[0])
+        if self.ctrl is not None:
+            self.ctrl.supervisor.fade = float(self._fst[1])
+            self.ctrl.supervisor._was_active = bool(self._ist[1])
+            self.ctrl.law.filters.primed = bool(self._ist[2])
+
