@@ -56,6 +56,7 @@ class StepRows:
             pos += _HEADER.size + lay.size
         self.template = np.frombuffer(b"".join(pieces), np.uint8)
         self.width = pos
+        self._buf: np.ndarray | None = None   # the rows block() reuses (template once)
 
     def steps_per_chunk(self, chunk_bytes: int = CHUNK_BYTES) -> int:
         """Whole steps in a chunk of about ``chunk_bytes`` (at least one)."""
@@ -63,10 +64,17 @@ class StepRows:
 
     def block(self, stamps_ns: np.ndarray, columns: Sequence[Mapping[str, Any]]) -> np.ndarray:
         """(m, width) uint8 rows for m steps: ``columns[i]`` fills message i (see
-        :func:`.cdr_batch.fill_fields`); log and publish time are ``stamps_ns`` (m,)."""
+        :func:`.cdr_batch.fill_fields`); log and publish time are ``stamps_ns`` (m,).
+
+        The rows are a view of one buffer that the next call overwrites (write them first):
+        the template is copied into it once, and every call writes every numeric field and
+        both times, so a fresh (page-faulted, template-filled) block per chunk is not needed.
+        """
         m = len(stamps_ns)
-        rows = np.empty((m, self.width), np.uint8)
-        rows[:] = self.template
+        if self._buf is None or self._buf.shape[0] < m:
+            self._buf = np.empty((m, self.width), np.uint8)
+            self._buf[:] = self.template
+        rows = self._buf[:m]
         for (_, lay), at, cols in zip(self.parts, self.data_at, columns):
             fill_fields(rows, at, lay, cols)
         ts = np.asarray(stamps_ns, np.uint64)
@@ -110,7 +118,7 @@ def write_chunk(writer, rows: StepRows, block: np.ndarray, stamps_ns: np.ndarray
         raise RuntimeError("rosbags' pending chunk is not empty: close it first")
     ts = np.asarray(stamps_ns, np.uint64)
     start, end = int(ts.min()), int(ts.max())
-    data = memoryview(np.ascontiguousarray(block)).cast("B")
+    data = memoryview(np.ascontiguousarray(block)).cast("B")   # type: ignore[arg-type]
     packed = storage.compressor(data)
     comp = _string(storage.compression)
     head = _u64(start) + _u64(end) + _u64(len(data)) + (0).to_bytes(4, "little") + comp
