@@ -14,10 +14,13 @@ from rsra_tools.runs.scenario import load_scenario
 #: SAS + controller (rotor_and_filter, azimuth-domain filters, switch-on at 1 s), open loop
 #: (no controller), filter-only and full-state feedback, time-domain filters, ideal sensors
 #: (no noise draws), a sensor delay, the tail rotor, the rotor 5 % slow (azimuth filters off
-#: their design increment) and a perturbed rotor.
+#: their design increment) and a perturbed rotor; the blade-element plant with its default
+#: calibration, with lag (a longer state) and the robust calibration (8 sub-steps).
 SCENARIOS = ("hover", "hover_open_loop", "hover_filter_only", "hover_full_state",
              "hover_time_filters", "hover_ideal_sensors", "hover_sensor_delay",
-             "hover_tail_rotor", "hover_omega_m5pct_azimuth", "hover_rotor_perturbed")
+             "hover_tail_rotor", "hover_omega_m5pct_azimuth", "hover_rotor_perturbed",
+             "hover_blade_element_linearised_gains", "hover_blade_element_lag",
+             "hover_blade_element_robust")
 
 
 def _fields(r) -> dict:
@@ -39,7 +42,7 @@ def _assert_same(a, b) -> None:
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_compiled_loop_is_the_python_loop(name):
     """Every RunArrays row of 1.6 s (the controller switched on at 1 s and fading in) is the
-    Python loop's, byte for byte; the compiled loop ran. Mutations: the encoder's count
+    Python loop's, byte for byte; the compiled loop ran. Mutations (on hover): the encoder's count
     centre (`+ 0.5`) left out of `_sense`: azimuth and MBC rows differ, fails; the SAS's
     roll-rate low-pass updated before its output: sas rows differ, fails; the accelerometer
     noise not scaled by its standard deviation: accel rows differ, fails."""

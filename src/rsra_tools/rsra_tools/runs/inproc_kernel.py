@@ -26,11 +26,12 @@ import math
 import numpy as np
 from numba import njit
 
+from rsra_sim.blade_element.kernel import plant_step
 from rsra_sim.plant_kernels import linear_step, scaled_abs_max_below_one
 from rsra_sim.sensor_kernels import accel_errors, blade_sensing, fuselage_sensing
 from vibration_controller.kernels import all_finite, filter_step, law_output, limit_output
 
-__all__ = ["unsupported", "CompiledLoop", "run_steps"]
+__all__ = ["unsupported", "CompiledLoop", "run_steps", "run_steps_be"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -40,16 +41,12 @@ _TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True)
-def _sense(k, P, S, A, out_rows, rec):
-    """sensors(k): the encoder azimuth, the fuselage and blade sensors (noise drawn now)."""
-    z, mbc_take, mbc_rate_take, i_psi, n = P[2], P[10], P[11], P[12], P[13]
-    az0, omega, dt, counts = P[14], P[15], P[16], P[17]
+def _measure(k, x, yaw, psi, omega, counts, S, A, out_rows, rec):
+    """sensors(k) of a plant's model state ``x``, ``yaw`` and blade-1 azimuth ``psi``, whose
+    true MBC coordinates and rates are already in ``S[13]``, ``S[14]``: the encoder, the
+    fuselage and blade sensors (noise drawn now), the published rows. Returns the published
+    azimuth."""
     rng, noise, nscale = S[0], S[1], S[2]
-    mbc_t, mbc_rate_t = S[13], S[14]
-    for i in range(mbc_take.shape[0]):
-        mbc_t[i] = z[mbc_take[i]]
-        mbc_rate_t[i] = z[mbc_rate_take[i]]
-    psi = az0 + omega * k * dt
     if counts > 0:
         q = 2.0 * math.pi / counts
         psi = (math.floor(psi / q) + 0.5) * q
@@ -58,8 +55,8 @@ def _sense(k, P, S, A, out_rows, rec):
     for i in range(noise.shape[0]):
         noise[i] *= nscale[i]
     fus, bf, bfr, mbc, mbc_rate = S[7], S[8], S[9], S[10], S[11]
-    fuselage_sensing(z[:n], S[3], z[i_psi], noise, S[4], fus)
-    blade_sensing(psi, omega, mbc_t, mbc_rate_t, noise, S[5], S[6], S[12], S[15], S[16], S[17],
+    fuselage_sensing(x, S[3], yaw, noise, S[4], fus)
+    blade_sensing(psi, omega, S[13], S[14], noise, S[5], S[6], S[12], S[15], S[16], S[17],
                   bf, bfr, mbc, mbc_rate)
     if not S[18]:               # no blade sensors: NaN after the draw
         bf[:] = np.nan
@@ -77,6 +74,28 @@ def _sense(k, P, S, A, out_rows, rec):
         out_rows[6][k] = mbc
         out_rows[7][k] = mbc_rate
     return az
+
+
+@njit(cache=True)
+def _sense(k, P, S, A, out_rows, rec):
+    """sensors(k) on the linear plant (its joint state ``P[2]``)."""
+    z, mbc_take, mbc_rate_take, i_psi, n = P[2], P[10], P[11], P[12], P[13]
+    mbc_t, mbc_rate_t = S[13], S[14]
+    for i in range(mbc_take.shape[0]):
+        mbc_t[i] = z[mbc_take[i]]
+        mbc_rate_t[i] = z[mbc_rate_take[i]]
+    psi = P[14] + P[15] * k * P[16]
+    return _measure(k, z[:n], z[i_psi], psi, P[15], P[17], S, A, out_rows, rec)
+
+
+@njit(cache=True)
+def _sense_be(k, B, S, A, out_rows, rec):
+    """sensors(k) on the blade-element plant (model states ``B[16]``, MBC ``B[17]``,
+    ``B[18]`` from its last step)."""
+    S[13][:] = B[17]
+    S[14][:] = B[18]
+    psi = B[0] + B[1] * k * B[2]
+    return _measure(k, B[16], B[5][8], psi, B[1], B[29], S, A, out_rows, rec)
 
 
 @njit(cache=True)
@@ -226,9 +245,25 @@ def _guard_ok(P):
 
 
 @njit(cache=True)
+def _accelerometer(A, mean):
+    """``Accelerometer.update`` (mean over the step, at the c.g.): noise, bias, LSB, delay."""
+    rng, std, noisy, noise6, raw, bias, lsb, ring, out6 = (A[0], A[1], A[2], A[3], A[4], A[7],
+                                                           A[8], A[9], A[5])
+    raw[:] = mean
+    if noisy:
+        for i in range(6):
+            noise6[i] = rng.standard_normal()
+        for i in range(6):
+            noise6[i] *= std[i]
+    head = accel_errors(raw, bias, noise6, lsb, ring, A[10][0])
+    A[10][0] = head
+    out6[:] = ring[head]
+
+
+@njit(cache=True)
 def _apply(k, P, A, X, cmd, have):
-    """apply(k): mix, the plant's exact step, the guard, the accelerometer. Returns
-    (any source decaying, guard ok)."""
+    """apply(k) on the linear plant: mix, its exact step, the guard, the accelerometer.
+    Returns (any source decaying, guard ok)."""
     any_decay = _mix(X, cmd, have)
     Md, T, z, nX, vel_idx, inv_dt, truth_flat, v0, tmp, mean = (P[0], P[1], P[2], P[3], P[4],
                                                                P[5], P[6], P[7], P[8], P[9])
@@ -241,60 +276,111 @@ def _apply(k, P, A, X, cmd, have):
     linear_step(Md, T, z, nX, vel_idx, inv_dt, truth_flat, v0, tmp, mean)
     if not _guard_ok(P):
         return any_decay, False
-    rng, std, noisy, noise6, raw, bias, lsb, ring, out6 = (A[0], A[1], A[2], A[3], A[4], A[7],
-                                                           A[8], A[9], A[5])
-    raw[:] = mean
-    if noisy:
-        for i in range(6):
-            noise6[i] = rng.standard_normal()
-        for i in range(6):
-            noise6[i] *= std[i]
-    head = accel_errors(raw, bias, noise6, lsb, ring, A[10][0])
-    A[10][0] = head
-    out6[:] = ring[head]
+    _accelerometer(A, mean)
     return any_decay, True
+
+
+@njit(cache=True)
+def _guard_be(B):
+    """The guard on the blade-element plant (model states and the higher MBC coordinates)."""
+    x, g_idx, g_bound, mbc = B[16], B[27], B[28], B[17]
+    for j in range(g_idx.shape[0]):
+        if not abs(x[g_idx[j]]) < g_bound[j]:
+            return False
+    for j in range(3, mbc.shape[0]):
+        if not abs(mbc[j]) < g_bound[g_idx.shape[0] + j - 3]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _apply_be(k, B, A, X, cmd, have):
+    """apply(k) on the blade-element plant: mix, ``BladeElementPlant.step`` (its kernel's
+    ``plant_step``), the guard, the accelerometer. Returns (any decaying, guard ok)."""
+    any_decay = _mix(X, cmd, have)
+    u = X[11]
+    y, uc, trim = B[5], B[4], B[3]
+    vstart = A[6]
+    vstart[:] = y[:6]
+    uc[:] = trim
+    uc += u
+    dt = B[2]
+    plant_step(k * dt, dt, B[0] + B[1] * k * dt, y, B[6], uc, B[7], B[8], B[9], B[10], B[11],
+               B[12], B[13], B[14], False, B[15], B[16], B[17], B[18], B[19], B[20], B[21],
+               B[22], B[23], B[24], (k + 1) * dt, B[25], B[26])
+    if not _guard_be(B):
+        return any_decay, False
+    _accelerometer(A, B[14])
+    return any_decay, True
+
+
+@njit(cache=True)
+def _commands(k, t, S, A, G, C, R1, rec, has_sas, has_ctrl, fst, ist, cmd):
+    """Step k's SAS and controller commands into ``cmd`` (2, m), and their rows."""
+    on = stale = rl = sat = False
+    if has_sas:
+        _sas(S, G, fst, cmd[0])
+    if has_ctrl:
+        on, stale, rl, sat = _control(k, t, S, A, C, fst, ist)
+        cmd[1, :] = C[26]
+    if rec:
+        if has_sas:
+            R1[0][k] = cmd[0]
+        if has_ctrl:
+            R1[1][k] = cmd[1]
+            fl = R1[2]
+            fl[k, 0] = 1.0 if sat else 0.0
+            fl[k, 1] = 1.0 if rl else 0.0
+            fl[k, 2] = 1.0 if stale else 0.0
+            R1[3][k] = fst[1]
+            R1[4][k] = on
+            R1[5][k] = C[9]
+
+
+@njit(cache=True)
+def _rows_applied(k, R2, truth, mean, A, X, any_decay):
+    """Step k's truth and applied-command rows."""
+    R2[0][k] = truth
+    R2[1][k] = mean
+    R2[2][k] = A[6]
+    R2[3][k] = X[11]
+    af = R2[4]
+    af[k, 0] = 1.0 if X[12].any() else 0.0
+    af[k, 1] = 1.0 if X[13].any() else 0.0
+    af[k, 2] = 1.0 if any_decay else 0.0
 
 
 @njit(cache=True, nogil=True)
 def run_steps(k0, k1, P, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns):
-    """Steps ``k0 .. k1 - 1``; returns (next step, status): status 1 = the guard tripped on
-    the step returned (its pre-apply rows written, as the Python loop leaves them)."""
-    m = X[0].shape[0]
-    cmd = np.zeros((2, m))
+    """Steps ``k0 .. k1 - 1`` on the linear plant; returns (next step, status): status 1 =
+    the guard tripped on the step returned (its pre-apply rows written, as the Python loop
+    leaves them)."""
+    cmd = np.zeros((2, X[0].shape[0]))
     have = np.array([has_sas, has_ctrl])
-    on = stale = rl = sat = False
     for k in range(k0, k1):
         _sense(k, P, S, A, R[0], rec)
-        t = k * pns * 1e-9
-        if has_sas:
-            _sas(S, G, fst, cmd[0])
-        if has_ctrl:
-            on, stale, rl, sat = _control(k, t, S, A, C, fst, ist)
-            cmd[1, :] = C[26]
-        if rec:
-            if has_sas:
-                R[1][0][k] = cmd[0]
-            if has_ctrl:
-                R[1][1][k] = cmd[1]
-                fl = R[1][2]
-                fl[k, 0] = 1.0 if sat else 0.0
-                fl[k, 1] = 1.0 if rl else 0.0
-                fl[k, 2] = 1.0 if stale else 0.0
-                R[1][3][k] = fst[1]
-                R[1][4][k] = on
-                R[1][5][k] = C[9]
+        _commands(k, k * pns * 1e-9, S, A, G, C, R[1], rec, has_sas, has_ctrl, fst, ist, cmd)
         any_decay, ok = _apply(k, P, A, X, cmd, have)
         if not ok:
             return k, 1
         if rec:
-            R[2][0][k] = P[21]
-            R[2][1][k] = P[9]
-            R[2][2][k] = A[6]
-            R[2][3][k] = X[11]
-            af = R[2][4]
-            af[k, 0] = 1.0 if X[12].any() else 0.0
-            af[k, 1] = 1.0 if X[13].any() else 0.0
-            af[k, 2] = 1.0 if any_decay else 0.0
+            _rows_applied(k, R[2], P[21], P[9], A, X, any_decay)
+    return k1, 0
+
+
+@njit(cache=True, nogil=True)
+def run_steps_be(k0, k1, B, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns):
+    """:func:`run_steps` on the blade-element plant (``B``: its arrays)."""
+    cmd = np.zeros((2, X[0].shape[0]))
+    have = np.array([has_sas, has_ctrl])
+    for k in range(k0, k1):
+        _sense_be(k, B, S, A, R[0], rec)
+        _commands(k, k * pns * 1e-9, S, A, G, C, R[1], rec, has_sas, has_ctrl, fst, ist, cmd)
+        any_decay, ok = _apply_be(k, B, A, X, cmd, have)
+        if not ok:
+            return k, 1
+        if rec:
+            _rows_applied(k, R[2], B[26], B[14], A, X, any_decay)
     return k1, 0
 
 
@@ -314,6 +400,7 @@ def unsupported(core, sas, ctrl, intake=None) -> str:
     str
         The first reason found, or '' when every part is served.
     """
+    from rsra_sim.blade_element.plant import BladeElementPlant
     from rsra_sim.plant import LinearPlant
     from vibration_controller.control_law import AzimuthFilterBank, FilterBank
     from vibration_controller.controller import VibrationController
@@ -322,7 +409,8 @@ def unsupported(core, sas, ctrl, intake=None) -> str:
     acc = core.accelerometer
     checks = (
         (intake is not None, "a command intake"),
-        (not isinstance(core.plant, LinearPlant), f"plant {type(core.plant).__name__}"),
+        (type(core.plant) not in (LinearPlant, BladeElementPlant),
+         f"plant {type(core.plant).__name__}"),
         (getattr(core.plant, "omega_ramp", None) is not None, "a rotor-speed ramp"),
         (acc._aa, "anti-alias accelerometer sampling"),
         (not acc._identity_lever, "an accelerometer off the c.g."),
@@ -357,6 +445,14 @@ def _plant_pack(core) -> tuple:
             core._g_inv, core._g_idx, core._g_bound, p._truth)
 
 
+def _be_pack(core) -> tuple:
+    p = core.plant
+    return (p.psi0, p.omega, p.dt, p.u_trim, p._uc, p._y, p._y_prev, int(p.nsub), p.P, p.seg,
+            p.harm, p._samples, p._aux, p._W, p._mean, p._acc, p._x, p._mbc_now, p._rate_now,
+            p._ref, p._mbc_ref, p._s1, p._s2, p._s3, p._knots, p._dy_end, p._truth,
+            core._g_idx, core._g_bound, int(core.settings.sensors.azimuth_counts_per_rev))
+
+
 def _sensor_pack(core) -> tuple:
     sm = core.sensor_model
     return (core.rng, sm._noise, sm._noise_scale, sm._if, sm._at_f, sm._at_b, sm._at_r,
@@ -386,7 +482,8 @@ def azimuth_table(core, ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:
     from vibration_controller.control_law import azimuth_filter_matrices
     p = core.plant
     k = np.arange(n, dtype=float)
-    psi = p.airloads.azimuth0_rad + p.omega * k * p.dt        # LinearPlant.azimuth
+    az0 = p.psi0 if hasattr(p, "psi0") else p.airloads.azimuth0_rad
+    psi = az0 + p.omega * k * p.dt                            # the plant's azimuth
     c = int(core.settings.sensors.azimuth_counts_per_rev)
     if c > 0:                                                 # sensors.encoder_azimuth
         q = 2.0 * math.pi / c
@@ -496,7 +593,9 @@ class CompiledLoop:
         self._ist = np.array([0, int(ctrl.supervisor._was_active) if ctrl else 0,
                               int(ctrl.law.filters.primed) if ctrl else 0], dtype=np.int64)
         self._A = _accel_pack(core)
-        self._args = (_plant_pack(core), _sensor_pack(core), self._A, _sas_pack(sas),
+        from rsra_sim.plant import LinearPlant
+        self._linear = isinstance(core.plant, LinearPlant)
+        self._args = (_plant_pack(core) if self._linear else _be_pack(core), _sensor_pack(core), self._A, _sas_pack(sas),
                       _ctrl_pack(ctrl, core, n), _act_pack(core), _rows_pack(out, record), bool(record),
                       sas is not None, ctrl is not None, self._fst, self._ist,
                       int(pns))
@@ -505,7 +604,7 @@ class CompiledLoop:
         """Steps ``k0 .. k1 - 1``: (next step, status), status 1 = the guard tripped at the
         returned step (the core is left as ``SimulatorCore.apply`` leaves it before raising)."""
         a = self._args
-        k, status = run_steps(k0, k1, *a[:-1], a[-1])
+        k, status = (run_steps if self._linear else run_steps_be)(k0, k1, *a)
         core = self.core
         core.k = k + status
         core.plant._k = k + status
