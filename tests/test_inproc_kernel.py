@@ -25,7 +25,7 @@ SCENARIOS = ("hover", "hover_open_loop", "hover_filter_only", "hover_full_state"
 
 def _fields(r) -> dict:
     return {f.name: getattr(r, f.name) for f in dataclasses.fields(r)
-            if f.name not in ("wall_s", "loop")}
+            if f.name not in ("wall_s", "cpu_s", "loop")}
 
 
 def _assert_same(a, b) -> None:

@@ -70,6 +70,8 @@ def bench_graph(env: dict, rate_hz: float, duration_s: float, clock: str, workdi
         for n in peers:
             n.wait_for_log(r"\bready\b", 60)
         sim.start(env)
+        if sim.popen is None:
+            raise RuntimeError("the simulator process did not start")
         sim.popen.wait(timeout=duration_s * 20 + 120)
     finally:
         stop_all([sim] + peers)

@@ -48,7 +48,8 @@ def client_main(port: int, timeout_s: float = 600.0) -> int:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         try:
-            with connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"],
+            with connect(f"ws://127.0.0.1:{port}",
+                         subprotocols=["foxglove.sdk.v1"],  # type: ignore[list-item]
                          max_size=None, open_timeout=2) as ws:
                 for raw in ws:
                     if isinstance(raw, str):
@@ -79,20 +80,20 @@ def _client_sched(policy: str):
 
 
 def _one(workdir: Path, duration_s: float, env: dict, live: bool,
-         client: str = "idle") -> tuple[float, int, float]:
+         policy: str = "idle") -> tuple[float, int, float]:
     """``(simulator RTF, client messages, CPU seconds of rsra run and all its nodes)``."""
     from rsra_tools.runs.orchestrate import die_with_parent
     out = workdir / f"{'live' if live else 'plain'}-{len(list(workdir.glob('*')))}"
     cmd = [sys.executable, "-m", "rsra_tools.cli", "run", "--duration", str(duration_s),
            "--clock", "lockstep", "--no-analyze", "--out", str(out)]
-    client = None
+    client: subprocess.Popen[str] | None = None
     if live:            # the viewer: its own process, niced like the live node
         from rsra_tools.live.server import free_port_pair
         port = free_port_pair()
         cmd += ["--live", "--live-port", str(port)]
         client = subprocess.Popen([sys.executable, "-m", __name__, "client", str(port)],
                                   stdout=subprocess.PIPE, text=True,
-                                  preexec_fn=_client_sched(client))
+                                  preexec_fn=_client_sched(policy))
     ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, preexec_fn=die_with_parent)
     ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -116,8 +117,8 @@ def bench_live_pair(workdir: Path, duration_s: float, env: dict) -> dict:
     at SCHED_IDLE, then at nice 10."""
     workdir.mkdir(parents=True, exist_ok=True)
     plain, _, cpu0 = _one(workdir, duration_s, env, live=False)
-    live, n, cpu1 = _one(workdir, duration_s, env, live=True, client="idle")
-    shared, _, _ = _one(workdir, duration_s, env, live=True, client="nice")
+    live, n, cpu1 = _one(workdir, duration_s, env, live=True, policy="idle")
+    shared, _, _ = _one(workdir, duration_s, env, live=True, policy="nice")
     return {"lockstep_run_rtf_500hz": plain, "lockstep_run_live_rtf_500hz": live,
             "live_rtf_ratio_500hz": live / plain, "live_client_messages": n,
             "live_rtf_ratio_shared_500hz": shared / plain,

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,30 +36,38 @@ GOALS = (("run_inproc_rtf", ">=", 100.0, "rsra run --inproc with its bag >= 100x
 MIN_REPEATS = {LIVE_GOAL[0]: 9}
 
 
-def one_repeat(args, env, tmp: Path, quick: bool, lock_s: float, rt_s: float) -> dict:
-    """Every figure once; the baseline right before the graph runs, ratios within."""
-    r = {"load_avg_1min": os.getloadavg()[0]}
-    if getattr(args, "live_only", False):
-        say(args.json, f"  rsra run lockstep {lock_s:g} s without and with --live ...")
-        r.update(bench_live_pair(tmp / f"live-{len(list(tmp.glob('live-*')))}", lock_s, env))
-        return r
-    say(args.json, "  control-law step ...")
+def _control_law_rows(r: dict, quick: bool) -> None:
     cl = bench_control_law(2000 if quick else 20000)
     r["control_law_median_us"], r["control_law_p99_us"] = cl["median_us"], cl["p99_us"]
     ce = bench_control_law(2000 if quick else 20000, mode="estimated_rotor",
                            filter_domain="azimuth")
     r["control_law_estimator_median_us"] = ce["median_us"]
-    long_s, short_s = (8.0, 2.0) if quick else (40.0, 4.0)
+
+
+def _inproc_rows(r: dict, args, tmp: Path, quick: bool) -> None:
+    """``rsra run --inproc`` end to end; the in-process loop (compiled, and the Python loop
+    as the reference); the blade-element plant in process."""
+    long_s, short_s = (40.0, 4.0) if quick else (120.0, 4.0)
     say(args.json, f"  rsra run --inproc with its bag, {long_s:g} s minus {short_s:g} s ...")
     r.update(bench_run_inproc(tmp / "run-inproc", long_s, short_s))
-    say(args.json, "  in-process run ...")
+    say(args.json, "  in-process run (compiled loop, then the Python loop) ...")
     ip = bench_inproc(2.0 if quick else 20.0)
-    r["inproc_steps_per_s"], r["inproc_rtf"] = ip["steps_per_s"], ip["rtf"]
+    r["inproc_steps_per_s"], r["inproc_rtf"], r["inproc_cpu_rtf"] = (
+        ip["steps_per_s"], ip["rtf"], ip["cpu_rtf"])
+    r["inproc_loop"] = ip["loop"]
+    py = bench_inproc(2.0 if quick else 6.0, loop="python")
+    r["inproc_python_rtf"], r["inproc_python_cpu_rtf"] = py["rtf"], py["cpu_rtf"]
     if not args.skip_blade_element:
         say(args.json, "  in-process run, blade-element plant ...")
         # the default plant's own gains: the paper's gains are unstable on it (issue 27)
-        r["inproc_blade_element_rtf"] = bench_inproc(2.0 if quick else 10.0,
-                                                     "hover_blade_element_linearised_gains")["rtf"]
+        be = bench_inproc(2.0 if quick else 10.0, "hover_blade_element_linearised_gains")
+        r["inproc_blade_element_rtf"] = be["rtf"]
+        r["inproc_blade_element_cpu_rtf"] = be["cpu_rtf"]
+
+
+def _graph_rows(r: dict, args, env, tmp: Path, quick: bool, lock_s: float) -> None:
+    """The rclpy ping-pong and the lockstep graph at 500 Hz and 1 kHz (and with the
+    blade-element plant)."""
     say(args.json, "  rclpy ping-pong ...")
     pp = bench_pingpong(env, 500 if quick else 5000)
     r["pingpong_round_trips_per_s"], r["pingpong_rtt_p50_us"] = (pp["round_trips_per_s"],
@@ -79,6 +88,10 @@ def one_repeat(args, env, tmp: Path, quick: bool, lock_s: float, rt_s: float) ->
         say(args.json, "  lockstep graph at 500 Hz, blade-element plant ...")
         r["lockstep_blade_element_rtf_500hz"] = bench_graph(env, 500.0, lock_s, "lockstep", tmp,
                                                             plant="blade_element")["rtf"]
+
+
+def _analysis_and_realtime_rows(r: dict, args, env, tmp: Path, quick: bool,
+                                rt_s: float) -> None:
     say(args.json, f"  analysis of a {6 if quick else 60} s run vs a plain rosbags read ...")
     an_dir = tmp / f"an-{len(list(tmp.glob('an-*')))}"
     an_dir.mkdir()
@@ -89,17 +102,20 @@ def one_repeat(args, env, tmp: Path, quick: bool, lock_s: float, rt_s: float) ->
     rt = bench_graph(env, 500.0, rt_s, "realtime", tmp)
     for k in ("jitter_p50_us", "jitter_p99_us", "jitter_max_us", "missed_deadline_pct"):
         r[f"realtime_{k}"] = rt.get(k)
-    if not args.skip_main_job:
-        say(args.json, "  main job (rsra run, hover 4 s) ...")
-        from rsra_tools.runs.orchestrate import die_with_parent
-        out = tmp / f"main-{len(list(tmp.glob('main-*')))}"
-        t0 = time.monotonic()
-        p = subprocess.run([sys.executable, "-m", "rsra_tools.cli", "run", "--out", str(out),
-                            "--json"], capture_output=True, text=True, preexec_fn=die_with_parent)
-        r["main_job_s"] = time.monotonic() - t0 if p.returncode == 0 else None
-    if not getattr(args, "skip_live", False):
-        say(args.json, f"  rsra run lockstep {lock_s:g} s without and with --live ...")
-        r.update(bench_live_pair(tmp / f"live-{len(list(tmp.glob('live-*')))}", lock_s, env))
+
+
+def _main_job_row(r: dict, args, tmp: Path) -> None:
+    say(args.json, "  main job (rsra run, hover 4 s) ...")
+    from rsra_tools.runs.orchestrate import die_with_parent
+    out = tmp / f"main-{len(list(tmp.glob('main-*')))}"
+    t0 = time.monotonic()
+    p = subprocess.run([sys.executable, "-m", "rsra_tools.cli", "run", "--out", str(out),
+                        "--json"], capture_output=True, text=True, preexec_fn=die_with_parent)
+    r["main_job_s"] = time.monotonic() - t0 if p.returncode == 0 else None
+
+
+def _sweep_and_hil_rows(r: dict, args, tmp: Path, quick: bool, lock_s: float,
+                        rt_s: float) -> None:
     if not args.skip_sweep:
         say(args.json, "  sweep cases/min (linear plant; local pool and a Dask cluster) ...")
         sw_dir = tmp / f"sw-{len(list(tmp.glob('sw-*')))}"
@@ -116,14 +132,58 @@ def one_repeat(args, env, tmp: Path, quick: bool, lock_s: float, rt_s: float) ->
         else:
             say(args.json, "  one host (shared memory) vs two hosts (--hil netns, UDP) ...")
             r.update(bench_hil(tmp, lock_s, min(rt_s, 10.0)))
+
+
+def _live_rows(r: dict, args, env, tmp: Path, lock_s: float) -> None:
+    say(args.json, f"  rsra run lockstep {lock_s:g} s without and with --live ...")
+    r.update(bench_live_pair(tmp / f"live-{len(list(tmp.glob('live-*')))}", lock_s, env))
+
+
+def one_repeat(args, env, tmp: Path, quick: bool, lock_s: float, rt_s: float) -> dict:
+    """Every figure once; the baseline right before the graph runs, ratios within.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``rsra bench``'s arguments (``json``, ``live_only``, ``skip_*``).
+    env : dict
+        The environment of the node processes (their DDS domain).
+    tmp : Path
+        Scratch directory of the repeats.
+    quick : bool
+        Shorter runs (``--quick``).
+    lock_s, rt_s : float
+        Simulated seconds of the lockstep and real-time graph runs.
+
+    Returns
+    -------
+    dict
+        Figure key -> value (None where a figure could not be taken).
+    """
+    r: dict[str, Any] = {"load_avg_1min": os.getloadavg()[0]}
+    if getattr(args, "live_only", False):
+        _live_rows(r, args, env, tmp, lock_s)
+        return r
+    say(args.json, "  control-law step ...")
+    _control_law_rows(r, quick)
+    _inproc_rows(r, args, tmp, quick)
+    _graph_rows(r, args, env, tmp, quick, lock_s)
+    _analysis_and_realtime_rows(r, args, env, tmp, quick, rt_s)
+    if not args.skip_main_job:
+        _main_job_row(r, args, tmp)
+    if not getattr(args, "skip_live", False):
+        _live_rows(r, args, env, tmp, lock_s)
+    _sweep_and_hil_rows(r, args, tmp, quick, lock_s, rt_s)
     return r
 
 
 def summarize(repeats: list[dict]) -> dict:
-    """Per figure: median, min, max over the repeats (None values skipped)."""
+    """Per figure: median, min, max over the repeats (None and non-numbers, e.g. which loop
+    ran, skipped: the repeats keep them)."""
     out = {}
     for key in repeats[0]:
-        vals = [r[key] for r in repeats if r.get(key) is not None]
+        vals = [r[key] for r in repeats
+                if isinstance(r.get(key), (int, float)) and not isinstance(r.get(key), bool)]
         if vals:
             out[key] = {"median": float(np.median(vals)), "min": float(min(vals)),
                         "max": float(max(vals)), "n": len(vals)}
@@ -152,16 +212,21 @@ def goal_status(summary: dict, args=None) -> list[dict]:
 
 ROWS = (  # (figure key, label, format)
     ("load_avg_1min", "load average (1 min) at the repeat's start", "{:.1f}"),
-    ("run_inproc_rtf", "rsra run --inproc with its bag, 40 s - 4 s (--quick 8 - 2) [x real time]",
-     "{:.1f}"),
+    ("run_inproc_rtf", "rsra run --inproc with its bag, 120 s - 4 s (--quick 40 - 4) "
+     "[x real time]", "{:.1f}"),
     ("run_inproc_cpu_rtf", "the same on CPU time [x real time]", "{:.1f}"),
-    ("run_inproc_bag_pct", "its bag: write_bag CPU / (run + bag) [%]", "{:.1f}"),
+    ("run_inproc_bag_pct", "its bag: write_bag's added CPU / (run + bag)'s [%]", "{:.1f}"),
     ("control_law_median_us", "control-law step median [us]", "{:.1f}"),
     ("control_law_p99_us", "control-law step p99 [us]", "{:.1f}"),
     ("control_law_estimator_median_us", "control-law step, estimator + azimuth filters [us]",
      "{:.1f}"),
-    ("inproc_rtf", "in process, 500 Hz hover, no bag [x real time]", "{:.1f}"),
-    ("inproc_blade_element_rtf", "in process, blade-element plant [x real time]", "{:.1f}"),
+    ("inproc_rtf", "in process, 500 Hz hover, no bag, compiled loop [x real time]", "{:.1f}"),
+    ("inproc_cpu_rtf", "the same on CPU time [x real time]", "{:.1f}"),
+    ("inproc_python_rtf", "in process, the Python loop (reference) [x real time]", "{:.1f}"),
+    ("inproc_python_cpu_rtf", "the same on CPU time [x real time]", "{:.1f}"),
+    ("inproc_blade_element_rtf", "in process, blade-element plant, compiled loop "
+     "[x real time]", "{:.1f}"),
+    ("inproc_blade_element_cpu_rtf", "the same on CPU time [x real time]", "{:.1f}"),
     ("pingpong_round_trips_per_s", "rclpy ping-pong [round trips/s]", "{:.0f}"),
     ("lockstep_rtf_500hz", "lockstep graph 500 Hz [x real time]", "{:.2f}"),
     ("steps_per_pingpong_500hz", "lockstep 500 Hz [steps per ping-pong]", "{:.2f}"),

@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 
 def bench_sweep(workdir: Path, samples: int = 4, duration_s: float = 4.0) -> dict:
@@ -40,7 +41,7 @@ def bench_sweep(workdir: Path, samples: int = 4, duration_s: float = 4.0) -> dic
             os.environ.pop("RSRA_CACHE_DIR")
         else:
             os.environ["RSRA_CACHE_DIR"] = old
-    out = {"cases": 2 * samples, "duration_s": duration_s}
+    out: dict[str, Any] = {"cases": 2 * samples, "duration_s": duration_s}
     loc = sweep("sweep-local")
     out["local"] = {"workers": loc["workers"], "wall_s": loc["wall_s"],
                     "cases_per_min": loc["cases_per_min"]}

@@ -60,6 +60,7 @@ class RunArrays:
     plant_note: str = ""        # e.g. the blade-element plant's trim table
     command_age: tuple = (0, 0, 0)   # steps whose command was 0, 1, 2+ steps late (link)
     loop: str = ""              # which loop ran: "compiled", or "python (why)"
+    cpu_s: float = 0.0          # the loop's process CPU time (beside wall_s)
 
 
 def build_cores(scenario, plant=None):
@@ -268,7 +269,7 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
         compiled.run(0, 0)                # compiled or loaded now, not inside the timing
     if observer is not None:
         observer(out)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         if compiled is None:
             _python_loop(core, sas, ctrl, out, n, record, intake)
@@ -277,6 +278,7 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
     except Diverged as exc:
         out.diverged = str(exc)
     out.wall_s = time.perf_counter() - t0
+    out.cpu_s = time.process_time() - c0
     out.command_age = tuple(core.command_path.age.counts)
     return out
 
