@@ -372,7 +372,8 @@ def run(args) -> int:
         write_bag(out / "bag", r, clock_mode="lockstep")
         say(args.json, f"in-process: {r.steps} steps in {r.wall_s:.2f} s "
                    f"({r.steps / max(r.wall_s, 1e-9):.0f} steps/s, "
-                   f"{r.steps / sc.step_rate_hz / max(r.wall_s, 1e-9):.1f}x real time)")
+                   f"{r.steps / sc.step_rate_hz / max(r.wall_s, 1e-9):.1f}x real time; "
+                   f"{r.loop} loop)")
         code = EXIT_DIVERGED if r.diverged else 0
         if r.diverged:
             say(args.json, "diverged: " + r.diverged)
