@@ -1,7 +1,9 @@
 """Compile the numba kernels into their on-disk cache once, at install (``scripts/setup.sh``).
 
 ``python -m rsra_tools.runs.warm``: a few steps of the linear-plant hover (sensors, plant,
-FS-LQR kernels) and a trim and a few steps of the blade-element plant, in process. The
+FS-LQR kernels) and a trim and a few steps of the blade-element plant, in process, through
+both loops (the compiled one of :mod:`.inproc_kernel`, with and without rows, and the Python
+one the nodes' cores run). The
 kernels are ``cache=True``: each process that later finds its kernel's cache loads it
 (about 0.1 s) instead of compiling it (about 2 s for the linear plant's and the
 controller's, 12 s for the blade-element rotor's, measured on this machine), so neither the
@@ -25,7 +27,8 @@ def warm() -> float:
     t0 = time.monotonic()
     for name, duration in RUNS:
         sc = load_scenario(name, duration_s=duration)
-        run_inproc(sc, record=False)
+        for loop, record in (("auto", False), ("auto", True), ("python", False)):
+            run_inproc(sc, record=record, loop=loop)
     return time.monotonic() - t0
 
 
