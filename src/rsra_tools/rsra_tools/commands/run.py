@@ -368,7 +368,8 @@ def _run_inproc(args: argparse.Namespace, sc: Scenario, out: Path) -> int:
     write_bag(out / "bag", r, clock_mode="lockstep")
     say(args.json, f"in-process: {r.steps} steps in {r.wall_s:.2f} s "
                f"({r.steps / max(r.wall_s, 1e-9):.0f} steps/s, "
-               f"{r.steps / sc.step_rate_hz / max(r.wall_s, 1e-9):.1f}x real time)")
+               f"{r.steps / sc.step_rate_hz / max(r.wall_s, 1e-9):.1f}x real time; "
+               f"{r.loop} loop)")
     if r.diverged:
         say(args.json, "diverged: " + r.diverged)
     return EXIT_DIVERGED if r.diverged else 0
