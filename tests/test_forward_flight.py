@@ -189,5 +189,8 @@ def test_airspeed_sweep_trims_the_base_scenarios_own_calibration():
     overrides=...)``, the earlier code): fails (theta 2.87 deg, the default plant's).
     """
     from rsra_tools.studies.airspeed_sweep import sweep_airspeed
-    rows = sweep_airspeed([0.0], base_scenario="hover_blade_element_robust", duration_s=1.2)
+    lines: list = []
+    rows = sweep_airspeed([0.0], base_scenario="hover_blade_element_robust", duration_s=1.2,
+                          log=lines.append)
     assert rows[0]["trim"]["theta_deg"] == pytest.approx(1.51, abs=0.03), rows[0]["trim"]
+    assert lines and lines[0].startswith("   0.0 kt: theta +1.5"), lines

@@ -141,20 +141,25 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
         row["wall_s"] = time.perf_counter() - t0
         rows.append(row)
         if log:
-            a = row["axes"]
-            k = np.degrees(1.0)
-            msg = (f"{v:6.1f} kt: theta {row['trim']['theta_deg']:+.2f} deg, B1s "
-                   f"{row['trim']['B1s_deg']:+.2f} deg, {row['trim']['power_hp']:.0f} hp; N/rev "
-                   f"w_dot {a['w_dot']['n_rev_before']:.4f} ft/s^2, p_dot "
-                   f"{a['p_dot']['n_rev_before'] * k:.3f}, q_dot {a['q_dot']['n_rev_before'] * k:.3f}"
-                   " deg/s^2")
-            if not row["open_loop"]:
-                msg += ("; attenuation [dB] " + ", ".join(
-                    f"{ax} {attenuation_text(a[ax])}" for ax in ("w_dot", "p_dot", "q_dot")))
-            if row.get("loop"):
-                msg += f"; closed loop {row['loop']['verdict']}"
-            log(msg + f" ({row['wall_s']:.0f} s)" + (f"  ** {row['note']}" if row["note"] else ""))
+            log(_row_line(row))
     return rows
+
+
+def _row_line(row: dict) -> str:
+    """The progress line of one speed's row (trim, open-loop levels, attenuation, loop)."""
+    a = row["axes"]
+    k = np.degrees(1.0)
+    msg = (f"{row['speed_kt']:6.1f} kt: theta {row['trim']['theta_deg']:+.2f} deg, B1s "
+           f"{row['trim']['B1s_deg']:+.2f} deg, {row['trim']['power_hp']:.0f} hp; N/rev "
+           f"w_dot {a['w_dot']['n_rev_before']:.4f} ft/s^2, p_dot "
+           f"{a['p_dot']['n_rev_before'] * k:.3f}, q_dot {a['q_dot']['n_rev_before'] * k:.3f}"
+           " deg/s^2")
+    if not row["open_loop"]:
+        msg += ("; attenuation [dB] " + ", ".join(
+            f"{ax} {attenuation_text(a[ax])}" for ax in ("w_dot", "p_dot", "q_dot")))
+    if row.get("loop"):
+        msg += f"; closed loop {row['loop']['verdict']}"
+    return msg + f" ({row['wall_s']:.0f} s)" + (f"  ** {row['note']}" if row["note"] else "")
 
 
 def loop_check(sc, plant) -> dict:
