@@ -22,8 +22,6 @@ ALLOWED = {
         "the numba kernel: a split costs a call per term per sub-step (its physical terms "
         "are named in comments)",
     "rsra_tools/runs/closed_loop.py::closed_loop": "being split",
-    "rsra_tools/runs/inproc.py::run_inproc": "being split",
-    "rsra_tools/bench/suite.py::one_repeat": "being split",
     "rsra_sim/blade_element/params.py::_parse": "being split",
     "rsra_sim/blade_element/trim.py::trim": "being split",
 }

@@ -20,7 +20,7 @@ from __future__ import annotations
 import tempfile
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
+from typing import Any
 
 import numpy as np
 import yaml
@@ -30,10 +30,6 @@ from rsra_common.interfaces import ACCEL_FIELDS
 
 from rsra_tools.analysis.report import attenuation_text
 from rsra_tools.studies.judge import AXES as JUDGED_AXES
-
-if TYPE_CHECKING:
-    from rsra_common.model import RotorcraftModel
-    from rsra_sim.settings import SimulatorSettings
 
 __all__ = ["parse_speeds", "sweep_airspeed", "plot_sweep", "loop_check", "AXES"]
 
@@ -123,8 +119,7 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
             sc = load_scenario(str(p))
         # the plant trims itself cold at V; hand it the continued trim instead
         from rsra_sim.simulation import make_plant
-        plant = make_plant(cast("RotorcraftModel", sc.model),
-                           cast("SimulatorSettings", sc.simulator_settings), trim_result=tr)
+        plant = make_plant(sc.model, sc.simulator_settings, trim_result=tr)
         if sc.vibration_controller:
             row["loop"] = loop_check(sc, plant)
         r = run_inproc(sc, plant=plant)
