@@ -21,7 +21,7 @@ ALLOWED = {
     "rsra_sim/blade_element/dynamics.py::derivative":
         "the numba kernel: a split costs a call per term per sub-step (its physical terms "
         "are named in comments)",
-    "rsra_tools/runs/closed_loop.py::closed_loop": "being split",
+    "rsra_tools/stability/closed_loop.py::closed_loop": "being split",
     "rsra_sim/blade_element/params.py::_parse": "being split",
     "rsra_sim/blade_element/trim.py::trim": "being split",
 }

@@ -377,9 +377,6 @@ class AtTime:
         return self._p.model_state(y, self._t0)
 
 
-#: the former private name, kept while rsra_tools.stability.airspeed still imports it
-_AtTime = AtTime
-
 
 def blade_element_plant(speed_kt: float = 0.0, file: str | None = None,
                         overrides: dict | None = None, initial=None):

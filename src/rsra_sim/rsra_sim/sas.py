@@ -273,6 +273,3 @@ class Sas:
         self.p_f += self._alpha * (p - self.p_f)
         return u
 
-
-#: the former private name, kept while rsra_tools.runs.closed_loop still imports it
-_gain_matrices = gain_matrices

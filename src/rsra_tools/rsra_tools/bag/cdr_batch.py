@@ -18,7 +18,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .cdr_layout import _layout, _Unsupported
+from . import cdr_layout
 
 __all__ = ["MessageLayout", "message_layout", "fill_fields", "serialize_batch",
            "LayoutError"]
@@ -59,8 +59,8 @@ def message_layout(template_msg, msgtype: str, store) -> MessageLayout:
     """
     raw = bytes(store.serialize_cdr(template_msg, msgtype))
     try:
-        fields, _ = _layout(raw, msgtype, store)
-    except _Unsupported as err:
+        fields, _ = cdr_layout.message_layout(raw, msgtype, store)
+    except cdr_layout.UnsupportedLayout as err:
         raise LayoutError(f"{msgtype}: {err}") from None
     return MessageLayout(np.frombuffer(raw, np.uint8).copy(),
                          {name: (off, np.dtype(dt), count) for name, off, dt, count in fields})

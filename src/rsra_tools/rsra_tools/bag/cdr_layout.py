@@ -201,7 +201,3 @@ def decode_topic(raws: list[bytes], msgtype: str, store: Any) -> tuple[TopicData
         t = np.arange(len(raws), dtype=float)
     return TopicData(msgtype, np.asarray(t, float), fields, last, first), how
 
-
-#: the former private names, kept while bag/cdr_batch.py still imports them
-_layout = message_layout
-_Unsupported = UnsupportedLayout

@@ -68,7 +68,7 @@ def _say(text: str) -> None:
 
 
 def _closed_loop(scenario: str, blade_file: str):
-    from rsra_tools.runs.closed_loop import closed_loop, format_closed_loop
+    from rsra_tools.stability.closed_loop import closed_loop, format_closed_loop
     from rsra_tools.runs.scenario import load_scenario
     sc = load_scenario(scenario)
     st = dataclasses.replace(sc.simulator_settings, plant="blade_element",
@@ -188,7 +188,7 @@ def _report_closed_loop(args, blade_file: str, report: dict) -> int:
     scenario the loop model cannot check or a bad one is named, exit 2 (a written --out
     stays: it is complete)."""
     from rsra_sim.blade_element.params import TrimError
-    from rsra_tools.runs.closed_loop import NotModelled
+    from rsra_tools.stability.closed_loop import NotModelled
     kept = f" ({args.out} was written and is kept)" if args.out else ""
     try:
         cl, txt = _closed_loop(args.scenario, blade_file)

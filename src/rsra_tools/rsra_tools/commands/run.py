@@ -30,7 +30,7 @@ from rsra_tools.console import say
 from rsra_tools.runs.params_yaml import node_parameters
 
 if TYPE_CHECKING:
-    from rsra_tools.runs.closed_loop import ClosedLoop
+    from rsra_tools.stability.closed_loop import ClosedLoop
     from rsra_tools.runs.hil import HilPlan
     from rsra_tools.runs.scenario import Scenario
     from vibration_controller.design import DesignResult
@@ -91,7 +91,7 @@ def _prepare_out(path: str | None, scenario_name: str) -> Path:
     return out
 
 
-from rsra_tools.runs.closed_loop import (  # noqa: E402  (cheap; numpy only)
+from rsra_tools.stability.closed_loop import (  # noqa: E402  (cheap; numpy only)
     airframe_only_instability, format_closed_loop)
 _airframe_only_instability = airframe_only_instability   # the name docs/notes use
 
@@ -427,7 +427,7 @@ def _plant_line(sc) -> str:
 def _check_closed_loop(sc, allow_low_margin: bool = False):
     """``(loop, margin record)`` of what will run; an unstable loop, or one damped below
     ``loop_check.min_damping`` (unless allowed), is refused (ConfigError)."""
-    from rsra_tools.runs.closed_loop import NotModelled, closed_loop, margin_check
+    from rsra_tools.stability.closed_loop import NotModelled, closed_loop, margin_check
     try:
         loop = closed_loop(sc)
     except NotModelled as exc:

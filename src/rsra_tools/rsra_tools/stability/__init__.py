@@ -1,5 +1,8 @@
-"""Stability margins of the loops a run flies (pure: no rclpy).
+"""The loop mathematics: is the loop a run flies stable, and with what margin (pure: no rclpy).
 
+- :mod:`.closed_loop`: the discrete closed loop at the step rate (plant + sensors + SAS +
+  controller + command path), built from the cores' own step maps; ``rsra run``'s check.
+- :mod:`.loop_roots`: that loop's roots on a given plant model.
 - :mod:`.perturb`: the plant perturbations (Omega, lag damper, Lock number, air density,
   Ixx, Iyy, gross weight, hub height, the accelerometer and command delays) as a small API:
   a name, a unit, simulator overrides, search limits; :func:`~.perturb.corners` for robust

@@ -52,17 +52,17 @@ def _own_model_file(sc, v: float, trim_result) -> str:
     continued trim) as ``rsra linearise`` does (60 azimuths); cached beside the loop models."""
     from rsra_common.model_write import template_design, write_model
     from rsra_common.paths import config_path
-    from rsra_sim.linearise import _AtTime, blade_element_layout, linearise_plant
+    from rsra_sim.linearise import AtTime, blade_element_layout, linearise_plant
     from rsra_sim.simulation import make_plant
     from rsra_tools.commands.linearise import model_from_linearisation
-    from rsra_tools.stability.loop_model import _cache_dir, cache_key
-    path = _cache_dir() / f"model-{cache_key(sc)}.yaml"
+    from rsra_tools.stability.loop_model import cache_dir, cache_key
+    path = cache_dir() / f"model-{cache_key(sc)}.yaml"
     if path.exists():
         return str(path)
     plant: Any = make_plant(sc.model, sc.simulator_settings, trim_result=trim_result)
     names = tuple(plant.model.state_names)
     layout = blade_element_layout(int(plant.n_blades), bool(plant.params.lag_enabled))
-    F, G, _ = linearise_plant(_AtTime(plant), trim_result.y0, trim_result.controls,
+    F, G, _ = linearise_plant(AtTime(plant), trim_result.y0, trim_result.controls,
                               float(plant.omega), int(plant.n_blades), names, layout=layout,
                               n_psi=60, psi0=plant.psi0)
     template = str(config_path("rsra_hover_model.yaml"))
@@ -109,7 +109,7 @@ def _trimmed_plants(base: str, speeds, progress=None) -> dict:
 def _cell(sc, lm, margins: bool = True) -> dict:
     """One design on one speed's plant: zeta, its mode, and (``margins``) the multi-loop
     disk margin (mu bound)."""
-    from rsra_tools.runs.closed_loop import closed_loop
+    from rsra_tools.stability.closed_loop import closed_loop
     from rsra_tools.stability.margins import disk_margin, least_damped_mode
     cl = closed_loop(sc, loop_model=lm)
     m = least_damped_mode(cl)

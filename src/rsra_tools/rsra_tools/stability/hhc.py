@@ -40,9 +40,9 @@ def update_radius(settings, T_flown: np.ndarray, T_plant: np.ndarray) -> float:
 
 
 def _identified_T(sc) -> np.ndarray:
-    from rsra_tools.studies.t_matrix import _cached_t_file
+    from rsra_tools.studies.t_matrix import cached_t_file
     from vibration_controller.hhc import TMatrix
-    return TMatrix.load(_cached_t_file(sc, sc.hhc_settings, {})).T
+    return TMatrix.load(cached_t_file(sc, sc.hhc_settings, {})).T
 
 
 def hhc_convergence_table(sc, names=None, *, progress=None) -> dict:

@@ -2,7 +2,7 @@
 
 A bisection over a plant parameter needs the blade-element plant trimmed and linearised at
 every trial value (about a second each). :func:`plant_loop_model` returns
-``(Ad, Bd, omega, state_names)`` for :func:`rsra_tools.runs.closed_loop.closed_loop`'s
+``(Ad, Bd, omega, state_names)`` for :func:`rsra_tools.stability.closed_loop.closed_loop`'s
 ``loop_model``, kept in memory and on disk (``$RSRA_CACHE_DIR/loop_model``, default
 ``~/.cache/rsra``) under a hash of everything the linearisation reads: the merged
 blade-element parameters, the model file, the plant's rotor speed, the step and the
@@ -18,14 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plant_loop_model", "cache_key", "N_PSI", "trim_of", "nominal_trim"]
+__all__ = ["plant_loop_model", "cache_key", "cache_dir", "N_PSI", "trim_of", "nominal_trim"]
 
 #: Azimuth samples of the averaged linearisation (rsra_sim.linearise.blade_element_loop_model)
 N_PSI = 20
 _MEMORY: dict[str, tuple] = {}
 
 
-def _cache_dir() -> Path:
+def cache_dir() -> Path:
+    """Where the linearisations are cached: ``$RSRA_CACHE_DIR/loop_model`` (default
+    ``~/.cache/rsra/loop_model``)."""
     d = os.environ.get("RSRA_CACHE_DIR") or os.path.join(os.path.expanduser("~"), ".cache",
                                                           "rsra")
     return Path(d) / "loop_model"
@@ -59,7 +61,7 @@ def plant_loop_model(sc, *, use_disk: bool = True, initial=None) -> tuple | None
     key = cache_key(sc)
     if key in _MEMORY:
         return _MEMORY[key]
-    path = _cache_dir() / f"{key}.npz"
+    path = cache_dir() / f"{key}.npz"
     if use_disk and path.exists():
         z = np.load(path, allow_pickle=False)
         out = (z["Ad"], z["Bd"], float(z["omega"]), [str(s) for s in z["names"]])

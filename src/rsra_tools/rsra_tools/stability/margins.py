@@ -1,6 +1,6 @@
 """Damping and disk margins of the discrete loop a run flies (pure: no rclpy).
 
-The loop is :func:`rsra_tools.runs.closed_loop.closed_loop`'s: plant + SAS + vibration
+The loop is :func:`rsra_tools.stability.closed_loop.closed_loop`'s: plant + SAS + vibration
 controller at the step rate, with the sensor delay line and the command path (the real-time
 pipeline, a link's latency), as the run executes it. Its state-space pieces:
 ``s_{k+1} = A s_k + B w_k`` with ``w`` added to the swashplate command at the plant input, and

@@ -31,7 +31,7 @@ __all__ = ["loop_on", "loop_stability", "Finding", "smallest_destabilising",
 def loop_on(sc, initial=None):
     """The discrete closed loop of ``sc`` (its plant linearisation cached; trimmed from
     ``initial``, a nearby plant's trim, when given)."""
-    from rsra_tools.runs.closed_loop import closed_loop
+    from rsra_tools.stability.closed_loop import closed_loop
     from rsra_tools.stability.loop_model import plant_loop_model
     return closed_loop(sc, loop_model=plant_loop_model(sc, initial=initial))
 

@@ -167,7 +167,7 @@ def loop_check(sc, plant) -> dict:
     import dataclasses
     from rsra_common.interfaces import period_ns
     from rsra_sim.linearise import blade_element_loop_model
-    from rsra_tools.runs.closed_loop import airframe_only_instability, closed_loop
+    from rsra_tools.stability.closed_loop import airframe_only_instability, closed_loop
     Ad, Bd, _, _ = blade_element_loop_model(plant, period_ns(sc.step_rate_hz) * 1e-9)
     lm = (Ad, Bd, plant.omega)
     full = closed_loop(sc, loop_model=lm)

@@ -2,7 +2,7 @@
 (:mod:`.fit_plant`): the paper's observation that its gains flew on GENHEL, stated as
 
     every closed-loop root s of the scenario's gains + SAS (the discrete loop ``rsra run``
-    checks, :func:`rsra_tools.runs.closed_loop.closed_loop`, on the plant's own full
+    checks, :func:`rsra_tools.stability.closed_loop.closed_loop`, on the plant's own full
     linearisation) with |Im s| > min_frequency has damping ratio -Re s / |s| >= min_damping,
     on the nominal plant and on each perturbed plant of :func:`cases`.
 

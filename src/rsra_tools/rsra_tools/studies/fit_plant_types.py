@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from rsra_sim.blade_element.params import BladeElementParams
     from rsra_sim.blade_element.trim import TrimResult
     from rsra_sim.linearise import LinearisationResult
-    from rsra_tools.runs.closed_loop import ClosedLoop
+    from rsra_tools.stability.closed_loop import ClosedLoop
 
     from .fit_plant_robust import RobustLoopSpec
 

@@ -410,12 +410,12 @@ def run_case(case: dict, t_text: str | None = None, write_bag: bool = False,
 
 
 def loop_margin(sc, row: dict, allow_low_margin: bool = False) -> str:
-    """``rsra run``'s damping check on a case (:func:`rsra_tools.runs.closed_loop.margin_check`):
+    """``rsra run``'s damping check on a case (:func:`rsra_tools.stability.closed_loop.margin_check`):
     fills ``row["loop_zeta"]`` (and ``row["low_margin"]`` when flown below the minimum);
     returns the refusal text, or "" to run it. A loop the discrete model leaves out (the
     HHC, the estimator, servos) is not checked."""
     from rsra_common.config import ConfigError
-    from rsra_tools.runs.closed_loop import NotModelled, margin_check
+    from rsra_tools.stability.closed_loop import NotModelled, margin_check
     from rsra_tools.stability.search import loop_on
     try:
         loop = loop_on(sc)

@@ -25,7 +25,7 @@ import numpy as np
 
 from rsra_common.interfaces import period_ns
 
-__all__ = ["identify_t", "nominal_t_file", "run_t_file", "with_t_file",
+__all__ = ["identify_t", "nominal_t_file", "run_t_file", "with_t_file", "cached_t_file",
            "with_check_reference", "nominal_scenario", "nominal_overrides",
            "NOMINAL_KEYS"]
 
@@ -240,7 +240,7 @@ def nominal_t_file(scenario, **ident_kw) -> str:
     parameters, so a changed input is identified afresh. Written atomically: parallel
     sweep workers may race without harm.
     """
-    return _cached_t_file(nominal_scenario(scenario), scenario.hhc_settings, ident_kw)
+    return cached_t_file(nominal_scenario(scenario), scenario.hhc_settings, ident_kw)
 
 
 def run_t_file(scenario, **ident_kw) -> str | None:
@@ -250,7 +250,7 @@ def run_t_file(scenario, **ident_kw) -> str | None:
     nom = nominal_scenario(scenario)
     if nom.simulator_overrides == (scenario.simulator_overrides or {}):
         return None
-    return _cached_t_file(scenario, scenario.hhc_settings, ident_kw)
+    return cached_t_file(scenario, scenario.hhc_settings, ident_kw)
 
 
 def _blade_element_text(sc) -> str:
@@ -285,7 +285,24 @@ def t_cache_key(sc, s, ident_kw) -> str:
     return hashlib.sha256(key.encode()).hexdigest()[:16]
 
 
-def _cached_t_file(sc, s, ident_kw) -> str:
+def cached_t_file(sc, s, ident_kw) -> str:
+    """The path of the T identified for scenario ``sc`` with HHC settings ``s``, identified now
+    if the cache (``$RSRA_CACHE_DIR`` or ``~/.cache/rsra``) does not hold it.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The run's scenario, identified as it is (no perturbation dropped).
+    s : HhcSettings
+        The channels, outputs and harmonic of the T.
+    ident_kw : dict
+        Keyword arguments of :func:`identify_t`.
+
+    Returns
+    -------
+    str
+        The T file's path, under the key :func:`t_cache_key`; written atomically.
+    """
     import os
     h = t_cache_key(sc, s, ident_kw)
     d = _cache_dir()

@@ -93,7 +93,7 @@ def closed_loop(scenario, loop_model=None) -> ClosedLoop:
     from rsra_common.interfaces import period_ns
     from rsra_sim.accelerometer import lever_arm_matrix
     from rsra_sim.plant import BODY_VELOCITY_NAMES, LinearPlant
-    from rsra_sim.sas import _gain_matrices
+    from rsra_sim.sas import gain_matrices
     from rsra_sim.simulation import make_plant
     from vibration_controller.controller import build_controller
 
@@ -141,7 +141,7 @@ def closed_loop(scenario, loop_model=None) -> ClosedLoop:
     if link is not None and (link.jitter_s > 0 or link.loss > 0):
         notes.append("link jitter and loss not modelled (latency only)")
     m = model.n_controls
-    Kx, kf = _gain_matrices(model, st.sas)
+    Kx, kf = gain_matrices(model, st.sas)
     sas_on = bool(scenario.sas and st.sas.enabled)
     Kx = Kx[:, :] if sas_on else 0.0 * Kx
     kf = kf if sas_on else 0.0 * kf

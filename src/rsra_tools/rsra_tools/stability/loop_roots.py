@@ -5,9 +5,9 @@ docs/paper-reproduction.md asks a different question: the paper's gains (designe
 paper's F, G) with and without rotor-state feedback, on the blade-element plant's own hover
 linearisation. :func:`roots_on_plant` swaps the plant model of a scenario (the controller is
 still designed from the scenario's ``model_file``) and returns the
-:class:`rsra_tools.runs.closed_loop.ClosedLoop`.
+:class:`rsra_tools.stability.closed_loop.ClosedLoop`.
 
-``python -m rsra_tools.runs.loop_roots [--plant MODEL.yaml] [SCENARIO ...]`` prints the spectral
+``python -m rsra_tools.stability.loop_roots [--plant MODEL.yaml] [SCENARIO ...]`` prints the spectral
 radius and the least-damped roots (s-plane, with their modal participation) of each.
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ def roots_on_plant(scenario_name: str, plant_model_file: str | None = None):
     """Closed loop of ``scenario_name``'s SAS + controller on the linear plant of
     ``plant_model_file`` (airloads off; default the scenario's own model)."""
     from rsra_common.model import load_model
-    from rsra_tools.runs.closed_loop import closed_loop
+    from rsra_tools.stability.closed_loop import closed_loop
     from rsra_tools.runs.scenario import load_scenario
     sc = load_scenario(scenario_name)
     st = dataclasses.replace(sc.simulator_settings, plant="linear")
@@ -44,7 +44,7 @@ def _fmt(cl, n=6) -> str:
 
 def main(argv=None) -> int:
     import argparse
-    ap = argparse.ArgumentParser(prog="python -m rsra_tools.runs.loop_roots")
+    ap = argparse.ArgumentParser(prog="python -m rsra_tools.stability.loop_roots")
     ap.add_argument("scenarios", nargs="*", default=["hover_blade_element",
                                                      "hover_blade_element_filter_only"])
     ap.add_argument("--plant", action="append", default=None, metavar="MODEL.yaml",
