@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from rsra_sim.sas import sas_closed_loop_eigenvalues
-from rsra_tools.runs.closed_loop import closed_loop
+from rsra_tools.stability.closed_loop import closed_loop
 from rsra_tools.runs.scenario import load_scenario
 from vibration_controller.control_law import phase_compensate
 from vibration_controller.design import design_from_file
@@ -74,7 +74,7 @@ def test_a_slow_airframe_mode_of_the_sas_only_loop_runs_with_a_warning(capsys):
     unstable (filter-state feedback only on the blade-element plant) is still refused."""
     from rsra_common.config import ConfigError
     from rsra_tools.commands.run import _check_closed_loop
-    from rsra_tools.runs.closed_loop import closed_loop
+    from rsra_tools.stability.closed_loop import closed_loop
     from rsra_tools.runs.scenario import load_scenario
     sc = load_scenario("forward_120kt_linearised_gains")
     loop, _ = _check_closed_loop(sc)

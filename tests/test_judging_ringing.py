@@ -4,7 +4,7 @@ The paper's gains with the lag damper cut (on calibration (b), where they fly) a
 progressing lag / cyclic-flap mode near 26.7 rad/s grows (the loop check that ``rsra run``
 makes is bypassed by running in process). The analysis must flag the run and name the mode's
 frequency, and measure the growth rate of the loop's own unstable root (the discrete closed
-loop of :mod:`rsra_tools.runs.closed_loop`: theory, not the estimator), while the N/rev
+loop of :mod:`rsra_tools.stability.closed_loop`: theory, not the estimator), while the N/rev
 windows still read tens of dB. The plant's own linearised gains on
 the nominal plant (ζ ≈ 10 % on that mode) must not be flagged. 4-s runs (whole-run window
 2-4 s); the runs are written to real MCAP bags and read back.
@@ -18,7 +18,7 @@ from rsra_common.config import load_yaml
 from rsra_common.paths import config_dir
 from rsra_tools.analysis import analyze
 from rsra_tools.bag.read import read_run
-from rsra_tools.runs.closed_loop import closed_loop
+from rsra_tools.stability.closed_loop import closed_loop
 from rsra_tools.runs.inproc import run_inproc, write_bag
 from rsra_tools.runs.scenario import load_scenario
 

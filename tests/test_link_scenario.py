@@ -3,7 +3,7 @@ pipeline's step) and the command path's delay in the discrete closed loop."""
 import pytest
 import yaml
 
-from rsra_tools.runs.closed_loop import closed_loop
+from rsra_tools.stability.closed_loop import closed_loop
 from rsra_tools.runs.scenario import load_scenario
 
 

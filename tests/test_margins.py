@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from rsra_tools.runs.closed_loop import ClosedLoop
+from rsra_tools.stability.closed_loop import ClosedLoop
 from rsra_tools.stability.margins import disk_margin, disk_to_gain_phase, loop_transfer_ss
 
 REPO = Path(__file__).resolve().parents[1]

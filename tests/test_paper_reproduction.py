@@ -95,7 +95,7 @@ def test_exp1_the_run_check_builds_the_blade_element_loop():
     calibration (a) (F, G only), the paper's gains are a failed prediction, unstable on the
     progressing lag mode (s = +2.19 +/- 28.1j); on calibration (b) stable; with filter-state
     feedback only unstable (its growing root near 26-29 rad/s)."""
-    from rsra_tools.runs.closed_loop import closed_loop
+    from rsra_tools.stability.closed_loop import closed_loop
     full = closed_loop(load_scenario("hover_blade_element"))
     assert not full.stable and any("blade-element" in n for n in full.notes)
     s = [z for z in full.s_plane if z.real > 0]
@@ -145,7 +145,7 @@ def test_exp3_filter_only_on_paper_gains_goes_unstable(hover_trim):
     assert late > 10.0 * before, (before, late)
     # it grows at the frequency of the loop check's unstable root (doc: 26.0 rad/s predicted,
     # 26.7 rad/s in the run): zero crossings of beta_1s while it grows (1.8-2.6 s)
-    from rsra_tools.runs.closed_loop import closed_loop
+    from rsra_tools.stability.closed_loop import closed_loop
     root = max(closed_loop(sc).s_plane, key=lambda z: z.real)
     sel = (t > 1.8) & (t < 2.6)
     x = r.mbc[sel, 2] - r.mbc[sel, 2].mean()
@@ -159,8 +159,8 @@ def test_exp3_filter_only_instability_lives_in_the_lag_states():
     check), stable once the lag states are truncated (the 14-state `rsra linearise` model)
     and on the paper's F, G; the plant's own linearisation gains are stable on it."""
     from rsra_common.paths import config_path
-    from rsra_tools.runs.closed_loop import closed_loop
-    from rsra_tools.runs.loop_roots import roots_on_plant
+    from rsra_tools.stability.closed_loop import closed_loop
+    from rsra_tools.stability.loop_roots import roots_on_plant
     lin = str(config_path("blade_element_hover_linearised.yaml"))
     assert not closed_loop(load_scenario("hover_blade_element_filter_only")).stable
     assert roots_on_plant("hover_blade_element_filter_only", lin).stable
