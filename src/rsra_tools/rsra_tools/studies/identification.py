@@ -217,6 +217,10 @@ def identify(x: np.ndarray, u: np.ndarray, azimuth: np.ndarray, dt: float, state
         Blade-1 azimuth at t_k [rad] (for the airload regressors).
     dt : float
         Step [s].
+    state_names : sequence of str
+        The n state names, in the order of ``x``'s columns.
+    control_names : sequence of str
+        The m control names, in the order of ``u``'s columns.
     harmonics : sequence of int
         Rotor harmonics h of the nuisance regressors cos/sin(h psi) (empty: none).
     method : {'auto', 'discrete', 'mean'}
@@ -232,6 +236,11 @@ def identify(x: np.ndarray, u: np.ndarray, azimuth: np.ndarray, dt: float, state
     max_condition : float
         A row whose column-scaled regressor matrix has a larger condition number is
         unidentifiable.
+
+    Returns
+    -------
+    IdentResult
+        F, G with their standard errors, the per-row fits and the method used.
 
     Raises
     ------
