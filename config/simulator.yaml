@@ -53,6 +53,11 @@ airloads:
     - {harmonic: 5,  cos: 0.0500, sin:  0.0297}
     - {harmonic: 10, cos: 0.0082, sin: -0.0225}
 
+elastic_fuselage:            # issue 30: fuselage modes + station accelerometers (docs/notes/flexible.md)
+  enabled: false             # off: the plant and its bag are today's, bit for bit
+  file: ""                   # empty = config/fuselage_modes.yaml
+  frequencies_hz: {}         # mode name -> retuned frequency [Hz], e.g. {vertical_bending_2: 17.0}
+
 sensors:
   # Realistic by default: every headline figure is judged on the truth channel with these
   # sensors in the loop (config/scenarios/hover_ideal_sensors.yaml switches the errors off).

@@ -14,6 +14,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerStatus.msg"
   "msg/SimulatorStatus.msg"
   "msg/TruthAccel.msg"
+  "msg/StationAccel.msg"
+  "msg/StationTruth.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

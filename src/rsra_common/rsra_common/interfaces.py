@@ -18,6 +18,8 @@ import numpy as np
 __all__ = [
     "CLOCK", "ACCEL", "FUSELAGE_STATE", "ROTOR_STATE", "CMD_SAS", "CMD_VIBRATION", "CMD_APPLIED",
     "CONTROLLER_STATUS", "SIM_STATUS", "TRUTH", "TRUTH_TYPE", "TOPICS", "SENSOR_TOPICS", "SOURCES",
+    "STATION_ACCEL", "STATION_TRUTH", "STATION_TOPICS", "ALL_TOPICS", "STATION_AXES",
+    "fill_station_accel", "fill_station_truth",
     "ACCEL_FIELDS", "FUSELAGE_FIELDS", "FUSELAGE_MODEL_FIELDS", "ROTOR_MODEL_FIELDS", "MODEL_STATES",
     "COMMAND_FIELDS", "CONTROL_NAMES",
     "period_ns", "step_time_s", "qos", "fill_header", "stamp_ns_of", "stamp_s",
@@ -52,6 +54,20 @@ TOPICS = {
 }
 #: Type of the truth topic.
 TRUTH_TYPE = TOPICS[TRUTH]
+
+#: The elastic fuselage's station accelerometers (issue 30) and their truth. Published and
+#: recorded only when the simulator's ``elastic_fuselage`` is enabled, so a run without it
+#: keeps today's topics (and bag) exactly.
+STATION_ACCEL = "/rsra/fuselage/stations"
+STATION_TRUTH = "/rsra/truth/stations"
+STATION_TOPICS = {
+    STATION_ACCEL: "rsra_msgs/msg/StationAccel",
+    STATION_TRUTH: "rsra_msgs/msg/StationTruth",
+}
+#: Every topic a run may carry: :data:`TOPICS` plus the optional station topics.
+ALL_TOPICS = {**TOPICS, **STATION_TOPICS}
+#: A station's three axes (body x forward, y right, z down), the fields of StationAccel.
+STATION_AXES = ("x", "y", "z")
 
 #: What the simulator publishes each step (and a replay republishes).
 SENSOR_TOPICS = (ACCEL, FUSELAGE_STATE, ROTOR_STATE)
@@ -141,6 +157,35 @@ def fill_accel(msg, step: int, stamp_ns: int, accel: np.ndarray) -> None:
     fill_header(msg, stamp_ns, "pilot_station")
     msg.step = int(step)
     msg.u_dot, msg.v_dot, msg.w_dot, msg.p_dot, msg.q_dot, msg.r_dot = (float(v) for v in accel)
+
+
+def fill_station_accel(msg, step: int, stamp_ns: int, stations, values: np.ndarray) -> None:
+    """StationAccel from ``values`` (3 S,): x, y, z of station s at 3 s .. 3 s + 2 [ft/s^2]."""
+    from array import array
+    fill_header(msg, stamp_ns, "stations")
+    msg.step = int(step)
+    msg.stations = list(stations)
+    v = np.asarray(values, dtype=float).reshape(-1, 3)
+    msg.x = array("d", np.ascontiguousarray(v[:, 0]).tobytes())
+    msg.y = array("d", np.ascontiguousarray(v[:, 1]).tobytes())
+    msg.z = array("d", np.ascontiguousarray(v[:, 2]).tobytes())
+
+
+def fill_station_truth(msg, step: int, stamp_ns: int, stations, samples: np.ndarray,
+                       mean: np.ndarray, sample_period_s: float) -> None:
+    """StationTruth from ``samples`` (M, 3 S) and ``mean`` (3 S,) [ft/s^2] (station-major)."""
+    from array import array
+    fill_header(msg, stamp_ns, "stations")
+    msg.step = int(step)
+    s = np.asarray(samples, dtype=float)
+    msg.points = int(s.shape[0])
+    msg.sample_period_s = float(sample_period_s)
+    msg.stations = list(stations)
+    v = s.reshape(s.shape[0], -1, 3)
+    msg.x = array("d", np.ascontiguousarray(v[:, :, 0]).tobytes())
+    msg.y = array("d", np.ascontiguousarray(v[:, :, 1]).tobytes())
+    msg.z = array("d", np.ascontiguousarray(v[:, :, 2]).tobytes())
+    msg.mean = array("d", np.asarray(mean, dtype=float).tobytes())
 
 
 def accel_array(msg, out: np.ndarray) -> np.ndarray:

@@ -18,6 +18,7 @@ from rsra_common.interfaces import ACCEL_FIELDS, CONTROL_NAMES, FUSELAGE_FIELDS,
 from .accelerometer import SAMPLING_MODES, AccelerometerSpec
 from .actuation import ActuationSpec, ServoSpec
 from .airloads import AirloadSpec, Harmonic
+from .elastic_fuselage import ElasticFuselageSpec, spec_from_dict as _elastic_fuselage
 from .excitation import ExcitationSpec
 from .link import MISSED_COMMAND_MODES, LinkSpec
 from .sas import SasGains
@@ -56,6 +57,8 @@ class SimulatorSettings:
     plant: str = "linear"
     blade_element_file: str = ""
     blade_element_overrides: dict | None = None
+    #: the elastic fuselage and its station accelerometers (off: today's plant)
+    elastic_fuselage: ElasticFuselageSpec = ElasticFuselageSpec()
 
     @property
     def dt(self) -> float:
@@ -149,7 +152,8 @@ def settings_from_dict(d: Mapping, source: str | None = None) -> SimulatorSettin
 
 def _parse(d: Mapping) -> SimulatorSettings:
     check_keys(d, ("step_rate_hz", "plant", "blade_element", "initial_state", "rotor", "airloads",
-                   "sensors", "actuation", "divergence_guard", "sas", "excitation"))
+                   "sensors", "actuation", "divergence_guard", "sas", "excitation",
+                   "elastic_fuselage"))
     rate = get_number(d, "step_rate_hz", minimum=50.0, maximum=20000.0)
     plant = get_choice(d, "plant", ("linear", "blade_element"), "")
     be = d.get("blade_element")
@@ -268,7 +272,8 @@ def _parse(d: Mapping) -> SimulatorSettings:
                              sensors=sensors, actuation=actuation, guard_bounds=bounds, sas=sas,
                              excitation=excitation, omega_ramp=ramp,
                              blade_sensors=blade_sensors, plant=plant,
-                             blade_element_file=be_file, blade_element_overrides=dict(be_over))
+                             blade_element_file=be_file, blade_element_overrides=dict(be_over),
+                             elastic_fuselage=_elastic_fuselage(d.get("elastic_fuselage")))
 
 
 def _link(li) -> LinkSpec | None:

@@ -84,7 +84,8 @@ class SimNode:
     # -- parameters ---------------------------------------------------------------------
     def _read_parameters(self):
         n = self.node
-        from rsra_common.interfaces import SOURCES, SENSOR_TOPICS, CLOCK, CMD_APPLIED, SIM_STATUS, TRUTH
+        from rsra_common.interfaces import (SOURCES, SENSOR_TOPICS, CLOCK, CMD_APPLIED, SIM_STATUS,
+                                            TRUTH, STATION_TOPICS)
         self.model_file = declare(n, "model_file", "") or config_path("rsra_hover_model.yaml")
         self.simulator_file = declare(n, "simulator_file", "") or config_path("simulator.yaml")
         self.seed = declare(n, "seed", 0, minimum=0, maximum=2 ** 63 - 1)
@@ -107,7 +108,7 @@ class SimNode:
                                          exclusive_minimum=True)
         self.status_period_steps = declare(n, "status_period_steps", 50, minimum=1)
         wfs = declare(n, "wait_for_subscribers", [])
-        published = set(SENSOR_TOPICS) | {CLOCK, CMD_APPLIED, SIM_STATUS, TRUTH}
+        published = set(SENSOR_TOPICS) | {CLOCK, CMD_APPLIED, SIM_STATUS, TRUTH} | set(STATION_TOPICS)
         try:
             self.wait_for = parse_topic_counts(wfs, published)
         except ValueError as exc:

@@ -18,7 +18,7 @@ import time
 from array import array
 
 from rsra_common.interfaces import (ACCEL, CLOCK, CMD_APPLIED as APPLIED, FUSELAGE_STATE,
-                                    ROTOR_STATE, SIM_STATUS, TRUTH)
+                                    ROTOR_STATE, SIM_STATUS, STATION_ACCEL, STATION_TRUTH, TRUTH)
 
 #: published with every step (the accelerations too, unless a fault drops them)
 _SENSOR_COUNTED = (CLOCK, FUSELAGE_STATE, ROTOR_STATE)
@@ -77,6 +77,9 @@ class SimOutputs:
         self.pending_applied = None
         #: distinct steps published per topic (a republished step 0 counts once, as the
         #: recorder keeps one copy): the analysis checks the bag against them
+        self.stations = _StationOutputs(n, core, period_ns, qs) if core.stations else None
+        if self.stations is not None:
+            self.topic_pub.update(self.stations.topic_pub)
         self.published = {t: 0 for t in self.topic_pub}
         self._last_sensor_k = -1
 
@@ -85,6 +88,8 @@ class SimOutputs:
         p = self.published
         for t in _SENSOR_COUNTED:
             p[t] += 1
+        if STATION_ACCEL in p:
+            p[STATION_ACCEL] += 1
         if accel:
             p[ACCEL] += 1
 
@@ -117,6 +122,8 @@ class SimOutputs:
         m.step = k
         (m.u, m.v, m.w, m.p, m.q, m.r, m.phi, m.theta, m.psi) = fr.fuselage.tolist()
         self.pub_fus.publish(m)
+        if self.stations is not None:       # before RotorState, the controllers' trigger
+            self.stations.publish_sensors(k, fr)
         m = self.msg_rotor
         h = m.header.stamp
         h.sec = sec
@@ -141,6 +148,9 @@ class SimOutputs:
             self._publish_truth(p[0])
             self.published[APPLIED] += 1
             self.published[TRUTH] += 1
+            if self.stations is not None:
+                self.stations.publish_truth(p[0])
+                self.published[STATION_TRUTH] += 1
 
     def _publish_truth(self, k: int) -> None:
         # the core's truth buffers hold step k until the next apply()
@@ -218,8 +228,9 @@ class SimOutputs:
         from rclpy.duration import Duration
         t0 = time.monotonic()
         deadline = t0 + bound_s
-        for pub in (self.pub_accel, self.pub_fus, self.pub_rotor, self.pub_applied,
-                    self.pub_truth, self.pub_clock, self.pub_status):
+        extra = list(self.stations.topic_pub.values()) if self.stations is not None else []
+        for pub in [self.pub_accel, self.pub_fus, self.pub_rotor, self.pub_applied,
+                    self.pub_truth, *extra, self.pub_clock, self.pub_status]:
             left = deadline - time.monotonic()
             if left <= 0:
                 log.warning(f"not every reader acknowledged within {bound_s:g} s")
@@ -231,3 +242,33 @@ class SimOutputs:
             dt = time.monotonic() - t0
             if dt > 0.5 and pub is self.pub_status:
                 log.info(f"waited {dt:.2f} s for the readers' acknowledgements")
+
+
+class _StationOutputs:
+    """The station accelerometers and their truth (elastic fuselage on only)."""
+
+    def __init__(self, node, core, period_ns: int, qos):
+        from rsra_msgs.msg import StationAccel, StationTruth
+        from rsra_common import interfaces as I
+        self.core = core
+        self.period_ns = period_ns
+        self.names = list(core.stations.names)
+        self.pub_accel = node.create_publisher(StationAccel, I.STATION_ACCEL, qos)
+        self.pub_truth = node.create_publisher(StationTruth, I.STATION_TRUTH, qos)
+        self.msg_accel = StationAccel()
+        self.msg_truth = StationTruth()
+        self.topic_pub = {I.STATION_ACCEL: self.pub_accel, I.STATION_TRUTH: self.pub_truth}
+        self._I = I
+
+    def publish_sensors(self, k: int, fr) -> None:
+        """Step k's station accelerometers."""
+        self._I.fill_station_accel(self.msg_accel, k, k * self.period_ns, self.names,
+                                   fr.stations)
+        self.pub_accel.publish(self.msg_accel)
+
+    def publish_truth(self, k: int) -> None:
+        """Step k's station truth (the core holds it until the next apply())."""
+        st = self.core.stations
+        self._I.fill_station_truth(self.msg_truth, k, k * self.period_ns, self.names,
+                                   st.samples, st.mean, self.core.dt / st.samples.shape[0])
+        self.pub_truth.publish(self.msg_truth)

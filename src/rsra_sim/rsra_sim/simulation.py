@@ -38,6 +38,7 @@ from .plant import BODY_VELOCITY_NAMES, LinearPlant, OmegaRamp, Plant, RotorPert
 from .plant_kernels import scaled_abs_max_below_one
 from .sas import Sas
 from .sensors import SensorModel, encoder_azimuth
+from .station_sensors import build_stations
 from .settings import SimulatorSettings
 
 __all__ = ["SensorFrame", "TruthFrame", "Diverged", "SimulatorCore", "make_plant", "run_in_process"]
@@ -72,6 +73,8 @@ class SensorFrame:
     n_blades : int
     blade_flap, blade_flap_rate : ndarray (N,)   measured blade angles [rad], rates [rad/s]
     mbc, mbc_rate : ndarray (N,)                 MBC recomputed from the measured blades
+    stations : ndarray (3 s,) or None            station accelerometers [ft/s^2] (x, y, z
+                                                 per station; None: elastic fuselage off)
     """
 
     k: int
@@ -85,6 +88,7 @@ class SensorFrame:
     blade_flap_rate: np.ndarray
     mbc: np.ndarray
     mbc_rate: np.ndarray
+    stations: np.ndarray | None = None
 
     def get(self, name: str) -> float:
         """A channel by name: an ACCEL_FIELDS or FUSELAGE_FIELDS entry."""
@@ -208,6 +212,9 @@ class SimulatorCore:
         self._xdot = np.zeros(model.n_states)
         self._mbc = np.zeros(self.n_blades)
         self._mbc_rate = np.zeros(self.n_blades)
+        #: the elastic fuselage's station accelerometers (None: off, today's core)
+        self.stations = build_stations(settings.elastic_fuselage, self.plant,
+                                       settings.sensors.accelerometer, self.dt)
         self.reset(seed)
 
     def reset(self, seed: int = 0) -> None:
@@ -221,6 +228,8 @@ class SimulatorCore:
         self.plant.state_derivative(self.u_prev, out=self._xdot)
         self._xdot.take(self._vel_idx, out=self._a_end)
         self.accelerometer.reset(self._a_end, self.rng)
+        if self.stations is not None:
+            self.stations.reset(seed, self.u_prev, self._a_end)
         self.truth_samples[:] = np.nan          # no step taken yet
         self.truth_mean[:] = np.nan
         self.truth_velocity[:] = np.nan
@@ -254,7 +263,8 @@ class SimulatorCore:
                            fuselage=c(sm.fuselage),
                            azimuth=psi1 % _TWO_PI, omega=self.omega, n_blades=self.n_blades,
                            blade_flap=c(sm.blade_flap), blade_flap_rate=c(sm.blade_flap_rate),
-                           mbc=c(sm.mbc), mbc_rate=c(sm.mbc_rate))
+                           mbc=c(sm.mbc), mbc_rate=c(sm.mbc_rate),
+                           stations=None if self.stations is None else c(self.stations.output))
 
     def apply(self, k: int,
               commands_by_source: Mapping[str, np.ndarray | Sequence[float] | None],
@@ -290,6 +300,9 @@ class SimulatorCore:
         u = self.actuation.mix(k, commands_by_source, self.command_path.meant)
         p = self.plant
         self._v_start[:] = p.body_velocity
+        st = self.stations
+        if st is not None:
+            st.before_step(u)
         p.step(u, evaluate_accelerations=False)
         self.u_prev[:] = u
         self.k += 1
@@ -302,6 +315,8 @@ class SimulatorCore:
             p.state_derivative(u, out=self._xdot)
             self._xdot.take(self._vel_idx, out=self._a_end)
         acc.update(p.truth_accel, p.mean_accel, self._a_end, self.rng)
+        if st is not None:
+            st.after_step(u, p.truth_accel, p.mean_accel, self._a_end if self._aa else None)
         return u.copy()
 
     def truth(self, copy: bool = True) -> TruthFrame:

@@ -112,10 +112,10 @@ class RecorderNode(Node):
         bag_dir = self.get_parameter('bag_dir').value or str(
             Path('runs') / time.strftime('%Y%m%d-%H%M%S'))
         topics = list(self.get_parameter('topics').value or interfaces.TOPICS)
-        unknown = [t for t in topics if t not in interfaces.TOPICS]
+        unknown = [t for t in topics if t not in interfaces.ALL_TOPICS]
         if unknown:
             raise BagDirError('parameter topics: not run topics: ' + ', '.join(unknown)
-                              + ' (known: ' + ', '.join(interfaces.TOPICS) + ')')
+                              + ' (known: ' + ', '.join(interfaces.ALL_TOPICS) + ')')
         self.declare_parameter('wait_for_publishers', [''])
         self.declare_parameter('wait_for_publishers_timeout_s', 60.0, _ANY_NUMBER)
         self.wait_for = _wait_for_publishers(self.get_parameter('wait_for_publishers').value,
@@ -152,7 +152,7 @@ class RecorderNode(Node):
 
     def _subscribe(self, topic):
         self._subs.append(self.create_subscription(
-            msg_type_class(interfaces.TOPICS[topic]), topic, self._callback(topic),
+            msg_type_class(interfaces.ALL_TOPICS[topic]), topic, self._callback(topic),
             interfaces.qos('record'), raw=True))
 
     def wait_and_subscribe(self, stopped) -> bool:

@@ -17,6 +17,7 @@ from .harmonics import time_constant
 from .levels import CONTROLS, FLOOR_SIGMAS, channel_axes, control_levels
 from .off_harmonic import run_off_harmonic
 from .run_windows import DEFAULT_WINDOW_S, run_windows
+from .stations import run_stations
 from .verdict import add_verdict
 from .windows import fixed_windows, switch_on_time
 
@@ -117,22 +118,14 @@ def analyze(run, *, before_s: float = 1.0, settle_s: float = 1.0, after_s: float
         ``omega_rad_s``; ``n_blades``; ``n_rev_hz``; ``open_loop``; ``sim``;
         ``controller``; ``segments_s`` (= windows before/after); ``warnings``;
         ``run_windows`` (:func:`.run_windows.run_windows`, None for a short run);
-        ``completeness`` and ``realtime`` (:mod:`.verdict`).
+        ``completeness`` and ``realtime`` (:mod:`.verdict`); ``stations`` (only for a
+        run with station accelerometers: :func:`.stations.station_levels` on their truth).
     """
     if judge_on not in ('truth', 'sensed'):
         raise ValueError(f"judge_on must be 'truth' or 'sensed', got {judge_on!r}")
     warnings = list(run.warnings)
     judged, sensed = judged_series(run, warnings, prefer_truth=judge_on == 'truth')
-    omega, n_blades, psi0 = rotor_reference(run, warnings)
-    w = n_blades * omega
-    ph0 = n_blades * psi0  # cos(k N (Omega t + psi0)) = cos(k (w t + N psi0))
-    t_on = switch_on_time(run)
-    if CTRL_STATUS not in run.topics:
-        warnings.append('no /rsra/controller/status: treated as open loop')
-    if t_on is None:
-        warnings.append(f'controller never enabled (open loop): levels over the last '
-                        f'{before_s:g} s of the run (whole revolutions), reported in the '
-                        '*_before fields')
+    omega, n_blades, w, ph0, t_on = run_reference(run, before_s, warnings)
     # fit: the N/rev time constants after switch-on, which may set the settle time
     taus = time_constants(run, judged, t_on, w, ph0, warnings)
     settle_s, rule = settle_time(taus, t_on, settle_s, settle_tau, warnings)
@@ -141,19 +134,37 @@ def analyze(run, *, before_s: float = 1.0, settle_s: float = 1.0, after_s: float
     t_end = min(judged.t_end, sensed.t_end)
     win = fixed_windows(t_first, t_end, t_on, omega, before_s=before_s, settle_s=settle_s,
                         after_s=after_s, settle_rule=rule, warnings=warnings)
-    # levels in the windows
+    # levels in the windows: the c.g. axes, the loop's own lines, the controls, the stations
     axes = axis_levels(judged, sensed, win, w, ph0, warnings)
     ringing = run_off_harmonic(run, judged, win, w, axes)   # the loop's own lines (.off_harmonic)
     controls = control_entries(run, win, w, ph0, warnings)
+    stations = run_stations(run, win, w, ph0, warnings)      # None: no station accelerometers
     # report
     out = report(run, judged, sensed, win, axes, controls, taus, t_on, omega, n_blades,
                  warnings)
     out['off_harmonic_flagged'] = ringing
+    if stations is not None:
+        out['stations'] = clean(stations)
     # the whole run, for a run longer than its fixed windows
     out['run_windows'] = clean(run_windows(run, judged, win, w, ph0, window_s=run_window_s)
                                if run_window_s else None)
     add_verdict(run, out)       # completeness and the real-time verdict (.verdict)
     return clean(out)
+
+
+def run_reference(run, before_s: float, warnings: list) -> tuple:
+    """``(omega [rad/s], n_blades, N/rev [rad/s], phase0 [rad], switch-on [s] or None)`` of
+    a run, with the warnings of an open loop or a missing controller status."""
+    omega, n_blades, psi0 = rotor_reference(run, warnings)
+    t_on = switch_on_time(run)
+    if CTRL_STATUS not in run.topics:
+        warnings.append('no /rsra/controller/status: treated as open loop')
+    if t_on is None:
+        warnings.append(f'controller never enabled (open loop): levels over the last '
+                        f'{before_s:g} s of the run (whole revolutions), reported in the '
+                        '*_before fields')
+    # cos(k N (Omega t + psi0)) = cos(k (w t + N psi0))
+    return omega, n_blades, n_blades * omega, n_blades * psi0, t_on
 
 
 def settle_time(taus: dict, t_on, settle_s: float, settle_tau: float | None,

@@ -281,6 +281,9 @@ def markdown_report(result: dict, *, bag: str = '', plots: dict[str, str] | None
     ring = format_off_harmonic(r['axes'], 'Off-harmonic lines, after window to the end')
     if ring:
         out += ['', '## Off-harmonic lines (a loop ringing or growing)', '', '```text'] + ring + ['```']
+    if r.get('stations'):
+        from .stations import station_table
+        out += ['', '## Vibration at every station (truth)', ''] + station_table(r['stations'])
     out += ['', 'Attenuation = 20 log10(before/after); 2N/rev change = '
             '20 log10(after/before).', '', '## Time constants (N/rev after switch-on)', '',
             '| signal | τ [s] |', '|---|---|']

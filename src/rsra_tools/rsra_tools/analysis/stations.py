@@ -21,10 +21,9 @@ from typing import Mapping
 import numpy as np
 
 from .levels import axis_entry, window_levels
-from .report import attenuation_text
 
 __all__ = ["STATION_AXES", "StationSeries", "station_levels", "worse_stations",
-           "station_table"]
+           "station_table", "station_series", "run_stations"]
 
 STATION_AXES = ("x", "y", "z")
 UNIT = "ft/s^2"
@@ -36,6 +35,47 @@ class StationSeries:
 
     t: np.ndarray
     y: Mapping[str, np.ndarray]
+
+
+def station_series(run, warnings: list) -> dict[str, StationSeries] | None:
+    """Every station's truth (``/rsra/truth/stations``) as series at the M part midpoints of
+    each step, or None when the run has no station truth.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.read.RunData
+    warnings : list
+        Receives a line when the topic is there but unusable.
+    """
+    from rsra_common.interfaces import STATION_TRUTH
+    tr = run.topics.get(STATION_TRUTH)
+    if tr is None or len(tr.t) == 0:
+        return None
+    f = tr.fields
+    msg = tr.first if tr.first is not None else tr.last
+    names = [str(v) for v in getattr(msg, "stations", [])]      # constant over a run
+    x = np.asarray(f["x"], float)
+    n = x.shape[0]
+    m = int(np.asarray(f["points"]).ravel()[0])
+    S = len(names)
+    if S == 0 or x.ndim != 2 or x.shape[1] != m * S:
+        warnings.append(f"{STATION_TRUTH}: {x.shape} samples for {S} stations and {m} points "
+                        "per step; stations not judged")
+        return None
+    order = np.argsort(tr.t, kind="stable")
+    tk = np.asarray(tr.t, float)[order]
+    sp = np.asarray(f["sample_period_s"], float)[order]
+    t = (tk[:, None] + sp[:, None] * (np.arange(m)[None, :] + 0.5)).ravel()
+    cols = {a: np.asarray(f[a], float)[order].reshape(n, m, S) for a in STATION_AXES}
+    return {name: StationSeries(t, {a: cols[a][:, :, i].ravel() for a in STATION_AXES})
+            for i, name in enumerate(names)}
+
+
+def run_stations(run, windows, w: float, phase0: float, warnings: list) -> dict | None:
+    """``analysis.json`` ``stations`` of a run (:func:`station_levels` on the station truth),
+    or None when it has none."""
+    series = station_series(run, warnings)
+    return None if series is None else station_levels(series, windows, w, phase0)
 
 
 def _column(levels: dict | None, i: int) -> dict | None:
@@ -96,6 +136,7 @@ def _level(v, se) -> str:
 def station_table(stations: Mapping[str, dict]) -> list[str]:
     """Markdown lines: one row per station axis (N/rev before and after [ft/s²], attenuation
     [dB] with its 95 % interval or bound, verdict), then the stations that got worse."""
+    from .report import attenuation_text     # (report imports the package; stations does not)
     lines = ["| station | axis | N/rev before [ft/s²] | N/rev after [ft/s²] | "
              "attenuation [dB] | verdict |", "|---|---|---|---|---|---|"]
     for name, st in stations.items():

@@ -13,7 +13,7 @@ from rsra_common import interfaces as _interfaces
 TOPICS: dict[str, str] = dict(_interfaces.TOPICS)
 #: Topics :func:`read_run` decodes by default: the run topics plus the truth channel
 #: (judging only; absent from bags recorded before it existed).
-READ_TOPICS: dict[str, str] = dict(TOPICS)
+READ_TOPICS: dict[str, str] = {**TOPICS, **_interfaces.STATION_TOPICS}
 #: Topics without which a run cannot be analysed.
 REQUIRED_TOPICS = (_interfaces.ACCEL, _interfaces.ROTOR_STATE)
 

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Iterable, Mapping
 
 from rsra_common.cdr import CdrError, header_stamp_ns
+from rsra_common.interfaces import STATION_TOPICS
 from rsra_tools.bag.read import TOPICS, received_counts_custom_data, repo_typestore
 
 __all__ = ['RunBagWriter', 'BagDirError', 'check_bag_dir', 'stamp_ns_from_cdr']
@@ -154,7 +155,7 @@ class RunBagWriter:
                  chunk_period_s: float = 0.1):
         from rosbags.rosbag2 import StoragePlugin, Writer
         self.path = check_bag_dir(path)
-        alltypes = dict(TOPICS)
+        alltypes = {**TOPICS, **STATION_TOPICS}     # the station topics: only when asked
         alltypes.update(types or {})
         self.topics = list(TOPICS if topics is None else topics)
         unknown = [t for t in self.topics if t not in alltypes]

@@ -112,6 +112,10 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
     rec_wait = ([f"{io.CMD_SAS}:1"] if sc.sas else []) + (
         [f"{io.CMD_VIBRATION}:1", f"{io.CONTROLLER_STATUS}:1"] if sc.vibration_controller else [])
     sim_over = {k: v for k, v in sc.simulator_overrides.items() if k != "step_rate_hz"}
+    rec_topics = {}
+    if sc.simulator_settings.elastic_fuselage.enabled:   # the station accelerometers too
+        wait += [f"{t}:1" for t in io.STATION_TOPICS]
+        rec_topics = {"topics": list(io.TOPICS) + list(io.STATION_TOPICS)}
     params = {
         "rsra_simulator": {"ros__parameters": {
             "model_file": sc.model_file, "simulator_file": sc.simulator_file, "seed": sc.seed,
@@ -126,7 +130,8 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
             "command_subscribers": COMMAND_SUBSCRIBERS,
         }},
         "rsra_recorder": {"ros__parameters": {"bag_dir": str(out / "bag"),
-                                              "wait_for_publishers": rec_wait or [""]}},
+                                              "wait_for_publishers": rec_wait or [""],
+                                              **rec_topics}},
     }
     if sc.vibration_controller and hhc:
         from vibration_controller.hhc import hhc_settings_to_dict

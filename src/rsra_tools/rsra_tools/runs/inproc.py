@@ -59,6 +59,7 @@ class RunArrays:
     diverged: str = ""
     plant_note: str = ""        # e.g. the blade-element plant's trim table
     command_age: tuple = (0, 0, 0)   # steps whose command was 0, 1, 2+ steps late (link)
+    stations: object = None     # runs.station_rows.StationArrays (elastic fuselage on)
 
 
 def build_cores(scenario, plant=None):
@@ -120,6 +121,8 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
         truth_samples=buf(core.plant.truth_points, 6), truth_mean=buf(6),
         truth_velocity=buf(6), frame_id=core.frame_id,
         plant_note=tr.table() if tr is not None else "")
+    from .station_rows import station_arrays
+    out.stations = stations = station_arrays(core, rows) if record else None
     if observer is not None:
         observer(out)
     rotor6 = np.zeros(6)
@@ -163,6 +166,8 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
                     out.vib_fade[k] = r.fade
                     out.vib_switched_on[k] = r.switched_on
                     out.vib_filters[k] = r.filter_states
+                if stations is not None:
+                    stations.sense(k, fr)
             if intake is None:
                 u = core.apply(k, cmds)
             else:
@@ -172,6 +177,8 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
                 out.truth_samples[k] = core.truth_samples
                 out.truth_mean[k] = core.truth_mean
                 out.truth_velocity[k] = core.truth_velocity
+                if stations is not None:
+                    stations.record_truth(k, core)
                 out.applied[k] = u
                 # (lists: numpy's any() on a 4-vector costs more than the rest of the row)
                 out.applied_flags[k] = (any(act.saturated.tolist()),
@@ -194,6 +201,8 @@ def _bag_topics(run: RunArrays) -> dict:
     if run.vibration is None:
         topics.pop(io.CMD_VIBRATION)
         topics.pop(io.CONTROLLER_STATUS)
+    from .station_rows import station_topics
+    topics.update(station_topics(run.stations))
     return topics
 
 
@@ -237,6 +246,9 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
                            "n_blades": N, "blade_flap": run.blade_flap[sl],
                            "blade_flap_rate": run.blade_flap_rate[sl], "mbc": run.mbc[sl],
                            "mbc_rate": run.mbc_rate[sl]})]
+    from .station_rows import station_messages
+    st_acc, st_truth = station_messages(run.stations, run.period_ns, T, hdr)
+    out += [st_acc] if st_acc else []
     if run.sas is not None:
         out.append((io.CMD_SAS, cmd("sas"), lambda sl, h: _cmd_columns(h, run.sas[sl], None)))
     if run.vibration is not None:
@@ -254,6 +266,7 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
             header=hdr(run.frame_id), step=0, sample_period_s=0.0, points=M,
             **{f: np.zeros(M) for f in io.ACCEL_FIELDS}, mean=np.zeros(6),
             velocity=np.zeros(6)), lambda sl, h: _truth_columns(run, sl, h)))
+    out += [st_truth] if st_truth else []
     return out
 
 
