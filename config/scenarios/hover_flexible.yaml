@@ -4,7 +4,8 @@
 # (pilot seat, copilot seat, cabin floor forward and aft, tail gearbox), judged on truth at
 # every station (analysis.json "stations"). The paper's controller (FS-LQR sensing the c.g.,
 # designed on the plant's own linearisation as hover_blade_element_linearised_gains; the
-# paper's own gains do not fly this plant: hover_blade_element is refused), on at 1 s: its station table shows what a c.g.-only design does elsewhere (docs/notes/flexible.md).
+# paper's own gains do not fly this plant: hover_blade_element is refused), on at 1 s: its
+# station table shows what a c.g.-only design does elsewhere (docs/notes/flexible.md, sec. 5).
 description: RSRA hover, blade-element plant + elastic fuselage, c.g. controller on at 1 s, every station judged
 duration_s: 4.0
 seed: 0

@@ -86,7 +86,7 @@ class StationHhc:
         self._rows: list = []
         self._psi: list = []
         self._revs = 0
-        self._last_rev = None
+        self._last_rev: tuple | None = None
         self.updates = 0
 
     def _fit(self) -> np.ndarray:

@@ -14,6 +14,7 @@ swashplate N/rev command can do on the linear model). :func:`fly_station_hhc` fl
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -90,15 +91,16 @@ def identify_station_t(scenario, amp_rad: float = 0.002, settle_s: float = 0.6,
     n_set, n_meas = int(round(settle_s / dt)), int(round(measure_revs * rev / dt))
     seg = n_set + n_meas
     plan = [None] + [(j, ph) for j in controls for ph in (1.0, -1j)]
-    state = {"u": np.zeros(4), "cmd": None}
+    u_now = np.zeros(4)
+    state: dict = {"cmd": None}
 
     def ctrl(fr):
         c = state["cmd"]
         if c is not None:
             j, ph = c
-            state["u"][:] = 0.0
-            state["u"][j] = np.real(amp_rad * ph * np.exp(1j * N * fr.azimuth))
-        return state["u"]
+            u_now[:] = 0.0
+            u_now[j] = np.real(amp_rad * ph * np.exp(1j * N * fr.azimuth))
+        return u_now
     Y, P = [], []
 
     def rec(fr, u):
@@ -127,7 +129,8 @@ def predicted_table(st: StationT, weights, control_weight: float = 0.0) -> dict:
     for the channel ``weights``, and ``'_u_deg'`` the converged N/rev amplitudes [deg]."""
     from vibration_controller.station_hhc import optimal_residual
     u, zs = optimal_residual(st.T, st.z0, weights, control_weight)
-    out = {n: float(20 * np.log10(abs(a) / abs(b))) for n, a, b in zip(st.names, st.z0, zs)}
+    out: dict = {n: float(20 * np.log10(abs(a) / abs(b)))
+                 for n, a, b in zip(st.names, st.z0, zs)}
     out["_u_deg"] = [float(np.degrees(abs(v))) for v in u]
     return out
 
@@ -149,7 +152,7 @@ def fly_station_hhc(scenario, st: StationT, weights, control_weight: float = 0.0
                      st.T, core.dt)
     idx = [["B1s", "theta_C", "A1s", "theta_TR"].index(c) for c in st.controls]
     u4 = np.zeros(4)
-    rows = {"truth": [], "mean": [], "cg": [], "t": [], "u": []}
+    rows: dict = {"truth": [], "cg": [], "t": [], "u": []}
 
     def ctrl(fr):
         u4[idx] = law.step(fr.t, fr.azimuth, fr.stations)
@@ -211,3 +214,70 @@ def judged_stations(rows: dict, core, t_on: float, before_s: float = 1.0,
                         before_s=before_s, settle_s=settle_s, after_s=after_s, warnings=[])
     # phase reference 0 (the levels and attenuations do not depend on it)
     return station_levels(series, win, core.n_blades * core.omega, 0.0)
+
+
+def _figure(tables: dict, path) -> None:
+    """Bars of the attenuation of every station axis, one group per controller."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    labels = list(tables)
+    first = next(iter(tables.values()))
+    chans = [f"{s}.{a}" for s in first for a in "xyz"]
+    fig, ax = plt.subplots(figsize=(11, 4))
+    width = 0.8 / len(labels)
+    for i, lab in enumerate(labels):
+        v = [tables[lab][c.split(".")[0]]["axes"][c.split(".")[1]]["attenuation_db"] or 0.0
+             for c in chans]
+        ax.bar(np.arange(len(chans)) + i * width, v, width, label=lab)
+    ax.axhline(20.0, color="k", lw=0.8, ls="--")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xticks(np.arange(len(chans)) + 0.4 - width / 2)
+    ax.set_xticklabels(chans, rotation=60, ha="right", fontsize=7)
+    ax.set_ylabel("5/rev attenuation [dB] (truth)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    """``python -m rsra_tools.studies.station_hhc SCENARIO [--cg analysis.json] [--figure
+    PNG] [--json OUT]``: identify T, print the minimax bound and the station tables of the
+    pilot-seat and the multi-station HHC flown in process (6 s, on at 1 s)."""
+    import argparse
+    import json
+    from rsra_tools.analysis.stations import station_table
+    from rsra_tools.runs.scenario import load_scenario
+    ap = argparse.ArgumentParser(prog="python -m rsra_tools.studies.station_hhc")
+    ap.add_argument("scenario")
+    ap.add_argument("--cg", help="analysis.json of the c.g. controller's run, for the figure")
+    ap.add_argument("--figure")
+    ap.add_argument("--json")
+    a = ap.parse_args(argv)
+    sc = load_scenario(a.scenario)
+    st = identify_station_t(sc, settle_s=1.0)
+    mm, _ = minimax_attenuation(st)
+    print(f"T identified ({len(st.names)} channels x {len(st.controls)} controls, cos/sin "
+          f"mismatch {100 * st.mismatch:.1f} %); minimax bound on every station axis: "
+          f"{mm:.1f} dB")
+    tables = {}
+    if a.cg:
+        tables["c.g. FS-LQR"] = json.loads(open(a.cg).read())["stations"]
+    weights = {"pilot-seat HHC": weights_for(st.names, {"pilot_seat": 1.0}),
+               "multi-station HHC": weights_for(st.names, {
+                   n: 1.0 / abs(z) ** 2 for n, z in zip(st.names, st.z0)})}
+    for label, w in weights.items():
+        rows, law, core = fly_station_hhc(replace(sc, duration_s=6.0), st, w, gain=0.6)
+        tables[label] = judged_stations(rows, core, 1.0, before_s=1.0, settle_s=3.5)
+        print(f"\n{label} ({law.updates} updates)\n")
+        print("\n".join(station_table(tables[label])))
+    if a.figure:
+        _figure(tables, a.figure)
+    if a.json:
+        Path(a.json).write_text(json.dumps({"minimax_db": mm, "tables": tables}, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
