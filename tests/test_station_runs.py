@@ -106,3 +106,37 @@ def test_node_graph_station_topics_equal_in_process(flex_scenario, tmp_path):
                 (topic, f)
     analysis = json.loads((tmp_path / "ros" / "analysis.json").read_text())
     assert len(analysis["stations"]) == 5
+
+
+_DUMP = """
+import sys, numpy as np
+from rsra_tools.runs.inproc import run_inproc
+from rsra_tools.runs.scenario import load_scenario
+r = run_inproc(load_scenario(sys.argv[1], duration_s=0.2))
+np.savez(sys.argv[2], stations=r.stations is not None,
+         **{f: getattr(r, f) for f in ("accel", "fuselage", "mbc", "applied", "truth_samples",
+                                       "truth_mean")})
+"""
+
+
+def test_stations_on_leave_the_blade_element_plant_as_it_is(tmp_path):
+    """The coupling is one-way: with the elastic fuselage on, the blade-element plant's c.g.
+    sensed and truth streams are those of the run with it off, to the last bit (same seed;
+    each run in a fresh process, as ``rsra run`` flies it).
+
+    Mutation: the end-of-step hub loads through the kernel's ``derivative`` called directly
+    from Python (compiled as an entry of its own before the plant's first step, it changes
+    the plant step's last bits, fastmath) fails; so would any feedback of the modes."""
+    p = tmp_path / "hover_be_flex.yaml"
+    p.write_text("description: x\nduration_s: 0.2\nseed: 0\nclock_mode: lockstep\n"
+                 "simulator: {plant: blade_element, elastic_fuselage: {enabled: true}}\n")
+    out = {}
+    for label, sc in (("on", str(p)), ("off", "hover_blade_element")):
+        f = tmp_path / f"{label}.npz"
+        r = subprocess.run([sys.executable, "-c", _DUMP, sc, str(f)], capture_output=True,
+                           text=True, timeout=600, cwd=REPO)
+        assert r.returncode == 0, r.stderr[-2000:]
+        out[label] = np.load(f)
+    assert bool(out["on"]["stations"]) and not bool(out["off"]["stations"])
+    for k in ("accel", "fuselage", "mbc", "applied", "truth_samples", "truth_mean"):
+        assert np.array_equal(out["on"][k], out["off"][k]), k

@@ -55,6 +55,8 @@ class BladeElementLoads:
         self._dy = np.zeros(plant.ny)
         self._W = np.zeros(K.scratch_size(plant.n_blades))
         self._bdd = np.zeros(1)
+        self._x14 = np.zeros(14)
+        self._s = np.zeros((3, plant.n_blades))
 
     def _loads(self, aux: np.ndarray, acc: np.ndarray, out: np.ndarray) -> np.ndarray:
         F = aux[0:3]
@@ -72,8 +74,12 @@ class BladeElementLoads:
         """Loads at the end of the step just taken under its held command (9,) (``u``: that
         command, already held by the plant)."""
         p = self.plant
-        self._K.derivative(p.step_index * p.dt, p._y, p._uc, p.P, p.seg, p.harm, self._bdd,
-                           self._dy, self._aux, self._W)
+        # through the kernel's state_derivative, the entry the plant itself calls from
+        # Python: calling the kernel's derivative directly would compile it as an entry of
+        # its own and change the plant step's last bits (fastmath) in the same process
+        self._K.state_derivative(p.step_index * p.dt, p.azimuth, p._y, p._uc, p.P, p.seg,
+                                 p.harm, self._bdd, self._dy, self._aux, self._W, p._ref,
+                                 p._mbc_ref, self._x14, self._s[0], self._s[1], self._s[2])
         return self._loads(self._aux, self._dy[:6], out)
 
     def before_step(self, u: np.ndarray) -> None:

@@ -27,6 +27,7 @@ from rsra_common import interfaces as io
 from rsra_common.config import ConfigError
 
 from rsra_tools.console import say
+from rsra_tools.runs.station_rows import station_recorder, station_waits
 
 from rsra_common.node_common import EXIT_DIVERGED as SIM_DIVERGED   # the node's own code
 
@@ -112,16 +113,12 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
     rec_wait = ([f"{io.CMD_SAS}:1"] if sc.sas else []) + (
         [f"{io.CMD_VIBRATION}:1", f"{io.CONTROLLER_STATUS}:1"] if sc.vibration_controller else [])
     sim_over = {k: v for k, v in sc.simulator_overrides.items() if k != "step_rate_hz"}
-    rec_topics = {}
-    if sc.simulator_settings.elastic_fuselage.enabled:   # the station accelerometers too
-        wait += [f"{t}:1" for t in io.STATION_TOPICS]
-        rec_topics = {"topics": list(io.TOPICS) + list(io.STATION_TOPICS)}
     params = {
         "rsra_simulator": {"ros__parameters": {
             "model_file": sc.model_file, "simulator_file": sc.simulator_file, "seed": sc.seed,
             "step_rate_hz": float(sc.step_rate_hz), "clock_mode": sc.clock_mode,
             "duration_s": float(sc.duration_s), "lockstep_sources": sources or [""],
-            "wait_for_subscribers": wait,
+            "wait_for_subscribers": wait + station_waits(sc),
             "overrides_yaml": yaml.safe_dump(sim_over) if sim_over else "",
         }},
         "rsra_sas": {"ros__parameters": {
@@ -130,8 +127,7 @@ def node_parameters(sc, out: Path, gains_file: Path) -> dict:
             "command_subscribers": COMMAND_SUBSCRIBERS,
         }},
         "rsra_recorder": {"ros__parameters": {"bag_dir": str(out / "bag"),
-                                              "wait_for_publishers": rec_wait or [""],
-                                              **rec_topics}},
+                                              "wait_for_publishers": rec_wait or [""], **station_recorder(sc)}},
     }
     if sc.vibration_controller and hhc:
         from vibration_controller.hhc import hhc_settings_to_dict

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["StationArrays", "station_arrays", "station_topics", "station_messages"]
+__all__ = ["StationArrays", "station_arrays", "station_topics", "station_messages",
+           "station_waits", "station_recorder"]
 
 
 @dataclass
@@ -85,3 +86,22 @@ def station_messages(stations: StationArrays | None, period_ns: int, T, hdr) -> 
         x=np.zeros(M * S), y=np.zeros(M * S), z=np.zeros(M * S), mean=np.zeros(3 * S)),
         truth_cols)
     return acc, tru
+
+
+
+def station_waits(scenario) -> list:
+    """The simulator's extra ``wait_for_subscribers`` entries of a node-graph run: the
+    recorder on each station topic when the elastic fuselage is on (none when off)."""
+    from rsra_common import interfaces as io
+    if not scenario.simulator_settings.elastic_fuselage.enabled:
+        return []
+    return [f"{t}:1" for t in io.STATION_TOPICS]
+
+
+def station_recorder(scenario) -> dict:
+    """The recorder's extra parameters: its topic list with the station topics when the
+    elastic fuselage is on (none when off: the default list, today's bag)."""
+    from rsra_common import interfaces as io
+    if not scenario.simulator_settings.elastic_fuselage.enabled:
+        return {}
+    return {"topics": list(io.TOPICS) + list(io.STATION_TOPICS)}
