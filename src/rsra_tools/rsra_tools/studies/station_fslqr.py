@@ -18,10 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+from rsra_common.interfaces import ACCEL_FIELDS
+
 __all__ = ["SLOTS", "DESIGNS", "station_fslqr_model", "fly_station_fslqr", "combos_for"]
 
 #: The six filter slots (the design's channel names) the station channels occupy.
-SLOTS = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")
+SLOTS = tuple(ACCEL_FIELDS)
 _EPS = 0.5
 
 
