@@ -7,7 +7,8 @@ committed files equal what this module builds.
   from ``rsra analyze --foxglove`` for the envelope panels): accelerations p_dot, q_dot,
   w_dot sensed and truth (the truth mean over each step) through the switch-on, the
   swashplate commands, the N/rev envelopes per revolution with the level at switch-on, the
-  controller's N/rev command amplitude, the controller flags, the live/simulator status.
+  controller's N/rev command amplitude, the controller flags, the live/simulator status;
+  a "stations" tab with the elastic fuselage's station accelerometers (issue 30).
 * ``rsra_compare.json``: two runs side by side, each written by
   ``rsra analyze BAG --foxglove --foxglove-prefix /a`` (and ``/b``): their N/rev envelopes,
   accelerations and commands on shared axes.
@@ -84,7 +85,23 @@ def live_layout():
         fl.TabItem(title="control", content=_row(
             fl, _row(fl, cmds, cmd_nrev, direction="column"), _row(fl, flags, status, sim, link,
                                                                  direction="column"))),
+        _stations_tab(fl),
     ]))
+
+
+#: The elastic fuselage's stations (config/fuselage_modes.yaml order: StationAccel's arrays).
+_STATIONS = ("pilot_seat", "copilot_seat", "cabin_floor_forward", "cabin_floor_aft",
+             "tail_gearbox")
+_SCOL = ("#c23b3b", "#d9822b", "#2d8a4e", "#3b7dd8", "#8a5cc2")
+
+
+def _stations_tab(fl):
+    """The station accelerometers (runs with the elastic fuselage on; empty otherwise)."""
+    S = fl.PlotSeries
+    plots = [_plot(fl, f"stations {ax} [ft/s^2] sensed", [
+        S(value=f"/rsra/fuselage/stations.{ax}[{i}]", label=name, color=_SCOL[i])
+        for i, name in enumerate(_STATIONS)]) for ax in ("z", "x", "y")]
+    return fl.TabItem(title="stations", content=_row(fl, *plots, direction="column"))
 
 
 def compare_layout():

@@ -42,7 +42,7 @@ __all__ = ["LiveServer", "PortInUse", "check_ports", "free_port_pair", "STREAMED
 #: The WebSocket subprotocol of foxglove-sdk 0.30 (clients must offer it).
 SUBPROTOCOL = "foxglove.sdk.v1"
 #: The run topics streamed with their ROS 2 schemas (all but /clock).
-STREAMED = {t: ty for t, ty in io.TOPICS.items() if t != io.CLOCK}
+STREAMED = {t: ty for t, ty in {**io.TOPICS, **io.STATION_TOPICS}.items() if t != io.CLOCK}
 #: What the derived channels are computed from: a node takes these from DDS all the time.
 DERIVED_INPUTS = (io.ACCEL, io.TRUTH, io.ROTOR_STATE, io.CMD_VIBRATION, io.CONTROLLER_STATUS)
 #: The others are only displayed: a node subscribes to them while a client wants them
