@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Iterable, Iterator, Mapping
 
 from rsra_common.cdr import CdrError, header_stamp_ns
+from rsra_common.interfaces import STATION_TOPICS
 from rsra_tools.bag.read import TOPICS, received_counts_custom_data, repo_typestore
 
 if TYPE_CHECKING:
@@ -159,7 +160,7 @@ class RunBagWriter:
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.rosbag2.storage_mcap import McapWriter
         self.path = check_bag_dir(path)
-        alltypes = dict(TOPICS)
+        alltypes = {**TOPICS, **STATION_TOPICS}     # the station topics: only when asked
         alltypes.update(types or {})
         self.topics = list(TOPICS if topics is None else topics)
         unknown = [t for t in self.topics if t not in alltypes]

@@ -19,6 +19,8 @@ import numpy as np
 
 from rsra_common.interfaces import FUSELAGE_FIELDS, FUSELAGE_MODEL_FIELDS, period_ns
 
+from .station_rows import StationArrays, station_arrays
+
 __all__ = ["RunArrays", "run_inproc", "build_cores", "write_bag", "FUSELAGE_TO_MODEL"]
 
 #: Indices taking the FuselageState order (u, v, w, p, q, r, phi, theta, psi) to the
@@ -61,6 +63,7 @@ class RunArrays:
     command_age: tuple = (0, 0, 0)   # steps whose command was 0, 1, 2+ steps late (link)
     loop: str = ""              # which loop ran: "compiled", or "python (why)"
     cpu_s: float = 0.0          # the loop's process CPU time (beside wall_s)
+    stations: StationArrays | None = None   # elastic fuselage on: the station rows
 
 
 def build_cores(scenario, plant=None):
@@ -144,6 +147,8 @@ def _record_sensed(out: RunArrays, k: int, fr, cmds: dict, r) -> None:
         _req(out.vib_fade)[k] = r.fade
         _req(out.vib_switched_on)[k] = r.switched_on
         _req(out.vib_filters)[k] = r.filter_states
+    if out.stations is not None:
+        out.stations.sense(k, fr)
 
 
 def _record_applied(out: RunArrays, k: int, core, u, sources: list) -> None:
@@ -152,6 +157,8 @@ def _record_applied(out: RunArrays, k: int, core, u, sources: list) -> None:
     _req(out.truth_samples)[k] = core.truth_samples
     _req(out.truth_mean)[k] = core.truth_mean
     _req(out.truth_velocity)[k] = core.truth_velocity
+    if out.stations is not None:
+        out.stations.record_truth(k, core)
     out.applied[k] = u
     # (lists: numpy's any() on a 4-vector costs more than the rest of the row)
     out.applied_flags[k] = (any(act.saturated.tolist()), any(act.rate_limited.tolist()),
@@ -196,7 +203,7 @@ def _python_loop(core, sas, ctrl, out: RunArrays, n: int, record: bool, intake) 
 
 
 def _compiled_loop(loop, core, sas, ctrl, out: RunArrays, n: int, observer) -> None:
-    """The compiled loop ``loop`` (:class:`rsra_tools.runs.inproc_kernel.CompiledLoop`), in
+    """The compiled loop ``loop`` (:class:`rsra_tools.runs.compiled_loop.CompiledLoop`), in
     chunks when observed; raises Diverged as ``SimulatorCore.apply`` does."""
     chunk = _OBSERVED_CHUNK if observer is not None else max(n, 1)
     k = 0
@@ -253,7 +260,7 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
         ``loop`` unknown, or "compiled" asked for cores it cannot serve.
     """
     from rsra_sim.simulation import Diverged
-    from rsra_tools.runs.inproc_kernel import CompiledLoop, unsupported
+    from rsra_tools.runs.compiled_loop import CompiledLoop, unsupported
     if loop not in LOOPS:
         raise ValueError(f"loop must be one of {LOOPS}, got {loop!r}")
     core, sas, ctrl = build_cores(scenario, plant=plant)
@@ -262,6 +269,7 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
     if loop == "compiled" and why:
         raise ValueError(f"the compiled loop cannot run this scenario: {why}")
     out = _run_arrays(scenario, core, sas, ctrl, n, record)
+    out.stations = station_arrays(core, n) if record else None
     out.loop = "compiled" if not why else f"python ({why})"
     compiled = None
     if not why:
@@ -292,6 +300,8 @@ def _bag_topics(run: RunArrays) -> dict:
     if run.vibration is None:
         topics.pop(io.CMD_VIBRATION)
         topics.pop(io.CONTROLLER_STATUS)
+    from .station_rows import station_topics
+    topics.update(station_topics(run.stations))
     return topics
 
 
@@ -335,6 +345,9 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
                            "n_blades": N, "blade_flap": run.blade_flap[sl],
                            "blade_flap_rate": run.blade_flap_rate[sl], "mbc": run.mbc[sl],
                            "mbc_rate": run.mbc_rate[sl]})]
+    from .station_rows import station_messages
+    st_acc, st_truth = station_messages(run.stations, run.period_ns, T, hdr)
+    out += [st_acc] if st_acc else []
     if run.sas is not None:
         out.append((io.CMD_SAS, cmd("sas"),
                      lambda sl, h: _cmd_columns(h, _req(run.sas)[sl], None)))
@@ -354,6 +367,7 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
             header=hdr(run.frame_id), step=0, sample_period_s=0.0, points=M,
             **{f: np.zeros(M) for f in io.ACCEL_FIELDS}, mean=np.zeros(6),
             velocity=np.zeros(6)), lambda sl, h: _truth_columns(run, sl, h)))
+    out += [st_truth] if st_truth else []
     return out
 
 

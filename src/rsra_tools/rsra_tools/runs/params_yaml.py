@@ -12,6 +12,8 @@ import yaml
 
 from rsra_common import interfaces
 
+from rsra_tools.runs.station_rows import station_recorder, station_waits
+
 if TYPE_CHECKING:
     from rsra_tools.runs.scenario import Scenario
 
@@ -63,7 +65,7 @@ def node_parameters(sc: Scenario, out: Path, gains_file: Path) -> dict[str, Any]
             "model_file": sc.model_file, "simulator_file": sc.simulator_file, "seed": sc.seed,
             "step_rate_hz": float(sc.step_rate_hz), "clock_mode": sc.clock_mode,
             "duration_s": float(sc.duration_s), "lockstep_sources": sources or [""],
-            "wait_for_subscribers": wait,
+            "wait_for_subscribers": wait + station_waits(sc),
             "overrides_yaml": yaml.safe_dump(sim_over) if sim_over else "",
         }},
         "rsra_sas": {"ros__parameters": {
@@ -72,7 +74,8 @@ def node_parameters(sc: Scenario, out: Path, gains_file: Path) -> dict[str, Any]
             "command_subscribers": COMMAND_SUBSCRIBERS,
         }},
         "rsra_recorder": {"ros__parameters": {"bag_dir": str(out / "bag"),
-                                              "wait_for_publishers": rec_wait or [""]}},
+                                              "wait_for_publishers": rec_wait or [""],
+                                              **station_recorder(sc)}},
     }
     if sc.vibration_controller and hhc:
         params["hhc_controller"] = _hhc_parameters(sc)
