@@ -48,6 +48,9 @@ class RotorLayout:
         ``psi + 2 pi (i - 1) / N``.
     lag_index, lag_rate_index : tuple of int, optional
         The same for a second rotating DOF per blade (lag angle and rate), empty without it.
+    extra : tuple of (angle indices, rate indices, name prefix), optional
+        Further rotating DOFs per blade (the elastic modal coordinates), each transformed to
+        multiblade coordinates like the flap.
     """
 
     n_blades: int
@@ -55,6 +58,7 @@ class RotorLayout:
     rate_index: tuple[int, ...]
     lag_index: tuple[int, ...] = ()
     lag_rate_index: tuple[int, ...] = ()
+    extra: tuple[tuple[tuple[int, ...], tuple[int, ...], str], ...] = ()
 
     def __post_init__(self):
         if len(self.flap_index) != self.n_blades or len(self.rate_index) != self.n_blades:
@@ -63,14 +67,20 @@ class RotorLayout:
                 len(self.lag_rate_index) != len(self.lag_index):
             raise ValueError("lag_index and lag_rate_index need one entry per blade (or none)")
         idx = (*self.flap_index, *self.rate_index, *self.lag_index, *self.lag_rate_index)
+        for ai, ri, _ in self.extra:
+            if len(ai) != self.n_blades or len(ri) != self.n_blades:
+                raise ValueError("an extra rotating DOF needs one angle and rate per blade")
+            idx = (*idx, *ai, *ri)
         if len(set(idx)) != len(idx):
             raise ValueError("flap, lag and rate indices must be distinct")
 
     def groups(self):
-        """((angle indices, rate indices, name prefix), ...): flap, then lag if present."""
+        """((angle indices, rate indices, name prefix), ...): flap, then lag if present, then
+        the extra DOFs."""
         g = [(self.flap_index, self.rate_index, "beta")]
         if self.lag_index:
             g.append((self.lag_index, self.lag_rate_index, "zeta"))
+        g.extend(tuple(x) for x in self.extra)
         return g
 
 
@@ -331,10 +341,17 @@ def linearise_plant(plant, y0, u0, omega: float, n_blades: int, model_names, *, 
                   "full": lin, "keep": keep}
 
 
-def blade_element_state_names(n_blades: int, lag: bool = False) -> list:
+def elastic_prefixes(n_flap: int = 0, n_lag: int = 0) -> list:
+    """Name prefixes of the elastic modal coordinates: ``w1, w2, ..`` (flap), ``v1, ..`` (lag)."""
+    return [f"w{k}" for k in range(1, n_flap + 1)] + [f"v{k}" for k in range(1, n_lag + 1)]
+
+
+def blade_element_state_names(n_blades: int, lag: bool = False, n_flap: int = 0,
+                              n_lag: int = 0) -> list:
     """Names of the blade-element kernel state y in kernel order
     (:mod:`rsra_sim.blade_element.packing`): fuselage, flap angles, flap rates, inflow
-    (rotor three, tail rotor), then the lag angles and rates when the lag DOF is on."""
+    (rotor three, tail rotor), then the lag angles and rates when the lag DOF is on, then the
+    elastic modal coordinates (``w1_i`` ..) and their rates (``w1_dot_i`` ..)."""
     names = list(FUSELAGE_FIELDS)   # the kernel's first 9 states are FuselageState's fields
     names += [f"beta_{i}" for i in range(1, n_blades + 1)]
     names += [f"beta_dot_{i}" for i in range(1, n_blades + 1)]
@@ -342,15 +359,27 @@ def blade_element_state_names(n_blades: int, lag: bool = False) -> list:
     if lag:
         names += [f"zeta_{i}" for i in range(1, n_blades + 1)]
         names += [f"zeta_dot_{i}" for i in range(1, n_blades + 1)]
+    pre = elastic_prefixes(n_flap, n_lag)
+    for suffix in ("", "_dot"):
+        names += [f"{c}{suffix}_{i}" for c in pre for i in range(1, n_blades + 1)]
     return names
 
 
-def blade_element_layout(n_blades: int, lag: bool) -> RotorLayout:
-    """The rotating DOFs of the blade-element kernel state (flap, and lag when on)."""
-    names = blade_element_state_names(n_blades, lag)
+def blade_element_layout(n_blades: int, lag: bool, n_flap: int = 0,
+                         n_lag: int = 0) -> RotorLayout:
+    """The rotating DOFs of the blade-element kernel state (flap, lag when on, the elastic
+    modal coordinates)."""
+    names = blade_element_state_names(n_blades, lag, n_flap, n_lag)
     ix = lambda pre: tuple(names.index(f"{pre}_{i}") for i in range(1, n_blades + 1))  # noqa: E731
+    extra = tuple((ix(c), ix(f"{c}_dot"), c) for c in elastic_prefixes(n_flap, n_lag))
     return RotorLayout(n_blades, ix("beta"), ix("beta_dot"),
-                       ix("zeta") if lag else (), ix("zeta_dot") if lag else ())
+                       ix("zeta") if lag else (), ix("zeta_dot") if lag else (), extra)
+
+
+def _elastic_counts(params) -> tuple:
+    """(n_flap, n_lag) elastic modes of blade-element parameters (0, 0 for rigid blades)."""
+    return (int(getattr(params, "elastic_flap_modes", 0)),
+            int(getattr(params, "elastic_lag_modes", 0)))
 
 
 class AtTime:
@@ -425,13 +454,15 @@ def linearise_blade_element(speed_kt: float = 0.0, n_psi: int = 60,
     """
     plant, tr = blade_element_plant(speed_kt, file, overrides)
     names = tuple(plant.model.state_names)
-    full_names = blade_element_state_names(plant.n_blades, plant.params.lag_enabled)
+    full_names = blade_element_state_names(plant.n_blades, plant.params.lag_enabled,
+                                           *_elastic_counts(plant.params))
     missing = [n for n in residualise_names if n not in full_names]
     if missing:
         raise ValueError(f"cannot residualise unknown plant states {missing} "
                          f"(kernel states: {', '.join(full_names)})")
     res_idx = [full_names.index(n) for n in residualise_names]
-    layout = blade_element_layout(int(plant.n_blades), bool(plant.params.lag_enabled))
+    layout = blade_element_layout(int(plant.n_blades), bool(plant.params.lag_enabled),
+                                  *_elastic_counts(plant.params))
     F, G, info = linearise_plant(AtTime(plant), tr.y0, tr.controls, float(plant.omega),
                                  int(plant.n_blades), names, layout=layout,
                                  residualise=res_idx, n_psi=n_psi, psi0=plant.psi0)
@@ -453,14 +484,14 @@ def blade_element_loop_model(plant, dt: float, n_psi: int = 20):
     averaged model (how far from time-invariant the trim orbit is)."""
     tr = plant.trim_result
     p = plant.params
-    lay = blade_element_layout(p.n_blades, p.lag_enabled)
+    lay = blade_element_layout(p.n_blades, p.lag_enabled, *_elastic_counts(p))
     model_names = list(plant.model.state_names)
     _, _, info = linearise_plant(AtTime(plant), tr.y0, tr.controls, float(plant.omega),
                                  p.n_blades, model_names, layout=lay, n_psi=n_psi,
                                  psi0=plant.psi0)
     lin = info["full"]
-    names = state_names_mbc(lin.A.shape[0], lay, blade_element_state_names(p.n_blades,
-                                                                           p.lag_enabled))
+    names = state_names_mbc(lin.A.shape[0], lay, blade_element_state_names(
+        p.n_blades, p.lag_enabled, *_elastic_counts(p)))
     Ad, Bd, order = discrete_loop_model(lin.A, lin.B, names, model_names, dt)
     return Ad, Bd, order, lin.periodic_spread
 

@@ -87,6 +87,14 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
     P[_MODE]: 0 free flight; 1 fuselage held (V' = omega' = 0, fuselage rows of dy are 0, aux
     res_* = the fuselage-equation imbalance, used by trim); 2 as 1 with the flap accelerations
     prescribed by ``bdd_in`` (hub-load tests).
+
+    One function on purpose: its physical terms are the sections marked ``# ---- [name]``
+    (blade frame, inertial, aerodynamic, hinge, mass coupling, fuselage, elimination, hub
+    loads, kinematics, inflow). Split into numba functions (docs/notes/flexible.md, section
+    5) the same terms ran 10 % slower per call and changed the last bits of the result
+    (fastmath reassociates across the new boundaries, 1e-13 relative): the rigid plant must
+    stay identical to the bit, so the split is kept only where nothing depends on the bits,
+    the elastic blade (:mod:`.elastic`).
     """
     N = int(P[_N])
     R = P[_R]
@@ -155,6 +163,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
     cdp, sdp = math.cos(P[_DPH]), math.sin(P[_DPH])
     hs = P[_HS]
     for i in range(N):
+        # ---- [blade frame] azimuth, flap, lag, hinge position / velocity / acceleration ----
         psi = psi1 + 2.0 * math.pi * i / N
         cps, sps = math.cos(psi), math.sin(psi)
         erx, ery = cps, -sps            # e_r (z = 0)
@@ -186,7 +195,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
         bddx = -bd * bd * bx - 2.0 * sb * Ob * bd * eTx - Ob * Ob * cb * eRx
         bddy = -bd * bd * by - 2.0 * sb * Ob * bd * eTy - Ob * Ob * cb * eRy
         bddz = -bd * bd * bz
-        # known acceleration a_k = ak0 + s ak1 (gravity moved in: f - m a with a - g)
+        # ---- [inertial] known acceleration a_k = ak0 + s ak1 (gravity moved in: f - m a with a - g)
         t1 = _cross(p, q, r, Hx, Hy, Hz)
         t2 = _cross(p, q, r, t1[0], t1[1], t1[2])
         t3 = _cross(p, q, r, vHx, vHy, vHz)
@@ -213,7 +222,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
         flap = -(Sb * (ak0x * nx + ak0y * ny + ak0z * nz) + Ib * (ak1x * nx + ak1y * ny + ak1z * nz))
         lx, ly = -cb * eTx, -cb * eTy
         lagm = -(Sb * (ak0x * lx + ak0y * ly) + Ib * (ak1x * lx + ak1y * ly))
-        # aerodynamics
+        # ---- [aerodynamic] strip theory on the radial segments ----
         # pitch: cos(psi - d), sin(psi - d) by angle addition (no trig per blade)
         th_i = thC + A1s * (cps * cdp + sps * sdp) + B1s * (sps * cdp - cps * sdp)
         sw, cw = -sps, -cps                  # wake azimuth psi + pi
@@ -279,6 +288,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
         Mk[i, 0] = Mx + c1[0] + c2[0]
         Mk[i, 1] = My + c1[1] + c2[1]
         Mk[i, 2] = Mz + c1[2] + c2[2]
+        # ---- [hinge] spring and damper moments in the generalised forces ----
         Qf[i] = flap + flap_a - P[_KB] * be - P[_CB] * bd
         gm[i] = Ib
         if lag:
@@ -298,7 +308,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
             cl_[5] = Sb * hl[2] + Ib * bl[2]
         # The hinge moment (spring/damper) needs no term of its own: Mk is the blade's whole
         # moment about the c.g., whose hinge-axis part equals it once beta'' is solved.
-        # coupling vectors c_i = [S n; S H x n + I b x n] and the blade mass blocks
+        # ---- [mass coupling] vectors c_i = [S n; S H x n + I b x n] and the blade mass blocks
         hn = _cross(Hx, Hy, Hz, nx, ny, nz)
         bn = _cross(bx, by, bz, nx, ny, nz)
         cv = cvec[i]
@@ -337,7 +347,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
         A6[5, 3] -= Sxz
         A6[4, 5] -= Syz
         A6[5, 4] -= Syz
-    # external loads on the fuselage: gravity, drag, tail rotor
+    # ---- [fuselage] external loads: gravity, drag, tail rotor ----
     Mf = P[_MF]
     Vm = math.sqrt(u * u + v * v + w * w)
     hq = 0.5 * rho * Vm
@@ -379,7 +389,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
     rhs[3] += MRx
     rhs[4] += MRy
     rhs[5] += MRz
-    # rows of the generalised accelerations in dy: flap, then lag
+    # ---- [elimination] rows of the generalised accelerations in dy: flap, then lag ----
     if mode == MODE_FREE:
         for d in range(nd):
             cv = cvec[d]
@@ -411,7 +421,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
                 rhs[a] -= cv[a] * bddi
         for a in range(6):
             aux[9 + a] = rhs[a]
-    # hub loads of the blades (diagnostics, aux[0:6]): everything but the inertia of the
+    # ---- [hub loads] of the blades (diagnostics, aux[0:6]): everything but the inertia of the
     # fuselage accelerations (exact when the fuselage is held, modes 1 and 2)
     aux[0], aux[1], aux[2] = FRx, FRy, FRz
     aux[3], aux[4], aux[5] = MRx, MRy, MRz
@@ -424,7 +434,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
         aux[3] -= cv[3] * bddi
         aux[4] -= cv[4] * bddi
         aux[5] -= cv[5] * bddi
-    # fuselage kinematics
+    # ---- [kinematics] fuselage attitude and blade angle rates ----
     dy[0], dy[1], dy[2] = zb[0], zb[1], zb[2]
     dy[3], dy[4], dy[5] = zb[3], zb[4], zb[5]
     if mode == MODE_FREE:
@@ -440,7 +450,7 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
         dy[ib + i] = y[ib + N + i]
         if lag:
             dy[iz + i] = y[iz + N + i]
-    # Pitt-Peters inflow with wake skew (hub frame, no sideslip orientation)
+    # ---- [inflow] Pitt-Peters with wake skew (hub frame, no sideslip orientation) ----
     ks = P[_RHO] * math.pi * R * R * OR * OR
     CT /= ks
     Fs /= ks

@@ -1,6 +1,7 @@
 """The blade-element plant's integration kernels (numba): one RK4 step, the simulator step.
 
-The physics is :func:`.dynamics.derivative`; the packed inputs and sizes :mod:`.packing`; the
+The physics is :func:`.dynamics.derivative` (rigid blades; elastic blades: the same
+kernels in :mod:`.kernel_elastic`, chosen by :func:`kernels_of`); the packed inputs and sizes :mod:`.packing`; the
 blade -> multiblade / model-state mapping :mod:`.model_map`. This module only integrates:
 :func:`rk4_step` is the one RK4 of the plant; :func:`rk4_steps` (the simulator's sub-steps)
 and :func:`march_rev` (trim and tests: the state at every step) both call it.
@@ -13,12 +14,25 @@ from numba import njit
 from .dynamics import airfoil, derivative
 from .model_map import mbc_from_blades, model_states
 from .packing import (_N, _OM, AUX, MODE_FREE, MODE_FROZEN, MODE_PRESCRIBED, NAUX, NP, W_FIXED,
-                      W_PER_BLADE, n_state, pack, scratch_size)
+                      W_PER_BLADE, n_elastic, n_state, pack, scratch_size, scratch_size_of,
+                      state_size)
 
 __all__ = ["pack", "derivative", "airfoil", "rk4_step", "rk4_steps", "truth_samples", "march_rev", "plant_step",
            "state_derivative", "mbc_from_blades", "model_states", "n_state", "scratch_size",
            "NP", "NAUX", "AUX", "MODE_FREE", "MODE_FROZEN", "MODE_PRESCRIBED", "W_FIXED",
-           "W_PER_BLADE"]
+           "W_PER_BLADE", "n_elastic", "state_size", "scratch_size_of", "kernels_of"]
+
+
+def kernels_of(P):
+    """The integration kernels for the packed parameters P: this module (rigid blades) or
+    :mod:`.kernel_elastic` (P carries elastic modes). The rigid ones are never branched: a
+    branch in them changes the optimised code of the rigid derivative in its last bits."""
+    import sys
+    from .packing import _NEF, _NEZ
+    if P[_NEF] + P[_NEZ] > 0:
+        from . import kernel_elastic
+        return kernel_elastic
+    return sys.modules[__name__]
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

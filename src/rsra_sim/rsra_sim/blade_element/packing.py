@@ -8,24 +8,27 @@ shorter buffer itself). numba caches a kernel by its own file's time stamp, not 
 globals it imports from here: after changing a constant of this module, touch dynamics.py
 (or clear the numba cache) so the kernels recompile.
 
-State y (n_y = 13 + 2 N [+ 2 N]): u, v, w [ft/s], p, q, r [rad/s], phi, theta, psi [rad],
-beta_1..N [rad], beta_dot_1..N [rad/s], lambda_0, lambda_s, lambda_c (Pitt-Peters, on
-Omega R), lambda_TR (tail-rotor induced inflow, on Omega_TR R_TR) [, zeta_1..N [rad],
-zeta_dot_1..N [rad/s] with the lag DOF]. Controls uc (4): B1s, theta_C, A1s, theta_TR [rad],
+State y (n_y = 13 + 2 N [+ 2 N] [+ 2 E N]): u, v, w [ft/s], p, q, r [rad/s], phi, theta,
+psi [rad], beta_1..N [rad], beta_dot_1..N [rad/s], lambda_0, lambda_s, lambda_c (Pitt-Peters,
+on Omega R), lambda_TR (tail-rotor induced inflow, on Omega_TR R_TR) [, zeta_1..N [rad],
+zeta_dot_1..N [rad/s] with the lag DOF] [, with E = n_flap + n_lag elastic modes: the modal
+coordinates q_{c,i} [ft of tip deflection] at ``13 + 2 n_rigid + c N + i`` (mode c: the
+elastic flap modes, then the elastic lag modes; blade i), then their rates at ``+ E N``]. Controls uc (4): B1s, theta_C, A1s, theta_TR [rad],
 absolute (trim + increments).
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["pack", "n_state", "scratch_size", "NP", "NAUX", "AUX", "MODE_FREE", "MODE_FROZEN",
+__all__ = ["pack", "n_state", "scratch_size", "elastic_dofs", "n_elastic", "state_size",
+           "scratch_size_of", "NP", "NAUX", "AUX", "MODE_FREE", "MODE_FROZEN",
            "MODE_PRESCRIBED", "W_FIXED", "W_PER_BLADE"]
 
 # indices into the packed parameter vector P
 (_N, _R, _C, _TW, _E, _OM, _DPH, _HX, _HY, _HZ, _A, _AST, _ABL, _CD0, _CD1, _CD2, _RHO, _G, _MF,
  _IXX, _IYY, _IZZ, _IXZ, _FX, _FY, _FZ, _TRR, _TRS, _TRO, _TRA, _TRX, _TRY, _TRZ, _DYN, _HS, _RX,
- _MB, _SB, _IB, _KB, _CB, _PSI0, _MODE, _LAG, _KZ, _CZ, _MZMAX) = range(47)
-NP = 47
+ _MB, _SB, _IB, _KB, _CB, _PSI0, _MODE, _LAG, _KZ, _CZ, _MZMAX, _NEF, _NEZ, _NQP) = range(50)
+NP = 50     #: base length of P; with elastic modes the block of :mod:`.modal` follows
 MODE_FREE, MODE_FROZEN, MODE_PRESCRIBED = 0.0, 1.0, 2.0
 
 #: auxiliary outputs of the derivative (aux[i])
@@ -40,14 +43,42 @@ W_FIXED = 36 + 6 + 6
 W_PER_BLADE = 12 + 2 + 2 + 3 + 3
 
 
-def scratch_size(n_blades: int) -> int:
-    """Length [floats] of the scratch buffer W of the derivative for N blades."""
-    return W_FIXED + W_PER_BLADE * int(n_blades)
+def elastic_dofs(n_flap: int, n_lag: int, lag: bool) -> int:
+    """DOFs per blade of the elastic kernel: beta, zeta (if lag), the elastic modes."""
+    return 1 + (1 if lag else 0) + int(n_flap) + int(n_lag)
 
 
-def n_state(n_blades: int, lag: bool) -> int:
-    """Length of the kernel state: 13 + 2 N (+ 2 N lag angles and rates when enabled)."""
-    return 13 + (4 if lag else 2) * n_blades
+def scratch_size(n_blades: int, n_elastic: int = 0, lag: bool = True) -> int:
+    """Length [floats] of the scratch buffer W of the derivative for N blades; with
+    ``n_elastic`` = n_flap + n_lag > 0 elastic modes that of :func:`.elastic.derivative_elastic`
+    (per blade its loads (6), mass matrix, generalised forces and coupling (7 per DOF) and
+    their solution (7 per DOF), the DOF directions at a point (3 per DOF))."""
+    base = W_FIXED + W_PER_BLADE * int(n_blades)
+    if n_elastic <= 0:
+        return base
+    nb = 1 + (1 if lag else 0) + int(n_elastic)
+    return max(base, W_FIXED + int(n_blades) * (6 + nb * nb + 17 * nb))
+
+
+def n_state(n_blades: int, lag: bool, n_elastic: int = 0) -> int:
+    """Length of the kernel state: 13 + 2 N (+ 2 N lag angles and rates when enabled)
+    (+ 2 E N modal coordinates and rates of E = n_flap + n_lag elastic modes)."""
+    return 13 + (4 if lag else 2) * n_blades + 2 * int(n_elastic) * n_blades
+
+
+def n_elastic(p) -> int:
+    """Elastic modes per blade (flap + lag) of :class:`BladeElementParams` p (0: rigid)."""
+    return int(getattr(p, "elastic_flap_modes", 0)) + int(getattr(p, "elastic_lag_modes", 0))
+
+
+def state_size(p) -> int:
+    """:func:`n_state` of :class:`BladeElementParams` p."""
+    return n_state(p.n_blades, p.lag_enabled, n_elastic(p))
+
+
+def scratch_size_of(p) -> int:
+    """:func:`scratch_size` of :class:`BladeElementParams` p."""
+    return scratch_size(p.n_blades, n_elastic(p), p.lag_enabled)
 
 
 def pack(p, mode: float = MODE_FREE, psi0: float = 0.0):
@@ -82,4 +113,8 @@ def pack(p, mode: float = MODE_FREE, psi0: float = 0.0):
     P[_MZMAX] = p.lag_damper_limit
     harm = np.array(p.harmonics, dtype=float).reshape(-1, 3)
     seg = np.ascontiguousarray(np.vstack([p.r_seg, p.w_seg, p.r_seg ** p.radial_exponent]))
+    if n_elastic(p) > 0:
+        from .modal import N_POINTS, modal_block
+        P[_NEF], P[_NEZ], P[_NQP] = p.elastic_flap_modes, p.elastic_lag_modes, N_POINTS
+        P = np.concatenate([P, modal_block(p)])
     return P, seg, harm

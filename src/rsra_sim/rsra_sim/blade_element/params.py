@@ -17,10 +17,12 @@ from rsra_common.config import (ConfigError, check_keys, deep_merge, get_bool, g
                                 get_number, load_yaml)
 
 __all__ = ["BladeElementParams", "load_blade_element_params", "params_from_dict",
-           "TrimError", "MAX_SEGMENTS", "MAX_HINGE_OFFSET", "model_file_omega"]
+           "TrimError", "MAX_SEGMENTS", "MAX_HINGE_OFFSET", "MAX_ELASTIC_MODES",
+           "model_file_omega"]
 
 MAX_SEGMENTS = 64          #: more radial segments than this is refused (cost, no accuracy gain)
 MAX_HINGE_OFFSET = 0.2     #: hinge offset bound e/R
+MAX_ELASTIC_MODES = 3      #: elastic modes per bending direction (flap, lag) at most
 
 
 class TrimError(RuntimeError):
@@ -93,6 +95,9 @@ class BladeElementParams:
     trim_tolerance: float
     trim_max_iterations: int
     calibration: str = ""   # what the file was calibrated to (printed by `rsra run`)
+    elastic_flap_modes: int = 0     # elastic flap modes beyond the rigid flap (0: rigid)
+    elastic_lag_modes: int = 0      # elastic lag modes beyond the rigid lag
+    elastic_damping_ratio: float = 0.0   # structural damping of the elastic modes [-]
     # derived
     hinge_offset: float = field(init=False)
     I_beta: float = field(init=False)
@@ -129,6 +134,8 @@ class BladeElementParams:
         set_(self, "w_seg", 0.5 * (b - a) * wg)
         if self.mass_fuselage <= 0:
             raise ConfigError("fuselage.weight_lb", "is below the weight of the blades")
+        if self.elastic_lag_modes > 0 and not self.lag_enabled:
+            raise ConfigError("elastic.lag_modes", "needs the lag hinge (rotor.lag.enabled)")
 
     @property
     def mass_total(self) -> float:
@@ -186,83 +193,113 @@ def params_from_dict(d: Mapping, model_omega: float, source: str | None = None
         raise
 
 
+_SECTIONS = ("rotor", "airfoil", "atmosphere", "fuselage", "tail_rotor", "inflow", "integration",
+             "trim", "calibration")
+
+
 def _parse(d: Mapping, model_omega: float) -> BladeElementParams:
-    check_keys(d, ("rotor", "airfoil", "atmosphere", "fuselage", "tail_rotor", "inflow",
-                   "integration", "trim", "calibration"))
+    """Validate every section of a parsed blade_element.yaml into the parameters."""
+    check_keys(d, _SECTIONS + ("elastic",))
     cal = d.get("calibration", "")
     if not isinstance(cal, str):
         raise ConfigError("calibration", "expected a one-line text: what the file is "
                           "calibrated to")
+    kw = _parse_rotor(d, model_omega)
+    kw.update(_parse_airfoil(d))
+    kw.update(_parse_fuselage(d))
+    kw.update(_parse_inflow(d))
+    kw.update(_parse_run(d))
+    kw.update(_parse_elastic(d))
+    if kw["tip_loss_B"] <= kw["root_cutout"]:
+        raise ConfigError("rotor.tip_loss_B", "must exceed rotor.root_cutout")
+    return BladeElementParams(calibration=" ".join(cal.split()), **kw)
+
+
+def _parse_rotor(d: Mapping, model_omega: float) -> dict:
+    """``rotor`` (with ``rotor.lag``): blade geometry, hinge, rotor speed, hub, segments."""
     ro = d.get("rotor")
     ro = check_keys(ro, ("n_blades", "radius_ft", "chord_ft", "twist_rad", "root_cutout", "tip_loss_B",
                          "lock_number", "flap_frequency_per_rev", "flap_spring_ft_lb_rad",
                          "flap_damper_ft_lb_s_rad", "blade_mass_taper", "lag", "omega_rad_s",
                          "swashplate_phase_rad", "hub_ft", "segments"), "rotor")
     P = "rotor"
-    n_blades = get_int(ro, "n_blades", P, minimum=3, maximum=12)
-    radius = get_number(ro, "radius_ft", P, minimum=1.0, maximum=100.0)
-    chord = get_number(ro, "chord_ft", P, minimum=0.0, exclusive_minimum=True, maximum=10.0)
-    twist = get_number(ro, "twist_rad", P, minimum=-0.6, maximum=0.6)
-    cut = get_number(ro, "root_cutout", P, minimum=0.0, maximum=0.5)
-    B = get_number(ro, "tip_loss_B", P, minimum=0.8, maximum=1.0)
-    gamma = get_number(ro, "lock_number", P, minimum=1.0, maximum=30.0)
-    nu = get_number(ro, "flap_frequency_per_rev", P, minimum=1.0, maximum=1.5)
-    kb = get_number(ro, "flap_spring_ft_lb_rad", P, minimum=0.0)
-    cb = get_number(ro, "flap_damper_ft_lb_s_rad", P, minimum=0.0)
-    taper = get_number(ro, "blade_mass_taper", P, minimum=-1.0, maximum=1.0)
-    lg = ro.get("lag")
-    lg = check_keys(lg, ("enabled", "spring_ft_lb_rad", "damper_ft_lb_s_rad",
-                         "damper_blowoff_ft_lb"), "rotor.lag")
-    lag_on = get_bool(lg, "enabled", "rotor.lag")
-    lag_k = get_number(lg, "spring_ft_lb_rad", "rotor.lag", minimum=0.0)
-    lag_c = get_number(lg, "damper_ft_lb_s_rad", "rotor.lag", minimum=0.0)
-    lag_lim = get_number(lg, "damper_blowoff_ft_lb", "rotor.lag", minimum=0.0)
+    lg = check_keys(ro.get("lag"), ("enabled", "spring_ft_lb_rad", "damper_ft_lb_s_rad",
+                                    "damper_blowoff_ft_lb"), "rotor.lag")
     om = get_number(ro, "omega_rad_s", P, minimum=0.0, maximum=200.0)
-    om = om if om > 0 else float(model_omega)
-    phase = get_number(ro, "swashplate_phase_rad", P, minimum=-np.pi, maximum=np.pi)
-    hub = _xyz(ro, "hub_ft", P)
-    nseg = get_int(ro, "segments", P, minimum=4, maximum=MAX_SEGMENTS)
-    af = d.get("airfoil")
-    af = check_keys(af, ("lift_slope_per_rad", "stall_angle_rad", "post_stall_blend_rad", "cd0", "cd1",
-                         "cd2"), "airfoil")
-    a = get_number(af, "lift_slope_per_rad", "airfoil", minimum=1.0, maximum=7.0)
-    a_st = get_number(af, "stall_angle_rad", "airfoil", minimum=0.05, maximum=0.5)
-    blend = get_number(af, "post_stall_blend_rad", "airfoil", minimum=0.01, maximum=0.5)
-    cd0 = get_number(af, "cd0", "airfoil", minimum=0.0, maximum=0.1)
-    cd1 = get_number(af, "cd1", "airfoil", minimum=-0.1, maximum=0.1)
-    cd2 = get_number(af, "cd2", "airfoil", minimum=0.0, maximum=5.0)
-    at = d.get("atmosphere")
-    at = check_keys(at, ("density_slug_ft3", "gravity_ft_s2"), "atmosphere")
-    rho = get_number(at, "density_slug_ft3", "atmosphere", minimum=0.0, exclusive_minimum=True,
-                     maximum=0.01)
-    g = get_number(at, "gravity_ft_s2", "atmosphere", minimum=0.0, maximum=40.0)
-    fu = d.get("fuselage")
-    fu = check_keys(fu, ("weight_lb", "inertia_slug_ft2", "drag_area_ft2"), "fuselage")
-    W = get_number(fu, "weight_lb", "fuselage", minimum=0.0, exclusive_minimum=True)
-    inn = fu.get("inertia_slug_ft2")
-    inn = check_keys(inn, ("xx", "yy", "zz", "xz"), "fuselage.inertia_slug_ft2")
+    return dict(
+        n_blades=get_int(ro, "n_blades", P, minimum=3, maximum=12),
+        radius=get_number(ro, "radius_ft", P, minimum=1.0, maximum=100.0),
+        chord=get_number(ro, "chord_ft", P, minimum=0.0, exclusive_minimum=True, maximum=10.0),
+        twist=get_number(ro, "twist_rad", P, minimum=-0.6, maximum=0.6),
+        root_cutout=get_number(ro, "root_cutout", P, minimum=0.0, maximum=0.5),
+        tip_loss_B=get_number(ro, "tip_loss_B", P, minimum=0.8, maximum=1.0),
+        lock_number=get_number(ro, "lock_number", P, minimum=1.0, maximum=30.0),
+        nu_beta=get_number(ro, "flap_frequency_per_rev", P, minimum=1.0, maximum=1.5),
+        flap_spring=get_number(ro, "flap_spring_ft_lb_rad", P, minimum=0.0),
+        flap_damper=get_number(ro, "flap_damper_ft_lb_s_rad", P, minimum=0.0),
+        blade_mass_taper=get_number(ro, "blade_mass_taper", P, minimum=-1.0, maximum=1.0),
+        lag_enabled=get_bool(lg, "enabled", "rotor.lag"),
+        lag_spring=get_number(lg, "spring_ft_lb_rad", "rotor.lag", minimum=0.0),
+        lag_damper=get_number(lg, "damper_ft_lb_s_rad", "rotor.lag", minimum=0.0),
+        lag_damper_limit=get_number(lg, "damper_blowoff_ft_lb", "rotor.lag", minimum=0.0),
+        omega=om if om > 0 else float(model_omega),
+        swash_phase=get_number(ro, "swashplate_phase_rad", P, minimum=-np.pi, maximum=np.pi),
+        hub=_xyz(ro, "hub_ft", P),
+        n_seg=get_int(ro, "segments", P, minimum=4, maximum=MAX_SEGMENTS))
+
+
+def _parse_airfoil(d: Mapping) -> dict:
+    """``airfoil`` (polar) and ``atmosphere``."""
+    af = check_keys(d.get("airfoil"), ("lift_slope_per_rad", "stall_angle_rad",
+                                       "post_stall_blend_rad", "cd0", "cd1", "cd2"), "airfoil")
+    A = "airfoil"
+    at = check_keys(d.get("atmosphere"), ("density_slug_ft3", "gravity_ft_s2"), "atmosphere")
+    return dict(
+        lift_slope=get_number(af, "lift_slope_per_rad", A, minimum=1.0, maximum=7.0),
+        stall_angle=get_number(af, "stall_angle_rad", A, minimum=0.05, maximum=0.5),
+        stall_blend=get_number(af, "post_stall_blend_rad", A, minimum=0.01, maximum=0.5),
+        cd0=get_number(af, "cd0", A, minimum=0.0, maximum=0.1),
+        cd1=get_number(af, "cd1", A, minimum=-0.1, maximum=0.1),
+        cd2=get_number(af, "cd2", A, minimum=0.0, maximum=5.0),
+        rho=get_number(at, "density_slug_ft3", "atmosphere", minimum=0.0,
+                       exclusive_minimum=True, maximum=0.01),
+        g=get_number(at, "gravity_ft_s2", "atmosphere", minimum=0.0, maximum=40.0))
+
+
+def _parse_fuselage(d: Mapping) -> dict:
+    """``fuselage`` (weight, inertia, drag) and ``tail_rotor``."""
+    fu = check_keys(d.get("fuselage"), ("weight_lb", "inertia_slug_ft2", "drag_area_ft2"),
+                    "fuselage")
+    inn = check_keys(fu.get("inertia_slug_ft2"), ("xx", "yy", "zz", "xz"),
+                     "fuselage.inertia_slug_ft2")
     ine = tuple(get_number(inn, k, "fuselage.inertia_slug_ft2",
                            minimum=None if k == "xz" else 0.0, exclusive_minimum=k != "xz")
                 for k in ("xx", "yy", "zz", "xz"))
     if ine[3] ** 2 >= ine[0] * ine[2]:
         raise ConfigError("fuselage.inertia_slug_ft2.xz", "makes the inertia tensor indefinite")
-    dr = fu.get("drag_area_ft2")
-    dr = check_keys(dr, ("x", "y", "z"), "fuselage.drag_area_ft2")
-    drag = tuple(get_number(dr, k, "fuselage.drag_area_ft2", minimum=0.0) for k in ("x", "y", "z"))
-    tr = d.get("tail_rotor")
-    tr = check_keys(tr, ("radius_ft", "solidity", "omega_rad_s", "lift_slope_per_rad", "position_ft"),
-                    "tail_rotor")
+    dr = check_keys(fu.get("drag_area_ft2"), ("x", "y", "z"), "fuselage.drag_area_ft2")
+    tr = check_keys(d.get("tail_rotor"), ("radius_ft", "solidity", "omega_rad_s",
+                                          "lift_slope_per_rad", "position_ft"), "tail_rotor")
     T = "tail_rotor"
-    trR = get_number(tr, "radius_ft", T, minimum=0.0, exclusive_minimum=True, maximum=30.0)
-    trs = get_number(tr, "solidity", T, minimum=0.0, exclusive_minimum=True, maximum=0.5)
-    tro = get_number(tr, "omega_rad_s", T, minimum=0.0, exclusive_minimum=True, maximum=1000.0)
-    tra = get_number(tr, "lift_slope_per_rad", T, minimum=1.0, maximum=7.0)
-    trp = _xyz(tr, "position_ft", T)
-    fl = d.get("inflow")
-    fl = check_keys(fl, ("dynamic", "harmonic_scale", "radial_exponent", "harmonics"), "inflow")
-    dyn = get_bool(fl, "dynamic", "inflow")
-    hs = get_number(fl, "harmonic_scale", "inflow", minimum=0.0, maximum=100.0)
-    rx = get_number(fl, "radial_exponent", "inflow", minimum=0.0, maximum=20.0)
+    return dict(
+        weight=get_number(fu, "weight_lb", "fuselage", minimum=0.0, exclusive_minimum=True),
+        inertia=ine,
+        drag_area=tuple(get_number(dr, k, "fuselage.drag_area_ft2", minimum=0.0)
+                        for k in ("x", "y", "z")),
+        tr_radius=get_number(tr, "radius_ft", T, minimum=0.0, exclusive_minimum=True,
+                             maximum=30.0),
+        tr_solidity=get_number(tr, "solidity", T, minimum=0.0, exclusive_minimum=True,
+                               maximum=0.5),
+        tr_omega=get_number(tr, "omega_rad_s", T, minimum=0.0, exclusive_minimum=True,
+                            maximum=1000.0),
+        tr_lift_slope=get_number(tr, "lift_slope_per_rad", T, minimum=1.0, maximum=7.0),
+        tr_position=_xyz(tr, "position_ft", T))
+
+
+def _parse_inflow(d: Mapping) -> dict:
+    """``inflow``: dynamic inflow switch and the prescribed wake harmonics."""
+    fl = check_keys(d.get("inflow"), ("dynamic", "harmonic_scale", "radial_exponent",
+                                      "harmonics"), "inflow")
     items = fl.get("harmonics")
     if not isinstance(items, list):
         raise ConfigError("inflow.harmonics", "expected a list of {harmonic, cos, sin}")
@@ -273,28 +310,39 @@ def _parse(d: Mapping, model_omega: float) -> BladeElementParams:
         harm.append((get_int(it, "harmonic", pi, minimum=1, maximum=60),
                      get_number(it, "cos", pi, minimum=-0.1, maximum=0.1),
                      get_number(it, "sin", pi, minimum=-0.1, maximum=0.1)))
-    ig = d.get("integration")
-    ig = check_keys(ig, ("substeps",), "integration")
+    return dict(
+        dynamic_inflow=get_bool(fl, "dynamic", "inflow"),
+        harmonic_scale=get_number(fl, "harmonic_scale", "inflow", minimum=0.0, maximum=100.0),
+        radial_exponent=get_number(fl, "radial_exponent", "inflow", minimum=0.0, maximum=20.0),
+        harmonics=tuple(harm))
+
+
+def _parse_run(d: Mapping) -> dict:
+    """``integration`` (sub-steps) and ``trim``."""
+    ig = check_keys(d.get("integration"), ("substeps",), "integration")
+    tm = check_keys(d.get("trim"), ("speed_kt", "tolerance", "max_iterations"), "trim")
     # accuracy table: docs/notes/speed.md; the truth channel keeps M >= 8 samples at any count
-    sub = get_int(ig, "substeps", "integration", minimum=1, maximum=64)
-    tm = d.get("trim")
-    tm = check_keys(tm, ("speed_kt", "tolerance", "max_iterations"), "trim")
-    spd = get_number(tm, "speed_kt", "trim", minimum=0.0, maximum=180.0)
-    tol = get_number(tm, "tolerance", "trim", minimum=0.0, exclusive_minimum=True, maximum=1e-2)
-    mit = get_int(tm, "max_iterations", "trim", minimum=1, maximum=200)
-    if B <= cut:
-        raise ConfigError("rotor.tip_loss_B", "must exceed rotor.root_cutout")
-    return BladeElementParams(
-        n_blades=n_blades, radius=radius, chord=chord, twist=twist, root_cutout=cut,
-        tip_loss_B=B, lock_number=gamma, nu_beta=nu, flap_spring=kb, flap_damper=cb,
-        lag_enabled=lag_on, lag_spring=lag_k, lag_damper=lag_c, lag_damper_limit=lag_lim,
-        blade_mass_taper=taper, omega=om,
-        swash_phase=phase, hub=hub, n_seg=nseg, lift_slope=a, stall_angle=a_st,
-        stall_blend=blend, cd0=cd0, cd1=cd1, cd2=cd2, rho=rho, g=g, weight=W, inertia=ine,
-        drag_area=drag, tr_radius=trR, tr_solidity=trs, tr_omega=tro, tr_lift_slope=tra,
-        tr_position=trp, dynamic_inflow=dyn, harmonic_scale=hs, radial_exponent=rx,
-        harmonics=tuple(harm), substeps=sub, trim_speed_kt=spd, trim_tolerance=tol,
-        trim_max_iterations=mit, calibration=" ".join(cal.split()))
+    return dict(
+        substeps=get_int(ig, "substeps", "integration", minimum=1, maximum=64),
+        trim_speed_kt=get_number(tm, "speed_kt", "trim", minimum=0.0, maximum=180.0),
+        trim_tolerance=get_number(tm, "tolerance", "trim", minimum=0.0, exclusive_minimum=True,
+                                  maximum=1e-2),
+        trim_max_iterations=get_int(tm, "max_iterations", "trim", minimum=1, maximum=200))
+
+
+def _parse_elastic(d: Mapping) -> dict:
+    """``elastic`` (optional; absent = rigid blades): elastic flap and lag modes kept beyond
+    the rigid ones, and their structural damping ratio."""
+    if d.get("elastic") is None:
+        return {}
+    el = check_keys(d.get("elastic"), ("flap_modes", "lag_modes", "damping_ratio"), "elastic")
+    return dict(
+        elastic_flap_modes=get_int(el, "flap_modes", "elastic", minimum=0,
+                                   maximum=MAX_ELASTIC_MODES),
+        elastic_lag_modes=get_int(el, "lag_modes", "elastic", minimum=0,
+                                  maximum=MAX_ELASTIC_MODES),
+        elastic_damping_ratio=get_number(el, "damping_ratio", "elastic", minimum=0.0,
+                                         maximum=0.1))
 
 
 def model_file_omega() -> float:

@@ -78,11 +78,12 @@ class BladeElementPlant(Plant):
         self.trim_result = trim_result or trim(params, params.trim_speed_kt, psi0=self.psi0)
         tr = self.trim_result
         self.u_trim = np.asarray(tr.controls, float).copy()
-        self.ny = K.n_state(N, params.lag_enabled)
+        self.ny = K.state_size(params)
+        self._kern = K.kernels_of(self.P)     # rigid or elastic kernels
         self.nsub = params.substeps
         self.h = self.dt / self.nsub
         self.truth_points = truth_points_of(self.nsub)
-        self._W = np.zeros(K.scratch_size(N))
+        self._W = np.zeros(K.scratch_size_of(params))
         self._aux = np.zeros(K.NAUX)
         self._samples = np.zeros((self.nsub, self.ny))
         self._knots = np.zeros((self.nsub, 6))
@@ -119,7 +120,7 @@ class BladeElementPlant(Plant):
     def derivative(self, y: np.ndarray, u: np.ndarray, t: float) -> np.ndarray:
         """Full-state derivative ``y' = f(y, u, t)``, u = absolute controls (4,) [rad]."""
         dy = np.zeros(self.ny)
-        K.derivative(float(t), np.asarray(y, float), np.asarray(u, float), self.P, self.seg,
+        self._kern.derivative(float(t), np.asarray(y, float), np.asarray(u, float), self.P, self.seg,
                      self.harm, self._bdd, dy, np.zeros(K.NAUX), np.zeros_like(self._W))
         return dy
 
@@ -155,7 +156,7 @@ class BladeElementPlant(Plant):
         uc = self._uc
         uc[:] = self.u_trim
         uc += u
-        K.plant_step(self._k * self.dt, self.dt, self.azimuth, self._y, self._y_prev, uc,
+        self._kern.plant_step(self._k * self.dt, self.dt, self.azimuth, self._y, self._y_prev, uc,
                      self.nsub, self.P, self.seg, self.harm, self._samples, self._aux, self._W,
                      self._mean, evaluate_accelerations, self._acc, self._x, self._mbc_now,
                      self._rate_now, self._ref, self._mbc_ref, self._s1, self._s2, self._s3,
@@ -167,7 +168,7 @@ class BladeElementPlant(Plant):
         uc[:] = self.u_trim
         uc += u
         x = np.empty(14) if out is None else out
-        K.state_derivative(self._k * self.dt, self.azimuth, self._y, uc, self.P, self.seg,
+        self._kern.state_derivative(self._k * self.dt, self.azimuth, self._y, uc, self.P, self.seg,
                            self.harm, self._bdd, self._dy, self._aux, self._W, self._ref,
                            self._mbc_ref, x, self._s1, self._s2, self._s3)
         return x
@@ -233,4 +234,24 @@ class BladeElementPlant(Plant):
     @property
     def blade_flap_rate(self) -> np.ndarray:
         return self._y[9 + self.n_blades:9 + 2 * self.n_blades]
+
+    @property
+    def n_elastic(self) -> int:
+        """Elastic modes per blade (flap, then lag); 0 for rigid blades."""
+        return K.n_elastic(self.params)
+
+    def elastic_mbc(self) -> tuple[np.ndarray, np.ndarray]:
+        """Multiblade coordinates of the elastic modal coordinates now: (E, N) coordinates
+        [ft of tip deflection] and (E, N) rates [ft/s], mode c (flap modes, then lag) in row
+        c, columns in :attr:`mbc_names` order (``m = L^-1 q``, ``m' = L^-1 (q' - Omega L' m)``);
+        (0, N) arrays for rigid blades."""
+        from rsra_common.mbc import mbc_inverse_matrix, mbc_matrix_derivative
+        N, E = self.n_blades, self.n_elastic
+        ie = 13 + (4 if self.params.lag_enabled else 2) * N
+        q = self._y[ie:ie + E * N].reshape(E, N)
+        qd = self._y[ie + E * N:ie + 2 * E * N].reshape(E, N)
+        Li = mbc_inverse_matrix(N, self.azimuth)
+        dL = mbc_matrix_derivative(N, self.azimuth)
+        m = q @ Li.T
+        return m, (qd - self.omega * m @ dL.T) @ Li.T
 

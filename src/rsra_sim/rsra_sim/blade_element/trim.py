@@ -101,12 +101,13 @@ class _Marcher:
         self.p = params
         self.P, self.seg, self.harm = K.pack(params, mode=K.MODE_FROZEN, psi0=psi0)
         self.N = params.n_blades
-        self.ny = K.n_state(self.N, params.lag_enabled)
+        self.ny = K.state_size(params)
+        self.kern = K.kernels_of(self.P)
         self.T = 2.0 * np.pi / params.omega
         self.steps = int(steps)
         self.tol = float(orbit_tolerance)
         self.h = self.T / self.steps
-        self.W = np.zeros(K.scratch_size(self.N))
+        self.W = np.zeros(K.scratch_size_of(params))
         self.samples = np.zeros((self.steps, self.ny))
         self.auxs = np.zeros((self.steps, K.NAUX))
         self.ys = np.zeros((self.steps, self.ny))
@@ -130,7 +131,7 @@ class _Marcher:
         rot = slice(9, self.ny)
         for _ in range(max_revs):
             y_start = y[rot].copy()
-            K.march_rev(0.0, y, uc, self.h, self.steps, self.P, self.seg, self.harm,
+            self.kern.march_rev(0.0, y, uc, self.h, self.steps, self.P, self.seg, self.harm,
                         self.samples, self.auxs, self.W, self.ys)
             if np.max(np.abs(y[rot] - y_start)) < self.tol:
                 break
@@ -172,8 +173,21 @@ def trim(params: BladeElementParams, speed_kt: float = 0.0, psi0: float = 0.0,
         aux, uc = m.periodic(x, V)
         return aux[9:15] / scale, aux
 
-    # initial guess: momentum collective, no cyclic, tail rotor for the momentum torque
-    ct = W / params.thrust_scale()
+    x = _initial_unknowns(params, initial, m)
+    J0 = None if initial is None or initial.jacobian is None else initial.jacobian.copy()
+    x, r, aux, J, it = _newton(F, m, x, J0, tol, mit, verbose)
+    res = dict(zip(EQUATIONS, (r * scale).tolist()))
+    if not np.max(np.abs(r)) < tol:
+        raise TrimError(f"trim at {speed_kt:g} kt did not converge in {mit} iterations "
+                        f"(tolerance {tol:g} of W, W R)", res)
+    return _result(params, m, x, r, aux, J, it, res, float(speed_kt), V, psi0)
+
+
+def _initial_unknowns(params: BladeElementParams, initial: "TrimResult | None",
+                      m: _Marcher) -> np.ndarray:
+    """Newton's start: momentum collective, no cyclic, a tail-rotor pitch for the momentum
+    torque; or a nearby trim's controls and attitudes (its rotor state copied into m)."""
+    ct = params.weight / params.thrust_scale()
     sig, a = params.solidity, params.lift_slope
     lam = np.sqrt(ct / 2.0)
     th75 = 6.0 * ct / (sig * a) + 1.5 * lam
@@ -183,8 +197,13 @@ def trim(params: BladeElementParams, speed_kt: float = 0.0, psi0: float = 0.0,
         x = np.array([c[1], c[2], c[0], c[3], initial.theta, initial.phi])
         if initial.y0.size == m.y.size:
             m.y[:] = initial.y0
+    return x
+
+
+def _newton(F, m: _Marcher, x: np.ndarray, J, tol: float, mit: int, verbose: bool):
+    """Newton on the six unknowns, finite-difference Jacobian (renewed every 4 iterations),
+    steps limited to 0.1 rad. Returns (x, normalised residual, mean aux, J, iterations)."""
     r, aux = F(x)
-    J = None if initial is None or initial.jacobian is None else initial.jacobian.copy()
     it = 0
     for it in range(1, mit + 1):
         if np.max(np.abs(r)) < tol:
@@ -210,24 +229,26 @@ def trim(params: BladeElementParams, speed_kt: float = 0.0, psi0: float = 0.0,
             print(f"trim it {it}: max |res| {np.max(np.abs(r)):.3e}")
         if np.max(np.abs(r)) < tol:
             break
-    res = dict(zip(EQUATIONS, (r * scale).tolist()))
-    if not np.max(np.abs(r)) < tol:
-        raise TrimError(f"trim at {speed_kt:g} kt did not converge in {mit} iterations "
-                        f"(tolerance {tol:g} of W, W R)", res)
-    # revolution at the solution: mean MBC, periodic y0 at t = 0
+    return x, r, aux, J, it
+
+
+def _result(params: BladeElementParams, m: _Marcher, x, r, aux, J, it: int, res: dict,
+            speed_kt: float, V: float, psi0: float) -> TrimResult:
+    """The trim result at the solution: one more revolution for the mean MBC flapping, the
+    periodic state at t = 0."""
+    from rsra_common.mbc import mbc_inverse_matrix
     y0 = m.y.copy()
     thC, A1s, B1s, thTR, th, ph = x
     N = params.n_blades
-    from rsra_common.mbc import mbc_inverse_matrix
     psi = psi0 + params.omega * m.h * np.arange(m.steps)
     yt = y0.copy()
     uc = np.array([B1s, thC, A1s, thTR])
-    K.march_rev(0.0, yt, uc, m.h, m.steps, m.P, m.seg, m.harm, m.samples, m.auxs, m.W,
-                m.ys)
+    m.kern.march_rev(0.0, yt, uc, m.h, m.steps, m.P, m.seg, m.harm, m.samples, m.auxs, m.W,
+                     m.ys)
     yy = m.ys
     mbc = np.array([mbc_inverse_matrix(N, ps) @ yy[k, 9:9 + N] for k, ps in enumerate(psi)])
     power = aux[7] * params.omega / 550.0
-    return TrimResult(speed_kt=float(speed_kt), controls=uc, theta=float(th), phi=float(ph),
+    return TrimResult(speed_kt=speed_kt, controls=uc, theta=float(th), phi=float(ph),
                       body_velocity=body_velocity(V, th, ph), power_hp=float(power),
                       thrust_coefficient=float(aux[6]), tail_thrust_lb=float(aux[8]),
                       residual=res, residual_normalised=float(np.max(np.abs(r))), y0=y0,
