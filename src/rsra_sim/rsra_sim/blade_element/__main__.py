@@ -10,6 +10,8 @@ import argparse
 import sys
 import time
 
+import numpy as np
+
 
 def main(argv=None) -> int:
     from rsra_common.config import ConfigError
@@ -25,9 +27,15 @@ def main(argv=None) -> int:
     t.add_argument("--overrides", default="", help="YAML mapping merged into that file")
     f = sub.add_parser("frf", help="N/rev swashplate responses, linear model vs blade element")
     f.add_argument("--overrides", default="", help="YAML mapping merged into blade_element.yaml")
+    c = sub.add_parser("cost", help="CPU per simulated second of the plant and per derivative")
+    c.add_argument("--overrides", default="", help="YAML mapping merged into blade_element.yaml "
+                   "(e.g. '{elastic: {flap_modes: 2, lag_modes: 1, damping_ratio: 0.01}}')")
+    c.add_argument("--steps", type=int, default=500, help="plant steps per repetition")
     a = ap.parse_args(argv)
     if a.cmd == "frf":
         return _frf(a)
+    if a.cmd == "cost":
+        return _cost(a)
     try:
         model, _ = load_model(config_path("rsra_hover_model.yaml"))
         import yaml
@@ -123,3 +131,44 @@ def _frf(a) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def _cost(a) -> int:
+    """Trim, then time (process CPU, min of 3 repetitions) ``--steps`` plant steps from the
+    trim with zero increments and 5000 derivative calls on the trim state."""
+    import yaml
+
+    from rsra_common.model import load_model
+    from rsra_common.paths import config_path
+    from . import kernel as K
+    from .params import load_blade_element_params
+    from .plant import BladeElementPlant
+    model, _ = load_model(config_path("rsra_hover_model.yaml"))
+    over = yaml.safe_load(a.overrides) if a.overrides.strip() else None
+    p = load_blade_element_params(model_omega=model.omega, overrides=over)
+    pl = BladeElementPlant(p, model)
+    u = np.zeros(4)
+    for _ in range(50):
+        pl.step(u)
+    def steps():
+        for _ in range(a.steps):
+            pl.step(u)
+    step = min(_cpu(steps) for _ in range(3))
+    y = pl.full_state.copy()
+    dy, aux, W = np.zeros(y.size), np.zeros(K.NAUX), np.zeros(K.scratch_size_of(p))
+    uc, bdd, f = pl.u_trim.copy(), np.zeros(1), pl._kern.derivative
+
+    def calls():
+        for _ in range(5000):
+            f(0.0, y, uc, pl.P, pl.seg, pl.harm, bdd, dy, aux, W)
+    der = min(_cpu(calls) for _ in range(3)) / 5000
+    print(f"elastic modes {pl.n_elastic} (flap {p.elastic_flap_modes}, lag "
+          f"{p.elastic_lag_modes}), state {y.size}: {step / (a.steps * pl.dt):.4f} s CPU per "
+          f"simulated second, derivative {der * 1e6:.1f} us per call")
+    return 0
+
+
+def _cpu(fn) -> float:
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
