@@ -1,7 +1,9 @@
 # Structural properties of one main-rotor blade for the rotating-beam modes
 # (rsra_sim.blade_element.blade_structure; issue 30). Read by the fan plot
-# (python -m rsra_tools.studies.fan_plot) and by nothing in the plant yet: the kernel
-# coupling of the elastic modes is the next step (docs/notes/flexible.md).
+# (python -m rsra_tools.studies.fan_plot) and by the blade-element plant when its elastic
+# modes are on (`elastic:` in the blade-element config; rsra_sim.blade_element.modal;
+# docs/notes/flexible.md section 5). `modes:` below is the fan plot's; the plant keeps
+# `elastic.flap_modes` / `elastic.lag_modes` of its own config.
 # Units: ft, lb, slug, rad. Validated on load; unknown keys are refused, bad ones named.
 #
 # The mass per length is NOT set here: it is the plant's own blade (config/blade_element.yaml:

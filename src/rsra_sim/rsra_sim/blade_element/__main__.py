@@ -129,10 +129,6 @@ def _frf(a) -> int:
     return 0
 
 
-if __name__ == "__main__":
-    sys.exit(main())
-
-
 def _cost(a) -> int:
     """Trim, then time (process CPU, min of 3 repetitions) ``--steps`` plant steps from the
     trim with zero increments and 5000 derivative calls on the trim state."""
@@ -172,3 +168,7 @@ def _cpu(fn) -> float:
     t0 = time.process_time()
     fn()
     return time.process_time() - t0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
