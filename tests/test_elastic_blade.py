@@ -67,7 +67,9 @@ def test_rigid_kernel_unchanged():
     """The rigid kernel gives, to the bit, the numbers of the code before the elastic path
     (40 derivative calls on random states in each kernel mode, lag on and off, and a 200-step
     march). Mutation: the term split of ``derivative`` into numba functions (fastmath
-    reassociates: 1e-13 relative) fails it, as does any change of its arithmetic."""
+    reassociates: 1e-13 relative) fails it, as does any change of its arithmetic. The digest
+    is that of the kernels as ``scripts/setup.sh`` compiles and caches them (numba's compile
+    context can move the last bits: docs/notes/flexible.md, section 5)."""
     assert _rigid_digest() == RIGID_DIGEST
 
 
