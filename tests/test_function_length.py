@@ -19,11 +19,9 @@ MAX_LINES = 80
 #: "file under src/<package>/<package>/ :: qualified name" -> why it may be longer
 ALLOWED = {
     "rsra_sim/blade_element/dynamics.py::derivative":
-        "the numba kernel: a split costs a call per term per sub-step (its physical terms "
-        "are named in comments)",
+        "the numba kernel: the measured split cost 10 % per call and changed its last bits "
+        "(its physical terms are named in comments; docs/notes/flexible.md section 5)",
     "rsra_tools/stability/closed_loop.py::closed_loop": "being split",
-    "rsra_sim/blade_element/params.py::_parse": "being split",
-    "rsra_sim/blade_element/trim.py::trim": "being split",
 }
 
 
