@@ -268,3 +268,30 @@ def test_structural_damping_work_balance(beams):
     work = np.sum(0.5 * (power[1:] + power[:-1])) * h
     assert work > 0.0
     assert abs((J[0, 0] - J[-1, 0]) - work) < 0.01 * work, (J[0, 0] - J[-1, 0], work)
+
+
+def test_linearisation_names_the_kernel_modal_slots():
+    """The linearisation's state names and rotating layout put every modal coordinate and
+    rate where the elastic kernel reads them: with mode c of blade i at ``1 + c + 10 i`` and
+    its rate at ``-(1 + c + 10 i)``, the slot named ``w{c}_{i}`` / ``v{c}_{i}`` holds that
+    value, and the layout's extra groups are those slots in blade order. Mutation: the rate
+    block before the coordinate block in ``blade_element_state_names`` fails it."""
+    from rsra_sim.linearise import blade_element_layout, blade_element_state_names
+    p = load_blade_element_params(overrides=ELASTIC)
+    names = blade_element_state_names(N, True, 2, 1)
+    assert len(names) == K.state_size(p)
+    ie, E = 13 + 4 * N, 3
+    y = np.zeros(K.state_size(p))
+    for c in range(E):
+        for i in range(N):
+            y[ie + c * N + i] = 1 + c + 10 * i
+            y[ie + E * N + c * N + i] = -(1 + c + 10 * i)
+    for c, pre in enumerate(("w1", "w2", "v1")):
+        for i in range(N):
+            assert y[names.index(f"{pre}_{i + 1}")] == 1 + c + 10 * i
+            assert y[names.index(f"{pre}_dot_{i + 1}")] == -(1 + c + 10 * i)
+    lay = blade_element_layout(N, True, 2, 1)
+    assert [g[2] for g in lay.groups()] == ["beta", "zeta", "w1", "w2", "v1"]
+    for c, (ai, ri, _) in enumerate(lay.groups()[2:]):
+        assert [y[k] for k in ai] == [1 + c + 10 * i for i in range(N)]
+        assert [y[k] for k in ri] == [-(1 + c + 10 * i) for i in range(N)]
