@@ -101,7 +101,8 @@ def foh_propagator(A: np.ndarray, B: np.ndarray, tau: float, dt: float):
 
     Parameters
     ----------
-    A : ndarray (n, n) ; B : ndarray (n, m)
+    A : ndarray, shape (n, n)
+    B : ndarray, shape (n, m)
     tau : float
         Time into the step [s], 0 <= tau.
     dt : float

@@ -32,8 +32,7 @@ from rsra_common.mbc import mbc_inverse_matrix, mbc_matrix, mbc_matrix_derivativ
 __all__ = ["AtTime", "RotorLayout", "jacobians", "mbc_transform", "periodic_linearisation",
            "reduce_model", "LinearisationResult", "BladePlantMissing", "linearise_plant",
            "linearise_blade_element", "blade_element_plant", "blade_element_state_names",
-           "blade_element_layout", "blade_element_loop_model",
-           "discrete_loop_model"]
+           "blade_element_layout", "elastic_counts"]
 
 
 @dataclass(frozen=True)
@@ -196,12 +195,36 @@ def periodic_linearisation(f: Callable, trajectory: Callable, u0, omega: float,
 
     Parameters
     ----------
-    f : callable ``f(y, u, t) -> y'``
-    trajectory : callable ``t -> y`` on the periodic trim orbit (period 2 pi / Omega) [s -> y]
-    u0 : array (m,)   trim controls
-    omega : float     rotor speed [rad/s]; blade-1 azimuth ``psi0 + omega t``
-    layout : RotorLayout or None (no rotating states)
-    n_psi : int       azimuth samples per revolution
+    f : callable
+        ``f(y, u, t) -> y'``.
+    trajectory : callable
+        ``t -> y`` on the periodic trim orbit (period 2 pi / Omega) [s -> y].
+    u0 : array_like, shape (m,)
+        Trim controls.
+    omega : float
+        Rotor speed [rad/s]; blade-1 azimuth ``psi0 + omega t``.
+    layout : RotorLayout or None
+        The rotating states (None: none).
+    psi0 : float
+        Blade-1 azimuth at t = 0 [rad].
+    n_psi : int
+        Azimuth samples per revolution.
+    names : sequence of str, optional
+        State names (for the MBC names of the result).
+    y_scale, u_scale : array_like, optional
+        Scales of the finite-difference steps per state and control (default 1).
+    rel_step : float
+        Relative finite-difference step.
+
+    Returns
+    -------
+    LinearisationResult
+        The averaged A, B in MBC coordinates, their names and the periodic spread.
+
+    Raises
+    ------
+    ValueError
+        If ``omega`` is not > 0 or ``n_psi`` < 2.
     """
     if not omega > 0:
         raise ValueError(f"omega must be > 0, got {omega!r}")
@@ -376,7 +399,7 @@ def blade_element_layout(n_blades: int, lag: bool, n_flap: int = 0,
                        ix("zeta") if lag else (), ix("zeta_dot") if lag else (), extra)
 
 
-def _elastic_counts(params) -> tuple:
+def elastic_counts(params) -> tuple:
     """(n_flap, n_lag) elastic modes of blade-element parameters (0, 0 for rigid blades)."""
     return (int(getattr(params, "elastic_flap_modes", 0)),
             int(getattr(params, "elastic_lag_modes", 0)))
@@ -455,14 +478,14 @@ def linearise_blade_element(speed_kt: float = 0.0, n_psi: int = 60,
     plant, tr = blade_element_plant(speed_kt, file, overrides)
     names = tuple(plant.model.state_names)
     full_names = blade_element_state_names(plant.n_blades, plant.params.lag_enabled,
-                                           *_elastic_counts(plant.params))
+                                           *elastic_counts(plant.params))
     missing = [n for n in residualise_names if n not in full_names]
     if missing:
         raise ValueError(f"cannot residualise unknown plant states {missing} "
                          f"(kernel states: {', '.join(full_names)})")
     res_idx = [full_names.index(n) for n in residualise_names]
     layout = blade_element_layout(int(plant.n_blades), bool(plant.params.lag_enabled),
-                                  *_elastic_counts(plant.params))
+                                  *elastic_counts(plant.params))
     F, G, info = linearise_plant(AtTime(plant), tr.y0, tr.controls, float(plant.omega),
                                  int(plant.n_blades), names, layout=layout,
                                  residualise=res_idx, n_psi=n_psi, psi0=plant.psi0)
@@ -470,45 +493,3 @@ def linearise_blade_element(speed_kt: float = 0.0, n_psi: int = 60,
     info["plant"] = plant
     info["names"] = names
     return F, G, info
-
-
-def blade_element_loop_model(plant, dt: float, n_psi: int = 20):
-    """Discrete linear model of a :class:`~rsra_sim.blade_element.plant.BladeElementPlant`
-    about its own trim, for closed-loop checks: the full azimuth-averaged MBC linearisation
-    (lag, higher flap coordinates and inflow kept; heading dropped, nothing depends on it),
-    zero-order hold over ``dt`` [s].
-
-    Returns ``(Ad, Bd, names, spread)``: Ad (n, n), Bd (n, 4) in the plant's control order;
-    the first 14 states are the plant's model states in model order (perturbations from
-    trim, as ``plant.state``), then the others; ``spread`` the periodic spread of the
-    averaged model (how far from time-invariant the trim orbit is)."""
-    tr = plant.trim_result
-    p = plant.params
-    lay = blade_element_layout(p.n_blades, p.lag_enabled, *_elastic_counts(p))
-    model_names = list(plant.model.state_names)
-    _, _, info = linearise_plant(AtTime(plant), tr.y0, tr.controls, float(plant.omega),
-                                 p.n_blades, model_names, layout=lay, n_psi=n_psi,
-                                 psi0=plant.psi0)
-    lin = info["full"]
-    names = state_names_mbc(lin.A.shape[0], lay, blade_element_state_names(
-        p.n_blades, p.lag_enabled, *_elastic_counts(p)))
-    Ad, Bd, order = discrete_loop_model(lin.A, lin.B, names, model_names, dt)
-    return Ad, Bd, order, lin.periodic_spread
-
-
-def discrete_loop_model(A, B, names, model_names, dt: float):
-    """ZOH discretisation over ``dt`` [s] of a full linear model (A, B; state ``names``)
-    reordered with the ``model_names`` first, the heading ``psi`` dropped.
-    Returns ``(Ad, Bd, ordered_names)``."""
-    from scipy.linalg import expm
-    names = list(names)
-    head = [names.index(s) for s in model_names]
-    rest = [i for i in range(len(names)) if i not in head and names[i] != "psi"]
-    order = head + rest
-    Ao = A[np.ix_(order, order)]
-    Bo = B[order]
-    n, m = Bo.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = Ao * dt, Bo * dt
-    E = expm(M)
-    return E[:n, :n], E[:n, n:], [names[i] for i in order]

@@ -274,6 +274,8 @@ class SimulatorCore:
 
         Parameters
         ----------
+        k : int
+            The step the commands answer.
         commands_by_source : mapping source -> array (m,) of increments [rad], or None
             A missing source or None means no command arrived for this step. They pass the
             command path first (:mod:`rsra_sim.link`: link model, missed-command policy,

@@ -45,7 +45,20 @@ class StationHhcSpec:
 
 
 def hhc_gain(T: np.ndarray, weights, control_weight: float) -> np.ndarray:
-    """``(T^H W T + R)^-1 T^H W`` (nu, nz), complex.
+    """The HHC's gain ``(T^H W T + R)^-1 T^H W``.
+
+    Parameters
+    ----------
+    T : ndarray, shape (nz, nu), complex
+        The N/rev transfer from the commands to the channels.
+    weights : sequence of float
+        Weight per channel (nz), the diagonal of W.
+    control_weight : float
+        R = control_weight I.
+
+    Returns
+    -------
+    ndarray, shape (nu, nz), complex
 
     Raises
     ------
@@ -60,8 +73,25 @@ def hhc_gain(T: np.ndarray, weights, control_weight: float) -> np.ndarray:
 
 def optimal_residual(T: np.ndarray, z0: np.ndarray, weights,
                      control_weight: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(u*, z*)``: the HHC's converged command and the N/rev left on every channel (the
-    minimum of J on the linear model ``z = z0 + T u``)."""
+    """The HHC's converged command and the N/rev left on every channel.
+
+    The minimum of J on the linear model ``z = z0 + T u``.
+
+    Parameters
+    ----------
+    T : ndarray, shape (nz, nu), complex
+    z0 : ndarray, shape (nz,), complex
+        The uncontrolled N/rev of the channels.
+    weights, control_weight
+        As :func:`hhc_gain`.
+
+    Returns
+    -------
+    u : ndarray, shape (nu,), complex
+        The command.
+    z : ndarray, shape (nz,), complex
+        What is left.
+    """
     u = -hhc_gain(T, weights, control_weight) @ z0
     return u, z0 + T @ u
 
@@ -97,8 +127,22 @@ class StationHhc:
         return c[0] + 1j * c[1]
 
     def step(self, t: float, azimuth: float, y: np.ndarray) -> np.ndarray:
-        """The command (nu,) [rad] for this step from the sensed channels ``y`` (nz,) at
-        blade-1 azimuth ``azimuth`` [rad] (unwrapped or wrapped) and time ``t`` [s]."""
+        """This step's command; updated once per ``update_revs`` whole revolutions.
+
+        Parameters
+        ----------
+        t : float
+            Time [s]; zero command before ``switch_on_time_s``.
+        azimuth : float
+            Blade-1 azimuth [rad], unwrapped or wrapped.
+        y : ndarray, shape (nz,)
+            The sensed channels.
+
+        Returns
+        -------
+        ndarray, shape (nu,)
+            The command [rad].
+        """
         if t < self.spec.switch_on_time_s:
             return np.zeros(self.u.size)
         # a new revolution: the azimuth wrapped (or its whole-turn count changed, unwrapped)

@@ -23,7 +23,8 @@ Aerodynamics: the strip theory of :mod:`.dynamics` at the deflected point, with 
 ``e_T + v' b``); the generalised aerodynamic forces are ``f . J_d``. Hub loads (aux[0:6]), the
 fuselage, tail rotor and inflow are those of :mod:`.dynamics`. MODE_PRESCRIBED is refused.
 
-Every function here is one physical term (see each docstring); the split costs nothing that
+Every function here (and in :mod:`.elastic_aero`, the aerodynamic terms) is one physical
+term (see each docstring); the split costs nothing that
 matters here: this path has no older bits to keep.
 """
 from __future__ import annotations
@@ -32,11 +33,11 @@ import math
 
 from numba import njit
 
-from .airfoil import airfoil
 from .dynamics import _cross, _solve6
-from .packing import (_A, _ABL, _AST, _C, _CB, _CD0, _CD1, _CD2, _CZ, _DPH, _E, _G, _HS, _HX, _HY,
+from .elastic_aero import elastic_aero
+from .packing import (_CB, _CZ, _DPH, _E, _G, _HS, _HX, _HY,
                       _HZ, _IXX, _IXZ, _IYY, _IZZ, _KB, _KZ, _LAG, _MB, _MF, _MODE, _MZMAX, _N,
-                      _NEF, _NEZ, _NQP, _OM, _PSI0, _R, _RHO, _TW, MODE_FREE, MODE_PRESCRIBED,
+                      _NEF, _NEZ, _NQP, _OM, _PSI0, MODE_FREE, MODE_PRESCRIBED,
                       NP, W_FIXED)
 from .terms import _add_body_mass, _fuselage_loads, _inflow, _wake_harmonics
 
@@ -219,104 +220,6 @@ def _elastic_inertia(P, fr, om, wv, gv, qv, E, nf, nz, nb, dz, lag, Jd, FM, Mb, 
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _segment_deflection(P, base, nf, nz, qv, E):
-    """Deflections, their rates and slopes at an aerodynamic segment:
-    (w, w_t, w', v, v_t, v')."""
-    w, wd, ws, v, vd, vs = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    for k in range(nf):
-        ph, dph = P[base + k], P[base + nf + k]
-        w += ph * qv[k]
-        wd += ph * qv[E + k]
-        ws += dph * qv[k]
-    for j in range(nz):
-        ps, dps = P[base + 2 * nf + j], P[base + 2 * nf + nz + j]
-        v += ps * qv[nf + j]
-        vd += ps * qv[E + nf + j]
-        vs += dps * qv[nf + j]
-    return w, wd, ws, v, vd, vs
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
-def _elastic_aero(P, seg, vel, infl, lh, th_i, fr, qv, E, nf, nz, dz, lag, FM, QC, rotor):
-    """Aerodynamic loads of the elastic blade (strip theory at the deflected, turned
-    sections): force and moment about the c.g. added to FM, generalised forces ``f . J_d``
-    to QC[:, 0]; returns the rotor's running (Qrot, CT, Fs, Fc) with this blade added."""
-    (cb, sb, eRx, eRy, eTx, eTy, Ob, bd, Hx, Hy, Hz, vHx, vHy, aHx, aHy) = fr
-    u, v_, w_, p, q, r = vel
-    l0, ls, lc, sw, cw = infl
-    Qrot, CT, Fs, Fc = rotor
-    R, e = P[_R], P[_E]
-    OR = P[_OM] * R
-    bx, by, bz = cb * eRx, cb * eRy, -sb
-    nx, ny, nz_ = -sb * eRx, -sb * eRy, -cb
-    lx, ly = -eTx, -eTy
-    sg0 = NP + int(P[_NQP]) * (2 + E + nf * nf + nz * nz)
-    for j in range(seg.shape[1]):
-        rr = seg[0, j]
-        s = rr * R - e
-        w, wd, ws, v, vd, vs = _segment_deflection(P, sg0 + j * 2 * E, nf, nz, qv, E)
-        rx, ry, rz = Hx + s * bx + w * nx + v * lx, Hy + s * by + w * ny + v * ly, \
-            Hz + s * bz + w * nz_
-        # point velocity relative to the body: s b' + w_t n + w n' + v_t l + v l'
-        Vx = vHx + s * (bd * nx + Ob * cb * eTx) + wd * nx + w * (-bd * bx - Ob * sb * eTx) \
-            + vd * lx + v * Ob * eRx
-        Vy = vHy + s * (bd * ny + Ob * cb * eTy) + wd * ny + w * (-bd * by - Ob * sb * eTy) \
-            + vd * ly + v * Ob * eRy
-        Vz = s * bd * nz_ + wd * nz_ - w * bd * bz
-        wr = _cross(p, q, r, rx, ry, rz)
-        lam = l0 + rr * (ls * sw + lc * cw) + lh * seg[2, j]
-        Vx += u + wr[0]
-        Vy += v_ + wr[1]
-        Vz += w_ + wr[2] - lam * OR
-        # the section turned by the slopes: normal n - w' b, chord (motion) e_T + v' b
-        Nx, Ny, Nz = nx - ws * bx, ny - ws * by, nz_ - ws * bz
-        Tx, Ty, Tz = eTx + vs * bx, eTy + vs * by, vs * bz
-        UT = Vx * Tx + Vy * Ty + Vz * Tz
-        UP = Vx * Nx + Vy * Ny + Vz * Nz
-        U = math.sqrt(UT * UT + UP * UP)
-        cl, cd = airfoil(th_i + P[_TW] * rr - math.atan2(UP, UT), P[_A], P[_AST], P[_ABL],
-                         P[_CD0], P[_CD1], P[_CD2])
-        qd = 0.5 * P[_RHO] * P[_C] * U * seg[1, j] * R
-        Fn = qd * (cl * UT - cd * UP)
-        Fxp = qd * (cl * UP + cd * UT)
-        fx, fy, fz = Fn * Nx - Fxp * Tx, Fn * Ny - Fxp * Ty, Fn * Nz - Fxp * Tz
-        _aero_project(FM, QC, rx, ry, rz, fx, fy, fz, s, w, v, cb, sb, bx, by, bz, nx, ny,
-                      nz_, lx, ly, eRx, eRy, P, sg0 + j * 2 * E, nf, E, dz, lag)
-        Qrot += (e + s * cb) * Fxp
-        dT = -fz                          # along k (thrust, up)
-        CT += dT
-        Fs += dT * rr * sw
-        Fc += dT * rr * cw
-    return Qrot, CT, Fs, Fc
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
-def _aero_project(FM, QC, rx, ry, rz, fx, fy, fz, s, w, v, cb, sb, bx, by, bz, nx, ny, nz_,
-                  lx, ly, eRx, eRy, P, base, nf, E, dz, lag):
-    """A segment force f at rho: its load about the c.g. and its generalised forces
-    ``f . J_d`` (the DOF directions at the segment, foreshortening neglected: second order
-    in the aerodynamic terms)."""
-    FM[0] += fx
-    FM[1] += fy
-    FM[2] += fz
-    m_ = _cross(rx, ry, rz, fx, fy, fz)
-    FM[3] += m_[0]
-    FM[4] += m_[1]
-    FM[5] += m_[2]
-    fn = fx * nx + fy * ny + fz * nz_
-    fb = fx * bx + fy * by + fz * bz
-    fl = fx * lx + fy * ly
-    QC[0, 0] += s * fn - w * fb
-    if lag:
-        QC[1, 0] += (s * cb - w * sb) * fl - v * (fx * eRx + fy * eRy)
-    for c in range(E):
-        if c < nf:
-            QC[dz + c, 0] += P[base + c] * fn
-        else:
-            QC[dz + c, 0] += P[base + nf + c] * fl
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
 def _elastic_frame(y, i, N, lag, psi1, Om, e, hx, hy, hz):
     """Blade i's rigid frame (as :mod:`.dynamics`): (cps, sps, be, ze, zd, fr) with fr =
     (cos beta, sin beta, e_R (x, y), e_T (x, y), its turn rate, beta', hinge H (3), its
@@ -462,7 +365,7 @@ def _elastic_blade(P, seg, harm, y, uc, i, N, lag, E, nf, nz, nb, dz, W, o, psi1
     sw, cw = -sps, -cps
     lh = _wake_harmonics(harm, cw, sw, P[_HS])
     infl = (y[9 + 2 * N], y[10 + 2 * N], y[11 + 2 * N], sw, cw)
-    rotor = _elastic_aero(P, seg, vel, infl, lh, th_i, fr, qv, E, nf, nz, dz, lag, FM, QC,
+    rotor = elastic_aero(P, seg, vel, infl, lh, th_i, fr, qv, E, nf, nz, dz, lag, FM, QC,
                           rotor)
     _elastic_restoring(P, QC, lag, be, fr[7], ze, zd)
     _modal_stiffness(P, QC, qv, E, dz, seg.shape[1])

@@ -82,7 +82,7 @@ def closed_loop(scenario, loop_model=None) -> ClosedLoop:
 
     ``loop_model``: ``(Ad, Bd, omega)`` or ``(Ad, Bd, omega, state_names)`` of a
     blade-element plant already linearised and discretised at the scenario's step
-    (:func:`rsra_sim.linearise.discrete_loop_model`, model states first), used instead of
+    (:func:`rsra_sim.discrete_model.discrete_loop_model`, model states first), used instead of
     trimming and linearising the scenario's plant (calibration loops, perturbations).
 
     Raises
@@ -115,7 +115,7 @@ def closed_loop(scenario, loop_model=None) -> ClosedLoop:
     elif st.plant == "blade_element":
         # the blade-element plant's own linearisation about its trim (full MBC state, lag
         # and inflow kept): its first 14 states are the model states in model order
-        from rsra_sim.linearise import blade_element_loop_model
+        from rsra_sim.discrete_model import blade_element_loop_model
         Ad, Bd, plant_names, spread = blade_element_loop_model(plant, dt)
         pos = {i: i for i in range(model.n_states)}
         notes.append(f"blade-element plant linearised about its trim ({Ad.shape[0]} states, "

@@ -20,7 +20,7 @@ import numpy as np
 
 __all__ = ["plant_loop_model", "cache_key", "cache_dir", "N_PSI", "trim_of", "nominal_trim"]
 
-#: Azimuth samples of the averaged linearisation (rsra_sim.linearise.blade_element_loop_model)
+#: Azimuth samples of the averaged linearisation (rsra_sim.discrete_model.blade_element_loop_model)
 N_PSI = 20
 _MEMORY: dict[str, tuple] = {}
 
@@ -68,7 +68,7 @@ def plant_loop_model(sc, *, use_disk: bool = True, initial=None) -> tuple | None
         _MEMORY[key] = out
         return out
     from rsra_common.interfaces import period_ns
-    from rsra_sim.linearise import blade_element_loop_model
+    from rsra_sim.discrete_model import blade_element_loop_model
     plant = _plant(sc, initial)
     Ad, Bd, names, _ = blade_element_loop_model(plant, period_ns(sc.step_rate_hz) * 1e-9,
                                                 n_psi=N_PSI)

@@ -166,7 +166,7 @@ def loop_check(sc, plant) -> dict:
     (``unstable_sas_only``). The sweep itself runs the speed either way."""
     import dataclasses
     from rsra_common.interfaces import period_ns
-    from rsra_sim.linearise import blade_element_loop_model
+    from rsra_sim.discrete_model import blade_element_loop_model
     from rsra_tools.stability.closed_loop import airframe_only_instability, closed_loop
     Ad, Bd, _, _ = blade_element_loop_model(plant, period_ns(sc.step_rate_hz) * 1e-9)
     lm = (Ad, Bd, plant.omega)

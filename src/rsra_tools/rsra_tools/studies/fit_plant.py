@@ -233,7 +233,7 @@ class PlantEvaluator:
 
     def _loop(self, lin, params):
         """The scenario's discrete closed loop on a linearisation."""
-        from rsra_sim.linearise import discrete_loop_model
+        from rsra_sim.discrete_model import discrete_loop_model
         from rsra_tools.stability.closed_loop import closed_loop
         sc = self._scenario
         if sc is None:

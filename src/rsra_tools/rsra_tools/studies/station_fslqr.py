@@ -32,7 +32,15 @@ def station_fslqr_model(model, modes, m_f, J, combos, weights, base_design: dict
 
     Parameters
     ----------
-    combos : ndarray (c, 3 S)
+    model : RotorcraftModel
+        The rigid design model (F, G).
+    modes : FuselageModes
+        The elastic fuselage (shapes at the stations).
+    m_f : float
+        Fuselage mass [slug].
+    J : ndarray, shape (3, 3)
+        Fuselage inertia about the c.g. [slug ft^2].
+    combos : ndarray, shape (c, 3 S)
         Each filter channel as a combination of the station outputs
         (``fuselage_modes.output_names`` order), at most six, in slot order. With undamped
         filters at one harmonic there can be at most as many channels as controls (three):
