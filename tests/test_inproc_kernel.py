@@ -14,13 +14,11 @@ from rsra_tools.runs.scenario import load_scenario
 #: SAS + controller (rotor_and_filter, azimuth-domain filters, switch-on at 1 s), open loop
 #: (no controller), filter-only and full-state feedback, time-domain filters, ideal sensors
 #: (no noise draws), a sensor delay, the tail rotor, the rotor 5 % slow (azimuth filters off
-#: their design increment) and a perturbed rotor; the blade-element plant with its default
-#: calibration, with lag (a longer state) and the robust calibration (8 sub-steps).
+#: their design increment) and a perturbed rotor. The blade-element plant runs the Python loop
+#: (its compiled step rounds differently in the last bit: see compiled_loop.unsupported).
 SCENARIOS = ("hover", "hover_open_loop", "hover_filter_only", "hover_full_state",
              "hover_time_filters", "hover_ideal_sensors", "hover_sensor_delay",
-             "hover_tail_rotor", "hover_omega_m5pct_azimuth", "hover_rotor_perturbed",
-             "hover_blade_element_linearised_gains", "hover_blade_element_lag",
-             "hover_blade_element_robust")
+             "hover_tail_rotor", "hover_omega_m5pct_azimuth", "hover_rotor_perturbed")
 
 
 def _fields(r) -> dict:
@@ -94,7 +92,8 @@ def test_compiled_loop_diverges_as_the_python_loop():
 
 @pytest.mark.parametrize("name,why", [("hover_no_rotor_sensors", "estimator"),
                                       ("hover_pilot_station", "off the c.g."),
-                                      ("hover_omega_ramp", "ramp")])
+                                      ("hover_omega_ramp", "ramp"),
+                                      ("hover_blade_element_lag", "blade-element")])
 def test_unsupported_runs_python(name, why):
     """What the compiled loop does not serve runs the Python loop ("auto"), which says why;
     "compiled" refuses."""

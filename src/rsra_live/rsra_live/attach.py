@@ -91,8 +91,8 @@ def _link_subscription(node, cfg: dict, on_text):
     if not cfg["link_topic"]:
         return None
     from std_msgs.msg import String
-    from rsra_common import interfaces as io
-    return node.create_subscription(String, cfg["link_topic"], on_text, io.qos("view"))
+    from rsra_common import interfaces
+    return node.create_subscription(String, cfg["link_topic"], on_text, interfaces.qos("view"))
 
 
 class LiveAttachment:

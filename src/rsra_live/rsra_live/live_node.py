@@ -34,7 +34,7 @@ def main(args=None):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
-    from rsra_common import interfaces as io
+    from rsra_common import interfaces
     from rsra_common.fastspin import SubscriptionSpinner
     from rsra_common.node_common import ParamError, install_stop_handlers
     from rsra_tools.live.server import DERIVED_INPUTS, STREAMED, PortInUse
@@ -59,7 +59,7 @@ def main(args=None):
         def subscribe(topic):
             cls = getattr(M, STREAMED[topic].rsplit("/", 1)[1])
             return node.create_subscription(cls, topic, (lambda raw, t=topic: live.offer(t, raw)),
-                                            io.qos("view"), raw=True)
+                                            interfaces.qos("view"), raw=True)
         subs = [subscribe(t) for t in DERIVED_INPUTS]
         shown: dict = {}      # display-only topics taken from DDS while a client wants them
         cpu_ready = _cpu_s()

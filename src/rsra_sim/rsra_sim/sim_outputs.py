@@ -249,26 +249,26 @@ class _StationOutputs:
 
     def __init__(self, node, core, period_ns: int, qos):
         from rsra_msgs.msg import StationAccel, StationTruth
-        from rsra_common import interfaces as I
+        from rsra_common import interfaces
         self.core = core
         self.period_ns = period_ns
         self.names = list(core.stations.names)
-        self.pub_accel = node.create_publisher(StationAccel, I.STATION_ACCEL, qos)
-        self.pub_truth = node.create_publisher(StationTruth, I.STATION_TRUTH, qos)
+        self.pub_accel = node.create_publisher(StationAccel, interfaces.STATION_ACCEL, qos)
+        self.pub_truth = node.create_publisher(StationTruth, interfaces.STATION_TRUTH, qos)
         self.msg_accel = StationAccel()
         self.msg_truth = StationTruth()
-        self.topic_pub = {I.STATION_ACCEL: self.pub_accel, I.STATION_TRUTH: self.pub_truth}
-        self._I = I
+        self.topic_pub = {interfaces.STATION_ACCEL: self.pub_accel, interfaces.STATION_TRUTH: self.pub_truth}
+        self._interfaces = interfaces
 
     def publish_sensors(self, k: int, fr) -> None:
         """Step k's station accelerometers."""
-        self._I.fill_station_accel(self.msg_accel, k, k * self.period_ns, self.names,
+        self._interfaces.fill_station_accel(self.msg_accel, k, k * self.period_ns, self.names,
                                    fr.stations)
         self.pub_accel.publish(self.msg_accel)
 
     def publish_truth(self, k: int) -> None:
         """Step k's station truth (the core holds it until the next apply())."""
         st = self.core.stations
-        self._I.fill_station_truth(self.msg_truth, k, k * self.period_ns, self.names,
+        self._interfaces.fill_station_truth(self.msg_truth, k, k * self.period_ns, self.names,
                                    st.samples, st.mean, self.core.dt / st.samples.shape[0])
         self.pub_truth.publish(self.msg_truth)

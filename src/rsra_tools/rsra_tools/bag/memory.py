@@ -14,18 +14,18 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 
 from rsra_tools.bag.read import RunData, TopicData
 
 __all__ = ["run_data"]
 
 def _cmd_topic(t, u, flags=None) -> TopicData:
-    f = {name: u[:, i] for i, name in enumerate(io.COMMAND_FIELDS)}
+    f = {name: u[:, i] for i, name in enumerate(interfaces.COMMAND_FIELDS)}
     if flags is not None:
         f.update(saturated=flags[:, 0].astype(bool), rate_limited=flags[:, 1].astype(bool),
                  stale_hold=flags[:, 2].astype(bool))
-    return TopicData(io.TOPICS[io.CMD_APPLIED], t, f)
+    return TopicData(interfaces.TOPICS[interfaces.CMD_APPLIED], t, f)
 
 
 def run_data(r) -> RunData:
@@ -33,19 +33,19 @@ def run_data(r) -> RunData:
     n = r.steps
     t = np.arange(n) * (r.period_ns * 1e-9)
     topics = {}
-    acc = {name: r.accel[:n, i] for i, name in enumerate(io.ACCEL_FIELDS)}
-    topics[io.ACCEL] = TopicData(io.TOPICS[io.ACCEL], t, acc)
-    topics[io.ROTOR_STATE] = TopicData(io.TOPICS[io.ROTOR_STATE], t, {
+    acc = {name: r.accel[:n, i] for i, name in enumerate(interfaces.ACCEL_FIELDS)}
+    topics[interfaces.ACCEL] = TopicData(interfaces.TOPICS[interfaces.ACCEL], t, acc)
+    topics[interfaces.ROTOR_STATE] = TopicData(interfaces.TOPICS[interfaces.ROTOR_STATE], t, {
         "azimuth": r.azimuth[:n], "omega": r.omega[:n],
         "n_blades": np.full(n, r.n_blades), "mbc": r.mbc[:n], "mbc_rate": r.mbc_rate[:n]})
-    topics[io.CMD_APPLIED] = _cmd_topic(t, r.applied[:n], r.applied_flags[:n])
+    topics[interfaces.CMD_APPLIED] = _cmd_topic(t, r.applied[:n], r.applied_flags[:n])
     if r.sas is not None:
-        topics[io.CMD_SAS] = _cmd_topic(t, r.sas[:n])
+        topics[interfaces.CMD_SAS] = _cmd_topic(t, r.sas[:n])
     if r.vibration is not None:
-        topics[io.CMD_VIBRATION] = _cmd_topic(t, r.vibration[:n], r.vib_flags[:n])
+        topics[interfaces.CMD_VIBRATION] = _cmd_topic(t, r.vibration[:n], r.vib_flags[:n])
         fl = r.vib_flags[:n]
         last = SimpleNamespace(mode=r.mode)
-        topics[io.CONTROLLER_STATUS] = TopicData(io.TOPICS[io.CONTROLLER_STATUS], t, {
+        topics[interfaces.CONTROLLER_STATUS] = TopicData(interfaces.TOPICS[interfaces.CONTROLLER_STATUS], t, {
             "enabled": r.vib_switched_on[:n].astype(bool), "fade": r.vib_fade[:n],
             "filter_states": r.vib_filters[:n], "saturated": fl[:, 0].astype(bool),
             "rate_limited": fl[:, 1].astype(bool), "stale": fl[:, 2].astype(bool),
@@ -55,10 +55,10 @@ def run_data(r) -> RunData:
     samples = getattr(r, "truth_samples", None)
     if samples is not None:
         M = samples.shape[1]
-        f = {name: samples[:n, :, i] for i, name in enumerate(io.ACCEL_FIELDS)}
+        f = {name: samples[:n, :, i] for i, name in enumerate(interfaces.ACCEL_FIELDS)}
         f.update(mean=r.truth_mean[:n], velocity=r.truth_velocity[:n],
                  points=np.full(n, M), sample_period_s=np.full(n, r.period_ns * 1e-9 / M))
-        topics[io.TRUTH] = TopicData(io.TRUTH_TYPE, t, f)
+        topics[interfaces.TRUTH] = TopicData(interfaces.TRUTH_TYPE, t, f)
     ts = max(n - 1, 0) * r.period_ns * 1e-9
     sim_last = SimpleNamespace(
         clock_mode="inproc-lockstep", step_rate_hz=1e9 / r.period_ns, lockstep_timeouts=0,
@@ -66,9 +66,9 @@ def run_data(r) -> RunData:
         diverged=bool(r.diverged), message=r.diverged, step=n)
     age = getattr(r, "command_age", (0, 0, 0))
     sim_last.command_age_0, sim_last.command_age_1, sim_last.command_age_2plus = age
-    topics[io.SIM_STATUS] = TopicData(io.TOPICS[io.SIM_STATUS], np.array([ts]),
+    topics[interfaces.SIM_STATUS] = TopicData(interfaces.TOPICS[interfaces.SIM_STATUS], np.array([ts]),
                                       {"diverged": np.array([bool(r.diverged)])}, last=sim_last)
     messages = {tp: len(td.t) for tp, td in topics.items()}
-    messages[io.CLOCK] = n
+    messages[interfaces.CLOCK] = n
     return RunData(path="<in-process>", topics=topics, messages=messages, received=None,
                    truncated=False, warnings=[], decoder={tp: "memory" for tp in topics})

@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 
 
 def bench_pingpong(env: dict, count: int) -> dict:
@@ -52,7 +52,7 @@ def bench_graph(env: dict, rate_hz: float, duration_s: float, clock: str, workdi
         "rsra_simulator": {"ros__parameters": {
             "step_rate_hz": float(rate_hz), "clock_mode": clock, "duration_s": float(duration_s),
             "lockstep_sources": ["sas", "vibration_controller"],
-            "wait_for_subscribers": [f"{io.ROTOR_STATE}:1", f"{io.FUSELAGE_STATE}:1"],
+            "wait_for_subscribers": [f"{interfaces.ROTOR_STATE}:1", f"{interfaces.FUSELAGE_STATE}:1"],
             "overrides_yaml": over}},
         "rsra_sas": {"ros__parameters": {"step_rate_hz": float(rate_hz), "overrides_yaml": over}},
         "vibration_controller": {"ros__parameters": {"step_rate_hz": float(rate_hz),

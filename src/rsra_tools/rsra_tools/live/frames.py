@@ -5,7 +5,7 @@ message contents are those :func:`rsra_tools.runs.inproc.write_bag` records for 
 """
 from __future__ import annotations
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 
 __all__ = ["StepFrames"]
 
@@ -28,37 +28,37 @@ class StepFrames:
             return T["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
 
         a, f = run.accel[k], run.fuselage[k]
-        out = [(io.ACCEL, T[io.TOPICS[io.ACCEL]](
-            header=hdr(run.frame_id), step=k, **dict(zip(io.ACCEL_FIELDS, map(float, a))))),
-            (io.FUSELAGE_STATE, T[io.TOPICS[io.FUSELAGE_STATE]](
-                header=hdr("body"), step=k, **dict(zip(io.FUSELAGE_FIELDS, map(float, f))))),
-            (io.ROTOR_STATE, T[io.TOPICS[io.ROTOR_STATE]](
+        out = [(interfaces.ACCEL, T[interfaces.TOPICS[interfaces.ACCEL]](
+            header=hdr(run.frame_id), step=k, **dict(zip(interfaces.ACCEL_FIELDS, map(float, a))))),
+            (interfaces.FUSELAGE_STATE, T[interfaces.TOPICS[interfaces.FUSELAGE_STATE]](
+                header=hdr("body"), step=k, **dict(zip(interfaces.FUSELAGE_FIELDS, map(float, f))))),
+            (interfaces.ROTOR_STATE, T[interfaces.TOPICS[interfaces.ROTOR_STATE]](
                 header=hdr("rotor"), step=k, azimuth=float(run.azimuth[k]),
                 omega=float(run.omega[k]), n_blades=run.n_blades,
                 blade_flap=run.blade_flap[k].copy(), blade_flap_rate=run.blade_flap_rate[k].copy(),
                 mbc=run.mbc[k].copy(), mbc_rate=run.mbc_rate[k].copy()))]
 
         def cmd(source, u, flags=(False, False, False)):
-            return T[io.TOPICS[io.CMD_APPLIED]](
+            return T[interfaces.TOPICS[interfaces.CMD_APPLIED]](
                 header=hdr("swashplate"), step=k, source=source,
-                **dict(zip(io.COMMAND_FIELDS, map(float, u))), saturated=bool(flags[0]),
+                **dict(zip(interfaces.COMMAND_FIELDS, map(float, u))), saturated=bool(flags[0]),
                 rate_limited=bool(flags[1]), stale_hold=bool(flags[2]))
         if run.sas is not None:
-            out.append((io.CMD_SAS, cmd("sas", run.sas[k])))
+            out.append((interfaces.CMD_SAS, cmd("sas", run.sas[k])))
         if run.vibration is not None:
             fl = run.vib_flags[k]
-            out.append((io.CMD_VIBRATION, cmd("vibration_controller", run.vibration[k], fl)))
-            out.append((io.CONTROLLER_STATUS, T[io.TOPICS[io.CONTROLLER_STATUS]](
+            out.append((interfaces.CMD_VIBRATION, cmd("vibration_controller", run.vibration[k], fl)))
+            out.append((interfaces.CONTROLLER_STATUS, T[interfaces.TOPICS[interfaces.CONTROLLER_STATUS]](
                 header=hdr(""), step=k, mode=run.mode, enabled=bool(run.vib_switched_on[k]),
                 fade=float(run.vib_fade[k]), filter_names=list(run.filter_names),
                 filter_states=run.vib_filters[k].copy(), saturated=bool(fl[0]),
                 rate_limited=bool(fl[1]), stale=bool(fl[2]), nonfinite_input=False,
                 stale_events=0, nonfinite_events=0, compute_time_us=0.0)))
-        out.append((io.CMD_APPLIED, cmd("applied", run.applied[k], run.applied_flags[k])))
+        out.append((interfaces.CMD_APPLIED, cmd("applied", run.applied[k], run.applied_flags[k])))
         if run.truth_samples is not None:
             s = run.truth_samples[k]
-            out.append((io.TRUTH, T[io.TRUTH_TYPE](
+            out.append((interfaces.TRUTH, T[interfaces.TRUTH_TYPE](
                 header=hdr(run.frame_id), step=k, sample_period_s=run.period_ns * 1e-9 / s.shape[0],
-                points=s.shape[0], **{ax: s[:, i].copy() for i, ax in enumerate(io.ACCEL_FIELDS)},
+                points=s.shape[0], **{ax: s[:, i].copy() for i, ax in enumerate(interfaces.ACCEL_FIELDS)},
                 mean=run.truth_mean[k].copy(), velocity=run.truth_velocity[k].copy())))
-        return [(topic, bytes(ser(m, io.TOPICS[topic]))) for topic, m in out]
+        return [(topic, bytes(ser(m, interfaces.TOPICS[topic]))) for topic, m in out]

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 
 from . import derived as D
 
@@ -30,11 +30,11 @@ _NUM = {"type": "number"}
 _COPY_SCHEMAS = {
     ACCEL_COPY: {"title": "rsra_live.Accel", "type": "object", "properties": {
         "step": {"type": "integer"},
-        "sensed": {"type": "object", "properties": {a: _NUM for a in io.ACCEL_FIELDS}},
-        "truth_mean": {"type": "object", "properties": {a: _NUM for a in io.ACCEL_FIELDS}}}},
+        "sensed": {"type": "object", "properties": {a: _NUM for a in interfaces.ACCEL_FIELDS}},
+        "truth_mean": {"type": "object", "properties": {a: _NUM for a in interfaces.ACCEL_FIELDS}}}},
     COMMAND_COPY: {"title": "rsra_live.Command", "type": "object", "properties": {
         "step": {"type": "integer"}, "enabled": {"type": "boolean"},
-        **{c: _NUM for c in io.CONTROL_NAMES}}},
+        **{c: _NUM for c in interfaces.CONTROL_NAMES}}},
 }
 
 
@@ -43,15 +43,15 @@ def derived_messages(run, limits=None) -> list:
     :class:`rsra_tools.bag.read.RunData`, as the live server would have published them."""
     from rsra_tools.analysis import switch_on_time
     d = D.Derived(limits)
-    rs = run.topics[io.ROTOR_STATE]
-    acc = run.topics[io.ACCEL]
-    tr = run.topics.get(io.TRUTH)
-    cmd = run.topics.get(io.CMD_VIBRATION)
+    rs = run.topics[interfaces.ROTOR_STATE]
+    acc = run.topics[interfaces.ACCEL]
+    tr = run.topics.get(interfaces.TRUTH)
+    cmd = run.topics.get(interfaces.CMD_VIBRATION)
     t_on = switch_on_time(run)
     out: list = []
     # one revolution of steps at a time, in step order (what the server sees, batched)
     t_acc = np.asarray(acc.t, float)
-    ya = np.column_stack([acc[a] for a in io.ACCEL_FIELDS])
+    ya = np.column_stack([acc[a] for a in interfaces.ACCEL_FIELDS])
     edges = np.arange(0.0, t_acc[-1] + 0.1, 0.05)
     i_rot = 0
     for t0, t1 in zip(edges[:-1], edges[1:]):
@@ -65,7 +65,7 @@ def derived_messages(run, limits=None) -> list:
         if tr is not None:
             m = (tr.t >= t0) & (tr.t < t1)
             if m.any():
-                s = np.stack([tr[a][m] for a in io.ACCEL_FIELDS], axis=-1)
+                s = np.stack([tr[a][m] for a in interfaces.ACCEL_FIELDS], axis=-1)
                 msgs += d.truth(np.flatnonzero(m), tr.t[m], s, tr["sample_period_s"][m])
         m = (t_acc >= t0) & (t_acc < t1)
         if m.any():
@@ -73,7 +73,7 @@ def derived_messages(run, limits=None) -> list:
         if cmd is not None:
             m = (cmd.t >= t0) & (cmd.t < t1)
             if m.any():
-                msgs += d.command(cmd.t[m], np.column_stack([cmd[f][m] for f in io.COMMAND_FIELDS]))
+                msgs += d.command(cmd.t[m], np.column_stack([cmd[f][m] for f in interfaces.COMMAND_FIELDS]))
         ns = int(round(d.t * 1e9))
         out += [(ns, topic, msg) for topic, msg in msgs if topic != D.TRACES]
     return out
@@ -110,23 +110,23 @@ def write_foxglove_mcap(run, path, prefix: str = "", limits=None) -> Path:
 
 
 def _copies(run, ch) -> None:
-    acc = run.topics[io.ACCEL]
-    tr = run.topics.get(io.TRUTH)
+    acc = run.topics[interfaces.ACCEL]
+    tr = run.topics.get(interfaces.TRUTH)
     tm = None
     if tr is not None and "mean" in tr.fields:
         tm = {float(t): row for t, row in zip(tr.t, np.asarray(tr["mean"], float))}
     for k, t in enumerate(acc.t):
-        msg = {"step": k, "sensed": {a: float(acc[a][k]) for a in io.ACCEL_FIELDS}}
+        msg = {"step": k, "sensed": {a: float(acc[a][k]) for a in interfaces.ACCEL_FIELDS}}
         row = None if tm is None else tm.get(float(t))
         if row is not None:
-            msg["truth_mean"] = dict(zip(io.ACCEL_FIELDS, map(float, row)))
+            msg["truth_mean"] = dict(zip(interfaces.ACCEL_FIELDS, map(float, row)))
         ch[ACCEL_COPY].log(msg, log_time=int(round(float(t) * 1e9)))
-    cmd = run.topics.get(io.CMD_VIBRATION)
-    st = run.topics.get(io.CONTROLLER_STATUS)
+    cmd = run.topics.get(interfaces.CMD_VIBRATION)
+    st = run.topics.get(interfaces.CONTROLLER_STATUS)
     on = None if st is None else {float(t): bool(e) for t, e in zip(st.t, st["enabled"])}
     if cmd is not None:
         for k, t in enumerate(cmd.t):
-            msg = {"step": k, **{c: float(cmd[f][k]) for c, f in zip(io.CONTROL_NAMES, io.COMMAND_FIELDS)}}
+            msg = {"step": k, **{c: float(cmd[f][k]) for c, f in zip(interfaces.CONTROL_NAMES, interfaces.COMMAND_FIELDS)}}
             if on is not None:
                 msg["enabled"] = on.get(float(t), False)
             ch[COMMAND_COPY].log(msg, log_time=int(round(float(t) * 1e9)))

@@ -32,7 +32,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from rsra_common import interfaces as io
+from rsra_common import interfaces
 
 from . import decode, derived as D
 
@@ -42,9 +42,9 @@ __all__ = ["LiveServer", "PortInUse", "check_ports", "free_port_pair", "STREAMED
 #: The WebSocket subprotocol of foxglove-sdk 0.30 (clients must offer it).
 SUBPROTOCOL = "foxglove.sdk.v1"
 #: The run topics streamed with their ROS 2 schemas (all but /clock).
-STREAMED = {t: ty for t, ty in {**io.TOPICS, **io.STATION_TOPICS}.items() if t != io.CLOCK}
+STREAMED = {t: ty for t, ty in {**interfaces.TOPICS, **interfaces.STATION_TOPICS}.items() if t != interfaces.CLOCK}
 #: What the derived channels are computed from: a node takes these from DDS all the time.
-DERIVED_INPUTS = (io.ACCEL, io.TRUTH, io.ROTOR_STATE, io.CMD_VIBRATION, io.CONTROLLER_STATUS)
+DERIVED_INPUTS = (interfaces.ACCEL, interfaces.TRUTH, interfaces.ROTOR_STATE, interfaces.CMD_VIBRATION, interfaces.CONTROLLER_STATUS)
 #: The others are only displayed: a node subscribes to them while a client wants them
 #: (every extra DDS reader costs the publisher, on the lockstep loop's critical path).
 ON_DEMAND = tuple(t for t in STREAMED if t not in DERIVED_INPUTS)
@@ -377,28 +377,28 @@ class LiveServer:
                 stamp = header_stamp_ns(raw)
                 self._publish(topic, raw, stamp)
                 self.forwarded += 1
-                if topic == io.ACCEL:
-                    step, _ = io.accel_from_cdr(raw, a)
+                if topic == interfaces.ACCEL:
+                    step, _ = interfaces.accel_from_cdr(raw, a)
                     if step > self._last_step + 1:
                         self.steps_missed += step - self._last_step - 1
                     self._last_step = max(self._last_step, step)
                     acc_k.append(step)
                     acc_t.append(stamp * 1e-9)
                     acc_y.append(a.copy())
-                elif topic == io.TRUTH:
+                elif topic == interfaces.TRUTH:
                     step, _, sp, y = decode.truth_from_cdr(raw)
                     tr_k.append(step)
                     tr_t.append(stamp * 1e-9)
                     tr_sp.append(sp)
                     tr_y.append(y)
-                elif topic == io.ROTOR_STATE:
+                elif topic == interfaces.ROTOR_STATE:
                     _, _, az, om, nb = decode.rotor_from_cdr(raw)
                     msgs += d.rotor(stamp * 1e-9, az, om, nb)
-                elif topic == io.CMD_VIBRATION:
+                elif topic == interfaces.CMD_VIBRATION:
                     _, _, u = decode.command_from_cdr(raw)
                     cmd_t.append(stamp * 1e-9)
                     cmd_u.append(u)
-                elif topic == io.CONTROLLER_STATUS:
+                elif topic == interfaces.CONTROLLER_STATUS:
                     msgs += d.controller(stamp * 1e-9, decode.enabled_from_cdr(raw)[2])
             except (CdrError, ValueError) as exc:
                 log.warning("live: ignored a %s message: %s", topic, exc)

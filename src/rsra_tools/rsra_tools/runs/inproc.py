@@ -293,13 +293,13 @@ def run_inproc(scenario, n_steps: int | None = None, record: bool = True,
 
 def _bag_topics(run: RunArrays) -> dict:
     """Topic -> type of the bag of ``run`` (the recorder's topics the run has)."""
-    from rsra_common import interfaces as io
-    topics = dict(io.TOPICS)
+    from rsra_common import interfaces
+    topics = dict(interfaces.TOPICS)
     if run.sas is None:
-        topics.pop(io.CMD_SAS)
+        topics.pop(interfaces.CMD_SAS)
     if run.vibration is None:
-        topics.pop(io.CMD_VIBRATION)
-        topics.pop(io.CONTROLLER_STATUS)
+        topics.pop(interfaces.CMD_VIBRATION)
+        topics.pop(interfaces.CONTROLLER_STATUS)
     from .station_rows import station_topics
     topics.update(station_topics(run.stations))
     return topics
@@ -315,7 +315,7 @@ def _cmd_columns(head: dict, u: np.ndarray, flags: np.ndarray | None) -> dict:
 def _step_messages(run: RunArrays, T, topics: dict) -> list:
     """Per message of a step, in the order the recorder's run writes them: (topic, template
     message, columns(sl, head)) with ``head`` the step index and header stamp columns."""
-    from rsra_common import interfaces as io
+    from rsra_common import interfaces
     Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
     N = run.n_blades
     nf, M = len(run.filter_names), _req(run.truth_samples).shape[1]
@@ -328,16 +328,16 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
             header=hdr("swashplate"), step=0, source=source, b1s=0.0, theta_c=0.0, a1s=0.0,
             theta_tr=0.0, saturated=False, rate_limited=False, stale_hold=False)
     acc, fus = run.accel, run.fuselage
-    out = [(io.CLOCK, T["rosgraph_msgs/msg/Clock"](clock=Time(sec=0, nanosec=0)),
+    out = [(interfaces.CLOCK, T["rosgraph_msgs/msg/Clock"](clock=Time(sec=0, nanosec=0)),
             lambda sl, h: {"clock.sec": h["header.stamp.sec"],
                            "clock.nanosec": h["header.stamp.nanosec"]}),
-           (io.ACCEL, T["rsra_msgs/msg/FuselageAccel"](
-               header=hdr(run.frame_id), step=0, **dict.fromkeys(io.ACCEL_FIELDS, 0.0)),
-            lambda sl, h: {**h, **{f: acc[sl, i] for i, f in enumerate(io.ACCEL_FIELDS)}}),
-           (io.FUSELAGE_STATE, T["rsra_msgs/msg/FuselageState"](
-               header=hdr("body"), step=0, **dict.fromkeys(io.FUSELAGE_FIELDS, 0.0)),
-            lambda sl, h: {**h, **{f: fus[sl, i] for i, f in enumerate(io.FUSELAGE_FIELDS)}}),
-           (io.ROTOR_STATE, T["rsra_msgs/msg/RotorState"](
+           (interfaces.ACCEL, T["rsra_msgs/msg/FuselageAccel"](
+               header=hdr(run.frame_id), step=0, **dict.fromkeys(interfaces.ACCEL_FIELDS, 0.0)),
+            lambda sl, h: {**h, **{f: acc[sl, i] for i, f in enumerate(interfaces.ACCEL_FIELDS)}}),
+           (interfaces.FUSELAGE_STATE, T["rsra_msgs/msg/FuselageState"](
+               header=hdr("body"), step=0, **dict.fromkeys(interfaces.FUSELAGE_FIELDS, 0.0)),
+            lambda sl, h: {**h, **{f: fus[sl, i] for i, f in enumerate(interfaces.FUSELAGE_FIELDS)}}),
+           (interfaces.ROTOR_STATE, T["rsra_msgs/msg/RotorState"](
                header=hdr("rotor"), step=0, azimuth=0.0, omega=0.0, n_blades=N,
                blade_flap=np.zeros(N), blade_flap_rate=np.zeros(N), mbc=np.zeros(N),
                mbc_rate=np.zeros(N)),
@@ -349,23 +349,23 @@ def _step_messages(run: RunArrays, T, topics: dict) -> list:
     st_acc, st_truth = station_messages(run.stations, run.period_ns, T, hdr)
     out += [st_acc] if st_acc else []
     if run.sas is not None:
-        out.append((io.CMD_SAS, cmd("sas"),
+        out.append((interfaces.CMD_SAS, cmd("sas"),
                      lambda sl, h: _cmd_columns(h, _req(run.sas)[sl], None)))
     if run.vibration is not None:
-        out.append((io.CMD_VIBRATION, cmd("vibration_controller"),
+        out.append((interfaces.CMD_VIBRATION, cmd("vibration_controller"),
                     lambda sl, h: _cmd_columns(h, _req(run.vibration)[sl],
                                                _req(run.vib_flags)[sl])))
-        out.append((io.CONTROLLER_STATUS, T["rsra_msgs/msg/ControllerStatus"](
+        out.append((interfaces.CONTROLLER_STATUS, T["rsra_msgs/msg/ControllerStatus"](
             header=hdr(""), step=0, mode=run.mode, enabled=False, fade=0.0,
             filter_names=list(run.filter_names), filter_states=np.zeros(nf), saturated=False,
             rate_limited=False, stale=False, nonfinite_input=False, stale_events=0,
             nonfinite_events=0, compute_time_us=0.0), lambda sl, h: _status_columns(run, sl, h)))
-    out.append((io.CMD_APPLIED, cmd("applied"),
+    out.append((interfaces.CMD_APPLIED, cmd("applied"),
                 lambda sl, h: _cmd_columns(h, run.applied[sl], run.applied_flags[sl])))
-    if io.TRUTH in topics:
-        out.append((io.TRUTH, T["rsra_msgs/msg/TruthAccel"](
+    if interfaces.TRUTH in topics:
+        out.append((interfaces.TRUTH, T["rsra_msgs/msg/TruthAccel"](
             header=hdr(run.frame_id), step=0, sample_period_s=0.0, points=M,
-            **{f: np.zeros(M) for f in io.ACCEL_FIELDS}, mean=np.zeros(6),
+            **{f: np.zeros(M) for f in interfaces.ACCEL_FIELDS}, mean=np.zeros(6),
             velocity=np.zeros(6)), lambda sl, h: _truth_columns(run, sl, h)))
     out += [st_truth] if st_truth else []
     return out
@@ -381,10 +381,10 @@ def _status_columns(run: RunArrays, sl: slice, head: dict) -> dict:
 
 
 def _truth_columns(run: RunArrays, sl: slice, head: dict) -> dict:
-    from rsra_common import interfaces as io
+    from rsra_common import interfaces
     s = _req(run.truth_samples)[sl]
     return {**head, "sample_period_s": run.period_ns * 1e-9 / s.shape[1],
-            "points": s.shape[1], **{f: s[:, :, i] for i, f in enumerate(io.ACCEL_FIELDS)},
+            "points": s.shape[1], **{f: s[:, :, i] for i, f in enumerate(interfaces.ACCEL_FIELDS)},
             "mean": _req(run.truth_mean)[sl], "velocity": _req(run.truth_velocity)[sl]}
 
 
@@ -423,7 +423,7 @@ def write_bag(bag_dir: str | Path, run: RunArrays, clock_mode: str = "lockstep")
     one SimulatorStatus), written as whole chunks from the arrays (:mod:`rsra_tools.bag.mcap_rows`).
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
-    from rsra_common import interfaces as io
+    from rsra_common import interfaces
     store = _bag_typestore()
     T = store.types
     Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
@@ -433,7 +433,7 @@ def write_bag(bag_dir: str | Path, run: RunArrays, clock_mode: str = "lockstep")
         c = {tp: writer.add_connection(tp, ty, typestore=store) for tp, ty in topics.items()}
         _write_steps(writer, c, run, store, topics)
         ts = max(run.steps - 1, 0) * run.period_ns
-        writer.write(c[io.SIM_STATUS], ts, store.serialize_cdr(T["rsra_msgs/msg/SimulatorStatus"](
+        writer.write(c[interfaces.SIM_STATUS], ts, store.serialize_cdr(T["rsra_msgs/msg/SimulatorStatus"](
             header=Header(stamp=Time(sec=ts // 1_000_000_000, nanosec=ts % 1_000_000_000),
                           frame_id=""),
             step=run.steps, clock_mode=f"inproc-{clock_mode}", step_rate_hz=1e9 / run.period_ns,
@@ -446,5 +446,5 @@ def write_bag(bag_dir: str | Path, run: RunArrays, clock_mode: str = "lockstep")
             command_topics=[], command_counts=np.zeros(0, np.uint64), wall_s=run.wall_s,
             catch_up_ticks=0, catch_up_timeouts=0, catch_up_wait_s=0.0, max_lag_s=0.0,
             rebases=0, rebase_lag_s=0.0, missed_command="",
-            advanced_commands=0), topics[io.SIM_STATUS]))
+            advanced_commands=0), topics[interfaces.SIM_STATUS]))
     return Path(bag_dir)

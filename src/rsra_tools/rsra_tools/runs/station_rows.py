@@ -50,8 +50,8 @@ def station_arrays(core, rows: int) -> StationArrays | None:
 
 def station_topics(stations: StationArrays | None) -> dict:
     """The station topics and their types of a run (none when off)."""
-    from rsra_common import interfaces as io
-    return {} if stations is None else dict(io.STATION_TOPICS)
+    from rsra_common import interfaces
+    return {} if stations is None else dict(interfaces.STATION_TOPICS)
 
 
 def _xyz(v: np.ndarray) -> dict:
@@ -66,11 +66,11 @@ def station_messages(stations: StationArrays | None, period_ns: int, T, hdr) -> 
     when off): StationAccel after the sensors, StationTruth after the c.g. truth."""
     if stations is None:
         return None, None
-    from rsra_common import interfaces as io
+    from rsra_common import interfaces
     S = len(stations.names)
     M = stations.truth.shape[1]
     names = list(stations.names)
-    acc = (io.STATION_ACCEL, T["rsra_msgs/msg/StationAccel"](
+    acc = (interfaces.STATION_ACCEL, T["rsra_msgs/msg/StationAccel"](
         header=hdr("stations"), step=0, stations=names, x=np.zeros(S), y=np.zeros(S),
         z=np.zeros(S)), lambda sl, h: {**h, **_xyz(stations.accel[sl])})
 
@@ -81,7 +81,7 @@ def station_messages(stations: StationArrays | None, period_ns: int, T, hdr) -> 
                 for i, a in enumerate("xyz")}
         return {**h, "sample_period_s": period_ns * 1e-9 / M, "points": M, **cols,
                 "mean": stations.mean[sl]}
-    tru = (io.STATION_TRUTH, T["rsra_msgs/msg/StationTruth"](
+    tru = (interfaces.STATION_TRUTH, T["rsra_msgs/msg/StationTruth"](
         header=hdr("stations"), step=0, sample_period_s=0.0, points=M, stations=names,
         x=np.zeros(M * S), y=np.zeros(M * S), z=np.zeros(M * S), mean=np.zeros(3 * S)),
         truth_cols)
@@ -92,16 +92,16 @@ def station_messages(stations: StationArrays | None, period_ns: int, T, hdr) -> 
 def station_waits(scenario) -> list:
     """The simulator's extra ``wait_for_subscribers`` entries of a node-graph run: the
     recorder on each station topic when the elastic fuselage is on (none when off)."""
-    from rsra_common import interfaces as io
+    from rsra_common import interfaces
     if not scenario.simulator_settings.elastic_fuselage.enabled:
         return []
-    return [f"{t}:1" for t in io.STATION_TOPICS]
+    return [f"{t}:1" for t in interfaces.STATION_TOPICS]
 
 
 def station_recorder(scenario) -> dict:
     """The recorder's extra parameters: its topic list with the station topics when the
     elastic fuselage is on (none when off: the default list, today's bag)."""
-    from rsra_common import interfaces as io
+    from rsra_common import interfaces
     if not scenario.simulator_settings.elastic_fuselage.enabled:
         return {}
-    return {"topics": list(io.TOPICS) + list(io.STATION_TOPICS)}
+    return {"topics": list(interfaces.TOPICS) + list(interfaces.STATION_TOPICS)}
