@@ -125,10 +125,37 @@ def _cell(sc, lm, margins: bool = True) -> dict:
 
 
 def margins_across_airspeed(base: str, speeds, progress=None) -> list[dict]:
-    """One row per flight speed V: ``{"speed_kt", "designs": {label: cell}}`` with the
-    base scenario's gains (label ``base``) and the gains designed at each speed
-    (``own@Vkt``), each flown on the plant trimmed at V; a speed that does not trim is a row
-    with ``error`` (and no designs of its own)."""
+    """One row per flight speed: every design flown on the plant trimmed at that speed.
+
+    Each row is ``{"speed_kt", "designs": {label: cell}}`` with the base scenario's gains
+    (label ``base``) and the gains designed on the plant's own model at each speed that trimmed
+    (``own@Vkt``); a cell holds ``zeta``, ``freq_hz`` [Hz], ``dominant``, ``spectral_radius``,
+    ``stable``, and ``gain_db`` / ``phase_deg`` (the multi-loop disk margin, only for ``base``
+    and the speed's own design; ``None`` otherwise). A speed that does not trim is a row with
+    ``error`` and empty ``designs``.
+
+    Parameters
+    ----------
+    base : str
+        Scenario name or path (:func:`rsra_tools.runs.scenario.scenario_path`); its plant is
+        switched to the blade-element one, trimmed at each speed.
+    speeds : sequence of float
+        Flight speeds [kt], in the order the trim is continued (from 0 kt, in steps of at most
+        ``TRIM_STEP_KT``).
+    progress : callable, optional
+        ``progress(text)`` called once per speed trimmed and per row.
+
+    Returns
+    -------
+    list of dict
+        One row per entry of ``speeds``, in their order.
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        A bad base scenario (from loading it). A ``TrimError`` or ``RuntimeError`` of the trim
+        is not raised: it becomes that speed's ``error``.
+    """
     plants = _trimmed_plants(base, speeds, progress)
     good = [v for v in speeds if not isinstance(plants[v], str)]
     rows = []
@@ -153,9 +180,27 @@ def _z(cell) -> str:
 
 
 def schedule(rows: list[dict], goal: float = ZETA_GOAL) -> dict:
-    """``{"single": [designs holding zeta >= goal at every speed], "schedule": [(design,
-    [speeds])]}``: a greedy cover of the speeds by designs that hold the goal there; speeds
-    no design holds are listed in ``uncovered``."""
+    """The designs that hold ``zeta >= goal`` at every speed, else a greedy cover of the speeds.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`margins_across_airspeed`; rows with no designs (trim failed) are
+        ignored.
+    goal : float
+        Least damping ratio a design must keep (a fraction, not %).
+
+    Returns
+    -------
+    dict
+        ``{"goal", "single": [designs holding it at every speed], "schedule": [(design,
+        [speeds held])], "uncovered": [speeds no design holds]}``.
+
+    Raises
+    ------
+    IndexError
+        If no row has designs.
+    """
     rows = [r for r in rows if r["designs"]]
     designs = list(rows[0]["designs"])
     holds = {d: [r["speed_kt"] for r in rows if (r["designs"][d]["zeta"] or -1) >= goal]
@@ -174,7 +219,26 @@ def schedule(rows: list[dict], goal: float = ZETA_GOAL) -> dict:
 
 
 def airspeed_markdown(base: str, rows: list[dict]) -> str:
-    """The damping matrix (design x flight speed) and the schedule answer, as Markdown."""
+    """The damping matrix (design x flight speed) and the schedule answer, as Markdown.
+
+    Parameters
+    ----------
+    base : str
+        The base scenario's name, quoted in the text.
+    rows : list of dict
+        Rows of :func:`margins_across_airspeed`; rows with an ``error`` are listed as not
+        evaluated.
+
+    Returns
+    -------
+    str
+        The Markdown text, ending in a newline.
+
+    Raises
+    ------
+    IndexError
+        If no row has designs.
+    """
     errors = [r["error"] for r in rows if not r["designs"]]
     rows = [r for r in rows if r["designs"]]
     designs = list(rows[0]["designs"])
@@ -206,7 +270,27 @@ def airspeed_markdown(base: str, rows: list[dict]) -> str:
 
 
 def plot_airspeed(rows: list[dict], path, title: str = "") -> Path:
-    """zeta [%] against airspeed for the base gains and each speed's own gains."""
+    """Plot zeta [%] against airspeed for the base gains and each speed's own gains.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`margins_across_airspeed`; rows without designs are left out.
+    path : str or path-like
+        Where the figure is written (:func:`rsra_tools.stability.plots.save_figure`).
+    title : str
+        Figure title; empty for the default.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Raises
+    ------
+    IndexError
+        If no row has designs.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -22,9 +22,26 @@ CHANNELS = ("B1s", "theta_C", "A1s", "theta_TR")
 
 
 def loop_margins(cl, *, mu: bool = True) -> tuple[dict, dict]:
-    """``(summary, disk)`` of one discrete loop: the summary (JSON-able: spectral radius,
-    least damped mode, multi-loop and per-loop disk margins) and the raw disk-margin curves
-    for the plots (:func:`rsra_tools.stability.margins.disk_margin`)."""
+    """Damping and disk margins of one discrete loop: ``(summary, disk)``.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete closed loop (:func:`rsra_tools.stability.closed_loop.closed_loop`).
+    mu : bool
+        Compute the structured (mu) multi-loop bound as well as the sigma_max one
+        (:func:`rsra_tools.stability.margins.disk_margin`).
+
+    Returns
+    -------
+    summary : dict
+        JSON-able: ``rate_hz``, ``spectral_radius``, ``stable``, the delay steps, ``mode``,
+        ``least_damped`` (a mode's dict or ``None``), ``disk_margin_valid`` (false when the
+        nominal loop is unstable: the figures then bound nothing), ``disk_margin``
+        (``multiloop``, ``multiloop_sigma``, ``per_loop`` by channel) and ``notes``.
+    disk : dict
+        The raw result of :func:`rsra_tools.stability.margins.disk_margin` (curves for plots).
+    """
     mode = least_damped_mode(cl)
     dm = disk_margin(cl, mu=mu)
     names = list(CHANNELS[: cl.input_matrix.shape[1]])
@@ -52,14 +69,38 @@ def _scenarios(name: str, controller_type: str | None):
 
 def assess(name: str, *, controller_type: str | None = None, table: bool = True,
            table_clock: str = "lockstep", names=None, progress=None) -> tuple[dict, dict]:
-    """``(report, curves)`` for scenario ``name``: ``report`` JSON-able (``loops`` per clock,
-    ``perturbations``, ``hhc``), ``curves`` the disk-margin curves per clock (plots).
+    """Loops, margins and perturbation table of scenario ``name``: ``(report, curves)``.
+
+    Parameters
+    ----------
+    name : str
+        Scenario name or path.
+    controller_type : str, optional
+        Controller type to load the scenario with (overrides the scenario's).
+    table : bool
+        Also compute the perturbation table (or, for an HHC scenario, its convergence table).
+    table_clock : str
+        The clock (``"lockstep"`` or ``"realtime"``) the tables are computed on.
+    names : sequence of str, optional
+        Perturbation names (keys of ``PERTURBATIONS``) for the table; all when ``None``.
+    progress : callable, optional
+        ``progress(text)`` called per loop and per table entry.
+
+    Returns
+    -------
+    report : dict
+        JSON-able: scenario facts, ``loops`` (per clock, from :func:`loop_margins`), and
+        ``perturbations`` or ``hhc`` when ``table``, and ``cpu_s`` [s].
+    curves : dict
+        Disk-margin curves per clock, for the plots.
 
     Raises
     ------
     rsra_common.config.ConfigError
         A bad scenario, or a loop the discrete model does not include (NotModelled is a
         ValueError).
+    KeyError
+        A ``table_clock`` other than ``"lockstep"`` or ``"realtime"``.
     """
     import dataclasses
     from rsra_tools.stability.search import loop_on, perturbation_table
@@ -114,7 +155,26 @@ def _num(x, fmt: str) -> str:
 
 
 def margins_row(report: dict, clock: str = "lockstep") -> dict:
-    """The short row of a report (README table): zeta, its mode, the disk margins."""
+    """The short row of a report (README table): zeta, its mode, the disk margins.
+
+    Parameters
+    ----------
+    report : dict
+        A report of :func:`assess`.
+    clock : str
+        Which loop of the report (``"lockstep"`` or ``"realtime"``).
+
+    Returns
+    -------
+    dict
+        ``scenario``, ``zeta``, ``freq_hz`` [Hz], ``dominant`` (two state names), ``gain_db``
+        [dB], ``phase_deg`` [deg], ``spectral_radius``.
+
+    Raises
+    ------
+    KeyError
+        A ``clock`` the report has no loop for.
+    """
     lp = report["loops"][clock]
     m = lp["least_damped"] or {}
     d = lp["disk_margin"]["multiloop"]
@@ -125,7 +185,18 @@ def margins_row(report: dict, clock: str = "lockstep") -> dict:
 
 
 def markdown(report: dict) -> str:
-    """The report as Markdown: the loops, then the perturbation (or HHC) table."""
+    """The report as Markdown: the loops, then the perturbation (or HHC) table.
+
+    Parameters
+    ----------
+    report : dict
+        A report of :func:`assess`.
+
+    Returns
+    -------
+    str
+        The Markdown text, ending in a newline.
+    """
     out = [f"# Margins: {report['scenario']}", "", report["description"], "",
            f"plant {report['plant']}, controller {report['controller']}, gains designed on "
            f"`{report['model_file'].split('/')[-1]}`", ""]

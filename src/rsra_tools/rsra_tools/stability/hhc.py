@@ -31,7 +31,23 @@ PROBES = {"omega": 2.0, "lag_damper": 20.0, "lock_number": 10.0, "air_density": 
 
 
 def update_radius(settings, T_flown: np.ndarray, T_plant: np.ndarray) -> float:
-    """Spectral radius of the HHC's error map with the gains of ``T_flown`` on ``T_plant``."""
+    """Spectral radius of the HHC's error map with the gains of ``T_flown`` on ``T_plant``.
+
+    Parameters
+    ----------
+    settings : HhcSettings
+        The HHC settings (weights, ``alpha``, rate weight) the gains are made from.
+    T_flown : ndarray, shape (2 n_out, 2 m)
+        The quasi-static matrix the gains are designed on (``m`` harmonic inputs, cosine and
+        sine).
+    T_plant : ndarray, same shape as ``T_flown``
+        The true plant's matrix the update acts on.
+
+    Returns
+    -------
+    float
+        Spectral radius of ``I - K T_plant - L`` (< 1: the update converges).
+    """
     from vibration_controller.hhc.update import convergence_radius, rate_weight, weights
     m = T_flown.shape[1] // 2
     Wz, Wu = weights(settings, m)
@@ -46,9 +62,36 @@ def _identified_T(sc) -> np.ndarray:
 
 
 def hhc_convergence_table(sc, names=None, *, progress=None) -> dict:
-    """``{"t_file", "radius_nominal", "rows": [{name, value, radius, converges}]}``: the
-    radius with the flown T on the nominal plant's own identified T, and on the T identified
-    on each perturbed plant (``PROBES``, both directions; delays only lengthened)."""
+    """The HHC update's convergence radius on the nominal and each perturbed plant.
+
+    Each plant's T is identified on that plant (cached by content) and the flown T's gains
+    act on it: the nominal plant, then each perturbation at ``PROBES`` size in both
+    directions (delays only lengthened).
+
+    Parameters
+    ----------
+    sc : Scenario
+        An HHC scenario (its ``hhc_settings`` and flown T, :func:`nominal_t_file`).
+    names : sequence of str, optional
+        Perturbation names (keys of ``PROBES``); default all, blade-element ones only on the
+        blade-element plant.
+    progress : callable, optional
+        ``progress(text)`` called per row.
+
+    Returns
+    -------
+    dict
+        ``t_file``, ``alpha``, ``radius_self`` (flown T on itself), ``radius_nominal``,
+        ``T_change_nominal`` (relative Frobenius change), and ``rows``: ``{name, value, text,
+        radius, converges, T_change}``, or ``{name, value, text, error}`` when that plant
+        does not trim or identify (``TrimError``, ``ConfigError``, ``RuntimeError`` are
+        caught).
+
+    Raises
+    ------
+    KeyError
+        A name not in ``PROBES``.
+    """
     from rsra_common.config import ConfigError
     from rsra_sim.blade_element.params import TrimError
     from rsra_tools.studies.t_matrix import nominal_t_file
@@ -84,7 +127,18 @@ def hhc_convergence_table(sc, names=None, *, progress=None) -> dict:
 
 
 def hhc_markdown(h: dict) -> str:
-    """The HHC table as Markdown."""
+    """The HHC table as Markdown.
+
+    Parameters
+    ----------
+    h : dict
+        A table of :func:`hhc_convergence_table`.
+
+    Returns
+    -------
+    str
+        The Markdown text (no trailing newline).
+    """
     lines = [f"HHC update (alpha {h['alpha']:g}) with the T the run flies "
              f"(`{h['t_file'].split('/')[-1]}`, identified on the scenario's nominal plant, "
              f"rsra_tools.studies.t_matrix.nominal_scenario): spectral radius of "

@@ -34,7 +34,24 @@ def cache_dir() -> Path:
 
 
 def cache_key(sc) -> str:
-    """The content hash of what the blade-element linearisation of ``sc`` reads."""
+    """The content hash of what the blade-element linearisation of ``sc`` reads.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario: its blade-element values, model file text, ``omega_scale``, step rate
+        and ``N_PSI`` are hashed.
+
+    Returns
+    -------
+    str
+        The first 20 hex digits of the SHA-256.
+
+    Raises
+    ------
+    OSError
+        The scenario's model file cannot be read.
+    """
     from rsra_common.interfaces import period_ns
     from rsra_tools.stability.perturb import blade_element_values
     st = sc.simulator_settings
@@ -45,11 +62,26 @@ def cache_key(sc) -> str:
 
 
 def plant_loop_model(sc, *, use_disk: bool = True, initial=None) -> tuple | None:
-    """``(Ad, Bd, omega [rad/s], state_names)`` of ``sc``'s blade-element plant about its
-    trim at the step rate, or None for the linear plant.
+    """The discrete linear loop model of ``sc``'s blade-element plant, cached.
 
-    ``initial``: a trim of a nearby plant (:func:`nominal_trim`) Newton starts from (a
-    perturbed plant at speed then trims in a few iterations, not by continuation from hover).
+    About its trim at the step rate (``N_PSI`` azimuths averaged); kept in memory and, with
+    ``use_disk``, in :func:`cache_dir` under :func:`cache_key`.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario whose plant is linearised.
+    use_disk : bool
+        Read and write the disk cache (the memory cache is always used).
+    initial : TrimResult, optional
+        A trim of a nearby plant (:func:`nominal_trim`) Newton starts from (a perturbed plant
+        at speed then trims in a few iterations, not by continuation from hover).
+
+    Returns
+    -------
+    tuple or None
+        ``(Ad, Bd, omega [rad/s], state_names)`` with ``Ad`` (n, n), ``Bd`` (n, m); ``None``
+        for the linear plant (``closed_loop`` builds that itself).
 
     Raises
     ------
@@ -103,8 +135,25 @@ _TRIMS: dict = {}
 
 
 def trim_of(sc, initial=None):
-    """The trim of ``sc``'s blade-element plant (once per process; Newton from ``initial``,
-    a nearby plant's trim, when given)."""
+    """The trim of ``sc``'s blade-element plant (computed once per process per cache key).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario whose blade-element plant is trimmed.
+    initial : TrimResult, optional
+        A nearby plant's trim Newton starts from.
+
+    Returns
+    -------
+    TrimResult
+        The plant's trim.
+
+    Raises
+    ------
+    rsra_sim.blade_element.params.TrimError
+        The plant does not trim.
+    """
     key = cache_key(sc)
     if key not in _TRIMS:
         _plant(sc, initial)
@@ -112,5 +161,21 @@ def trim_of(sc, initial=None):
 
 
 def nominal_trim(sc):
-    """The trim of ``sc``'s own blade-element plant (computed once per process)."""
+    """The trim of ``sc``'s own blade-element plant (computed once per process).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario whose blade-element plant is trimmed.
+
+    Returns
+    -------
+    TrimResult
+        As :func:`trim_of` without a starting trim.
+
+    Raises
+    ------
+    rsra_sim.blade_element.params.TrimError
+        The plant does not trim.
+    """
     return trim_of(sc)

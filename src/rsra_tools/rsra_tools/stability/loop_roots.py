@@ -20,8 +20,27 @@ __all__ = ["roots_on_plant", "main"]
 
 
 def roots_on_plant(scenario_name: str, plant_model_file: str | None = None):
-    """Closed loop of ``scenario_name``'s SAS + controller on the linear plant of
-    ``plant_model_file`` (airloads off; default the scenario's own model)."""
+    """Closed loop of a scenario's SAS + controller on another linear plant.
+
+    Parameters
+    ----------
+    scenario_name : str
+        Scenario name or path; its controller is designed from its own ``model_file``.
+    plant_model_file : str, optional
+        Model YAML of the linear plant flown (airloads off); default the scenario's own model.
+
+    Returns
+    -------
+    ClosedLoop
+        :func:`rsra_tools.stability.closed_loop.closed_loop` of the swapped scenario.
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        A bad scenario (from loading it).
+    NotModelled
+        A part of the scenario the discrete model leaves out.
+    """
     from rsra_common.model import load_model
     from rsra_tools.stability.closed_loop import closed_loop
     from rsra_tools.runs.scenario import load_scenario
@@ -43,6 +62,19 @@ def _fmt(cl, n=6) -> str:
 
 
 def main(argv=None) -> int:
+    """Command line: print the closed-loop roots of scenarios on linear plants (Markdown table).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default ``sys.argv[1:]``): scenario names, ``--plant MODEL.yaml``
+        (repeatable).
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+    """
     import argparse
     ap = argparse.ArgumentParser(prog="python -m rsra_tools.stability.loop_roots")
     ap.add_argument("scenarios", nargs="*", default=["hover_blade_element",

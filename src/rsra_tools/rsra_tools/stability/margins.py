@@ -53,11 +53,13 @@ class Mode:
     dominant: list
 
     def describe(self) -> str:
+        """One line: s [1/s], frequency [Hz], zeta and the three dominant states."""
         dom = ", ".join(f"{n} {w:.0%}" for n, w in self.dominant[:3])
         return (f"s = {self.s.real:+.4f} {self.s.imag:+.3f}j 1/s ({self.freq_hz:.3f} Hz), "
                 f"zeta {self.zeta:.4f} ({self.zeta:.2%}); dominant: {dom}")
 
     def to_dict(self) -> dict:
+        """The mode as a JSON-able dict (``s`` as ``[re, im]``)."""
         return {"s": [float(self.s.real), float(self.s.imag)], "zeta": float(self.zeta),
                 "freq_hz": float(self.freq_hz),
                 "dominant": [[n, float(w)] for n, w in self.dominant]}
@@ -69,8 +71,22 @@ def _s_plane(cl) -> np.ndarray:
 
 
 def oscillatory_zeta(cl, min_imag: float = MODE_MIN_IMAG) -> tuple[float, int]:
-    """``(zeta_min, index)``: the least damping ratio over the modes of ``cl`` with
-    ``|Im s| > min_imag`` [rad/s], and that eigenvalue's index (``inf, -1`` if none)."""
+    """The least damping ratio over the oscillatory modes of ``cl``, and its eigenvalue's index.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop (its ``eigenvalues`` and ``rate_hz``).
+    min_imag : float
+        Modes count with ``|Im s| > min_imag`` [rad/s], ``s = log(lambda) * rate_hz``.
+
+    Returns
+    -------
+    zeta_min : float
+        ``-Re s / |s|`` of the least damped such mode; ``inf`` if none.
+    index : int
+        That eigenvalue's index in ``cl.eigenvalues``; -1 if none.
+    """
     s = _s_plane(cl)
     ok = np.isfinite(s) & (np.abs(s.imag) > min_imag)
     if not ok.any():
@@ -96,7 +112,21 @@ def _participation(cl, index: int, n: int = 4) -> list:
 
 
 def least_damped_mode(cl, min_imag: float = MODE_MIN_IMAG) -> Mode | None:
-    """The least damped oscillatory mode of ``cl`` (None if the loop has none)."""
+    """The least damped oscillatory mode of ``cl`` (None if the loop has none).
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop; with ``cl.matrix`` the dominant states are found (participation
+        factors), without it ``dominant`` is empty.
+    min_imag : float
+        Modes count with ``|Im s| > min_imag`` [rad/s].
+
+    Returns
+    -------
+    Mode or None
+        The mode, ``s`` with Im >= 0.
+    """
     zeta, i = oscillatory_zeta(cl, min_imag)
     if i < 0:
         return None
@@ -108,8 +138,25 @@ def least_damped_mode(cl, min_imag: float = MODE_MIN_IMAG) -> Mode | None:
 
 
 def frequency_grid(cl, n: int = 1500, w_min: float = 0.05) -> np.ndarray:
-    """Frequencies [rad/s] from ``w_min`` to just below Nyquist, log-spaced, plus a dense
-    patch (+-6 |Re s|) around every lightly damped closed-loop mode, where S peaks sharply."""
+    """Frequencies at which the disk margins are evaluated.
+
+    Log-spaced from ``w_min`` to just below Nyquist, plus a dense patch (+-6 |Re s|) around
+    every lightly damped (zeta < 0.3) closed-loop mode, where S peaks sharply.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop (``rate_hz``, ``eigenvalues``).
+    n : int
+        Number of log-spaced points.
+    w_min : float
+        Lowest frequency [rad/s], > 0.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        Sorted unique frequencies [rad/s] in ``(0, pi rate_hz)``.
+    """
     nyq = math.pi * cl.rate_hz
     w = np.geomspace(w_min, 0.999 * nyq, n)
     s = _s_plane(cl)
@@ -122,7 +169,25 @@ def frequency_grid(cl, n: int = 1500, w_min: float = 0.05) -> np.ndarray:
 
 
 def input_sensitivity(cl, w: np.ndarray) -> np.ndarray:
-    """``S(e^{j w dt})`` (len(w), m, m) of the loop broken at the plant input."""
+    """Input sensitivity ``S(e^{j w dt}) = I + C (zI - A)^-1 B``, the loop broken at the plant input.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop: ``matrix`` A (n, n), ``input_matrix`` B (n, m), ``output_matrix``
+        C (m, n), ``rate_hz``.
+    w : ndarray, shape (k,)
+        Frequencies [rad/s].
+
+    Returns
+    -------
+    ndarray, shape (k, m, m), complex
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        A not diagonalisable (singular eigenvector matrix).
+    """
     A, B, C = cl.matrix, cl.input_matrix, cl.output_matrix
     lam, V = np.linalg.eig(A)
     CV = C @ V
@@ -134,7 +199,20 @@ def input_sensitivity(cl, w: np.ndarray) -> np.ndarray:
 
 
 def disk_to_gain_phase(alpha: float) -> tuple[float, float]:
-    """``(gain margin [dB], phase margin [deg])`` of a balanced disk of size ``alpha``."""
+    """Gain and phase margins of a balanced disk of size ``alpha``.
+
+    Parameters
+    ----------
+    alpha : float
+        Disk size, >= 0.
+
+    Returns
+    -------
+    gain_db : float
+        ``20 log10((2 + alpha) / (2 - alpha))`` [dB]; ``inf`` for ``alpha >= 2`` (or NaN).
+    phase_deg : float
+        ``2 atan(alpha / 2)`` [deg].
+    """
     if not alpha < 2.0:
         return math.inf, 2.0 * math.degrees(math.atan(alpha / 2.0))
     return (20.0 * math.log10((2.0 + alpha) / (2.0 - alpha)),
@@ -153,6 +231,7 @@ class DiskMargin:
     method: str
 
     def to_dict(self) -> dict:
+        """The margin as a JSON-able dict (non-finite values as ``None``)."""
         return {"alpha": _f(self.alpha), "gain_db": _f(self.gain_db),
                 "phase_deg": _f(self.phase_deg), "freq_rad_s": _f(self.freq_rad_s),
                 "method": self.method}
@@ -173,6 +252,16 @@ def loop_transfer_ss(cl):
 
     Broken at the plant input the loop's own dynamics are ``A - B C`` and it returns
     ``u = C s``; the loop is closed by ``w = u``, so ``L = -C (zI - (A - B C))^-1 B``.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop (``matrix``, ``input_matrix``, ``output_matrix``, ``rate_hz``).
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete, sample time ``1 / rate_hz`` [s].
     """
     import control
     A, B, C = cl.matrix, cl.input_matrix, cl.output_matrix
@@ -182,10 +271,27 @@ def loop_transfer_ss(cl):
 def disk_margin(cl, w: np.ndarray | None = None, *, mu: bool = True) -> dict:
     """Multi-loop (every channel at once) and loop-at-a-time disk margins of ``cl``.
 
-    Returns ``{"multiloop": DiskMargin, "multiloop_sigma": DiskMargin, "per_loop":
-    [DiskMargin per channel], "w": w, "alpha_w": multi-loop alpha(w), "alpha_sigma_w",
-    "alpha_loop_w": (m, len(w))}``. ``mu=False`` skips AB13MD (the singular-value bound
-    only, for speed); the multi-loop entry is then that bound.
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop (see :func:`input_sensitivity`).
+    w : ndarray, optional
+        Frequencies [rad/s]; default :func:`frequency_grid`.
+    mu : bool
+        Bound mu by SLICOT AB13MD (slycot); ``False`` skips it (the singular-value bound
+        only, for speed) and the multi-loop entry is then that bound.
+
+    Returns
+    -------
+    dict
+        ``{"multiloop": DiskMargin, "multiloop_sigma": DiskMargin, "per_loop": [DiskMargin
+        per channel], "w": w, "alpha_w": multi-loop alpha(w), "alpha_sigma_w",
+        "alpha_loop_w": (m, len(w))}``.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        As :func:`input_sensitivity`.
     """
     if w is None:
         w = frequency_grid(cl)
@@ -220,5 +326,18 @@ def _mu_alpha(M: np.ndarray) -> np.ndarray:
 
 
 def loop_at_a_time(cl, w: np.ndarray | None = None) -> list:
-    """Per channel: the SISO disk margin with the other channels closed."""
+    """Per channel: the SISO disk margin with the other channels closed.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop.
+    w : ndarray, optional
+        Frequencies [rad/s]; default :func:`frequency_grid`.
+
+    Returns
+    -------
+    list of DiskMargin
+        One per plant input channel.
+    """
     return disk_margin(cl, w, mu=False)["per_loop"]

@@ -62,8 +62,19 @@ class Perturbation:
     keys: tuple = ()
 
     def describe(self, value: float, rate_hz: float | None = None) -> str:
-        """``value`` as printed: ``+2 %``, ``-0.5 ft``, ``+3 steps`` (``(6 ms)`` with the
-        step rate ``rate_hz``)."""
+        """``value`` as printed: ``+2 %``, ``-0.5 ft``, ``+3 steps`` (``(+6 ms)`` with ``rate_hz``).
+
+        Parameters
+        ----------
+        value : float
+            The change, in the perturbation's ``unit``.
+        rate_hz : float, optional
+            The step rate [Hz]; for a delay, adds the change in milliseconds.
+
+        Returns
+        -------
+        str
+        """
         if self.unit == "steps":
             ms = f" ({1e3 * value / rate_hz:+.0f} ms)" if rate_hz else ""
             return f"{value:+.0f} steps{ms}"
@@ -109,7 +120,24 @@ def _nest(path: str, value) -> dict:
 
 
 def blade_element_values(sc) -> dict:
-    """The scenario's blade-element file with its overrides merged (the plant as flown)."""
+    """The scenario's blade-element file with its overrides merged (the plant as flown).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario (its ``simulator_settings.blade_element_file``, default the shipped
+        ``blade_element.yaml``, and ``blade_element_overrides``).
+
+    Returns
+    -------
+    dict
+        The merged blade-element values.
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        The file cannot be read as YAML (:func:`rsra_common.config.load_yaml`).
+    """
     from rsra_common.config import load_yaml
     from rsra_common.paths import config_path
     from pathlib import Path
@@ -135,6 +163,20 @@ def _blade_change(p: Perturbation, value: float, base: Mapping) -> dict:
 
 def simulator_overrides(sc, changes: Mapping[str, float]) -> dict:
     """The simulator overrides (merged onto ``sc.simulator_overrides``) of ``changes``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario whose plant is changed.
+    changes : mapping of str to float
+        ``{perturbation name: value in its unit}``: rotor speed scales ``omega_scale``, a
+        delay adds steps to the current delay, a blade-element change scales (or, for
+        ``hub_height``, shifts) its keys.
+
+    Returns
+    -------
+    dict
+        The merged simulator overrides.
 
     Raises
     ------
@@ -174,8 +216,19 @@ def _delay_now(sc, p: Perturbation) -> int:
 
 
 def perturbed_scenario(sc, changes: Mapping[str, float]):
-    """``sc`` (a :class:`~rsra_tools.runs.scenario.Scenario`) on the plant changed by
-    ``changes`` ({name: value in its unit}); the controller settings are unchanged.
+    """``sc`` on the plant changed by ``changes``; the controller settings are unchanged.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A :class:`~rsra_tools.runs.scenario.Scenario`.
+    changes : mapping of str to float
+        ``{perturbation name: value in its unit}``; empty returns ``sc`` itself.
+
+    Returns
+    -------
+    Scenario
+        A copy named ``name[tag]`` with the new simulator overrides and settings.
 
     Raises
     ------
@@ -196,14 +249,46 @@ def perturbed_scenario(sc, changes: Mapping[str, float]):
 
 
 def delay_limit_down(sc, name: str) -> float:
-    """How far a delay can be shortened in ``sc`` [steps] (<= 0: to none)."""
+    """How far a delay can be shortened in ``sc`` [steps] (<= 0: to none).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario (its current delays).
+    name : str
+        A delay perturbation: ``accel_delay`` or ``command_delay``.
+
+    Returns
+    -------
+    float
+        Minus the current delay [steps].
+
+    Raises
+    ------
+    KeyError
+        A name not in ``PERTURBATIONS``.
+    """
     return -float(_delay_now(sc, PERTURBATIONS[name]))
 
 
 def corners(sizes: Mapping[str, float], *, one_at_a_time: bool = True,
             all_corners: bool = True) -> list[dict]:
-    """The perturbation sets of a robust constraint: each of ``sizes`` ({name: size >= 0})
-    at +size and -size alone, and every sign combination of all of them at once."""
+    """The perturbation sets of a robust constraint.
+
+    Parameters
+    ----------
+    sizes : mapping of str to float
+        ``{perturbation name: size >= 0}`` in each one's unit.
+    one_at_a_time : bool
+        Include each perturbation at ``+size`` and ``-size`` alone.
+    all_corners : bool
+        Include every sign combination of all of them at once (only with more than one).
+
+    Returns
+    -------
+    list of dict
+        ``{name: signed value}`` sets, the single ones first.
+    """
     names = list(sizes)
     out: list[dict] = []
     if one_at_a_time:

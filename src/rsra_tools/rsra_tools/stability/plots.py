@@ -25,8 +25,27 @@ def _gain_db(alpha: np.ndarray) -> np.ndarray:
 
 
 def plot_disk_margin(dm: dict, path, title: str = "", channels=()) -> Path:
-    """Disk-based gain margin [dB] (and phase margin [deg]) against frequency [Hz]: the
-    multi-loop mu bound, the singular-value bound and each loop at a time."""
+    """Plot the disk-based gain [dB] and phase [deg] margins against frequency [Hz].
+
+    The multi-loop mu bound, the singular-value bound and each loop at a time.
+
+    Parameters
+    ----------
+    dm : dict
+        A result of :func:`rsra_tools.stability.margins.disk_margin` (``w``, ``alpha_w``,
+        ``alpha_sigma_w``, ``alpha_loop_w``, ``multiloop``).
+    path : str or path-like
+        The PNG written (parent directories made).
+    title : str
+        Figure title; empty for the default.
+    channels : sequence of str
+        Channel names for the per-loop curves (``loop i`` past their end).
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     plt = _plt()
     w = np.asarray(dm["w"])
     f = w / (2 * np.pi)
@@ -58,10 +77,24 @@ def plot_disk_margin(dm: dict, path, title: str = "", channels=()) -> Path:
 
 
 def plot_tornado(rows: list[dict], path, title: str = "") -> Path:
-    """One bar per perturbation: the smallest destabilising change down (left) and up
-    (right), as a fraction of the search limit (a bar to the limit, hatched: none found).
+    """Plot one bar per perturbation: the smallest destabilising change down and up.
 
-    ``rows``: ``{"label", "down": Finding.to_dict(), "up": Finding.to_dict()}``."""
+    Each bar is a fraction of the search limit (a bar to the limit, hatched: none found).
+
+    Parameters
+    ----------
+    rows : list of dict
+        ``{"label", "down": Finding.to_dict(), "up": Finding.to_dict()}``.
+    path : str or path-like
+        The PNG written (parent directories made).
+    title : str
+        Figure title; empty for the default.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.5, 0.45 * len(rows) + 1.2))
     for i, r in enumerate(rows):

@@ -29,8 +29,28 @@ __all__ = ["loop_on", "loop_stability", "Finding", "smallest_destabilising",
 
 
 def loop_on(sc, initial=None):
-    """The discrete closed loop of ``sc`` (its plant linearisation cached; trimmed from
-    ``initial``, a nearby plant's trim, when given)."""
+    """The discrete closed loop of ``sc``, its plant linearisation cached.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario (controller as designed, plant as set).
+    initial : TrimResult, optional
+        A nearby plant's trim the blade-element plant is trimmed from.
+
+    Returns
+    -------
+    ClosedLoop
+        :func:`rsra_tools.stability.closed_loop.closed_loop` with
+        :func:`rsra_tools.stability.loop_model.plant_loop_model`.
+
+    Raises
+    ------
+    rsra_sim.blade_element.params.TrimError
+        The plant does not trim.
+    NotModelled
+        A part of the scenario the discrete model leaves out.
+    """
     from rsra_tools.stability.closed_loop import closed_loop
     from rsra_tools.stability.loop_model import plant_loop_model
     return closed_loop(sc, loop_model=plant_loop_model(sc, initial=initial))
@@ -43,8 +63,21 @@ def _slow_unstable(cl) -> int:
 
 
 def loop_stability(cl, nominal_slow_unstable: int = 0) -> float:
-    """The least oscillatory damping ratio of ``cl``; -1 if it has more slow unstable roots
-    than ``nominal_slow_unstable`` (the nominal loop's own, e.g. a phugoid at speed)."""
+    """The least oscillatory damping ratio of ``cl``; -1 on a new slow unstable root.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop.
+    nominal_slow_unstable : int
+        Slow unstable roots (``Re s > 0``, ``|Im s| <= MODE_MIN_IMAG``) the nominal loop has
+        of its own (e.g. a phugoid at speed); more than these gives -1.
+
+    Returns
+    -------
+    float
+        The figure of the search: > 0 stable; ``inf`` with no oscillatory mode.
+    """
     if _slow_unstable(cl) > nominal_slow_unstable:
         return -1.0
     return oscillatory_zeta(cl)[0]
@@ -69,6 +102,7 @@ class Finding:
     rate_hz: float | None = None
 
     def text(self) -> str:
+        """The finding as printed: the value, ``> limit`` (none found) or ``n/a``, with its note."""
         p = PERTURBATIONS[self.name]
         if self.value is None:
             if self.limit == 0:
@@ -78,6 +112,7 @@ class Finding:
         return p.describe(self.value, self.rate_hz) + (f" ({self.note})" if self.note else "")
 
     def to_dict(self) -> dict:
+        """The finding as a JSON-able dict (``text`` included, no trace)."""
         return {"name": self.name, "direction": self.direction, "value": self.value,
                 "limit": self.limit, "zeta_at": _f(self.zeta_at), "text": self.text(),
                 "note": self.note, "evaluations": self.evaluations}
@@ -89,8 +124,33 @@ def _f(x):
 
 def bisect_sign_change(f: Callable[[float], float], good: float, bad: float, tol: float,
                        f_bad: float) -> tuple[float, float]:
-    """Bisect ``f`` (> 0 stable) between ``good`` (f > 0) and ``bad`` (f <= 0) until
-    ``|bad - good| <= tol``; returns ``(bad, f(bad))``, the destabilising end."""
+    """Bisect ``f`` between a stable and a destabilising value to ``tol``.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x)``, > 0 stable.
+    good : float
+        A value with ``f(good) > 0``.
+    bad : float
+        A value with ``f(bad) <= 0``.
+    tol : float
+        Stop when ``|bad - good| <= tol`` (> 0).
+    f_bad : float
+        ``f(bad)``, returned if ``bad`` is never moved.
+
+    Returns
+    -------
+    bad : float
+        The destabilising end of the final bracket.
+    f_bad : float
+        ``f`` there.
+
+    Raises
+    ------
+    Exception
+        Whatever ``f`` raises.
+    """
     while abs(bad - good) > tol:
         mid = 0.5 * (good + bad)
         fm = f(mid)
@@ -110,13 +170,40 @@ def search_direction(f: Callable[[float], float], direction: int, limit: float,
                      errors: tuple = ()) -> tuple[float | None, float, float, str]:
     """The smallest ``x`` (signed by ``direction``) up to ``|limit|`` with ``f(x) <= 0``.
 
-    ``f``: the loop's figure at a change ``x`` (> 0 stable, ``f(0) > 0``). Trials: the
-    integers 1, 2, .. (``integer``) or the ladder ``|limit| / 2^k``, k = 5 .. 0, then
-    bisection of the first bracket to ``tolerance``. An exception in ``errors`` (e.g. the
-    plant does not trim) ends the search at the last good value.
+    Trials: the integers 1, 2, .. (``integer``) or the ladder ``|limit| / 2^k``, k = 5 .. 0,
+    then bisection of the first bracket to ``tolerance``.
 
-    Returns ``(value or None, reached, f there, note)``: ``reached`` is the limit searched
-    (the last good value when an error ended it).
+    Parameters
+    ----------
+    f : callable
+        The loop's figure at a change ``x`` (> 0 stable, ``f(0) > 0``).
+    direction : int
+        +1 or -1: the sign of the trial values.
+    limit : float
+        Search limit (its magnitude is used).
+    tolerance : float
+        Bisection resolution, in ``x``'s unit.
+    integer : bool
+        Scan integers step by step, no bisection (delays).
+    errors : tuple of type
+        Exceptions of ``f`` (e.g. the plant does not trim) that end the search at the last
+        good value instead of propagating.
+
+    Returns
+    -------
+    value : float or None
+        The destabilising change; ``None`` if none up to the limit (or an error stopped it).
+    reached : float
+        The limit searched (the last good value when an error ended it).
+    f_at : float
+        ``f`` at ``value`` (or the last stable trial; NaN before any).
+    note : str
+        Why the search ended early; empty otherwise.
+
+    Raises
+    ------
+    Exception
+        An exception of ``f`` not in ``errors``.
     """
     trials = (list(range(1, int(abs(limit)) + 1)) if integer else _ladder(abs(limit)))
     good, fz = 0.0, math.nan
@@ -142,8 +229,35 @@ def search_direction(f: Callable[[float], float], direction: int, limit: float,
 
 def smallest_destabilising(sc, name: str, direction: int, *, nominal_slow: int = 0,
                            limit: float | None = None) -> Finding:
-    """The smallest change of perturbation ``name`` in ``direction`` (+1/-1) that makes the
-    loop of ``sc`` unstable (:func:`loop_stability` <= 0), by :func:`search_direction`."""
+    """The smallest change of perturbation ``name`` in ``direction`` that makes the loop unstable.
+
+    Unstable: :func:`loop_stability` <= 0, found by :func:`search_direction`; a trim failure or
+    a refused value (``TrimError``, ``ConfigError``) ends the search with a note.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario (controller as designed).
+    name : str
+        A key of ``PERTURBATIONS``.
+    direction : int
+        +1 (up) or -1 (down).
+    nominal_slow : int
+        Slow unstable roots of the nominal loop (see :func:`loop_stability`).
+    limit : float, optional
+        Search limit in the perturbation's unit; default its ``limit_up`` / ``limit_down``
+        (a delay down: to none, :func:`delay_limit_down`).
+
+    Returns
+    -------
+    Finding
+        ``value`` ``None`` with ``limit`` when none is found; ``limit`` 0: not applicable.
+
+    Raises
+    ------
+    KeyError
+        A name not in ``PERTURBATIONS``.
+    """
     from rsra_common.config import ConfigError
     from rsra_sim.blade_element.params import TrimError
     p = PERTURBATIONS[name]
@@ -172,12 +286,34 @@ def smallest_destabilising(sc, name: str, direction: int, *, nominal_slow: int =
 
 
 def perturbation_table(sc, names=None, *, progress=None) -> list[Finding]:
-    """Both directions of every perturbation in ``names`` (default: all that apply to the
-    scenario's plant; on the linear plant only Omega and the delays).
+    """The smallest destabilising change in both directions of every perturbation in ``names``.
 
     A nominal loop that is already unstable (an oscillatory root with zeta <= 0) has no
-    smallest destabilising change: every row is then 0 with the note saying so, and no
-    search is made (a search would only find its own tolerance)."""
+    smallest destabilising change: every row is then 0 with the note saying so, and no search
+    is made (a search would only find its own tolerance).
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario (controller as designed).
+    names : sequence of str, optional
+        Perturbation names; default all that apply to the scenario's plant (on the linear
+        plant only Omega and the delays).
+    progress : callable, optional
+        ``progress(finding)`` called with each :class:`Finding`.
+
+    Returns
+    -------
+    list of Finding
+        Down then up for each name, in order.
+
+    Raises
+    ------
+    rsra_sim.blade_element.params.TrimError
+        The nominal plant does not trim.
+    KeyError
+        A name not in ``PERTURBATIONS``.
+    """
     nominal = loop_on(sc)
     nominal_slow = _slow_unstable(nominal)
     zeta0 = loop_stability(nominal, nominal_slow)
