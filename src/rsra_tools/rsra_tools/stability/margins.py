@@ -169,7 +169,7 @@ def frequency_grid(cl, n: int = 1500, w_min: float = 0.05) -> np.ndarray:
 
 
 def input_sensitivity(cl, w: np.ndarray) -> np.ndarray:
-    """Input sensitivity ``S(e^{j w dt}) = I + C (zI - A)^-1 B``, the loop broken at the plant input.
+    """Input sensitivity ``S = I + C (zI - A)^-1 B`` (``z = e^{j w dt}``) at the plant input.
 
     Parameters
     ----------
