@@ -41,7 +41,25 @@ AXES = JUDGED_AXES + tuple(a for a in ACCEL_FIELDS if a not in JUDGED_AXES)
 
 
 def parse_speeds(text: str) -> list[float]:
-    """``"0:140:10"`` (start:stop:step, stop included) or ``"0,60,120"`` -> speeds [kt]."""
+    """Parse a ``--speeds`` argument into flight speeds [kt].
+
+    Parameters
+    ----------
+    text : str
+        ``"start:stop:step"`` (stop included, step > 0, stop >= start) or a comma list
+        ``"0,60,120"``.
+
+    Returns
+    -------
+    list of float
+        The speeds [kt], in the order given.
+
+    Raises
+    ------
+    ConfigError
+        Field ``--speeds``: not either form (or a bad range), no speed, or a speed outside
+        [0, 180] kt.
+    """
     try:
         if ":" in text:
             a, b, c = (float(x) for x in text.split(":"))
@@ -72,10 +90,35 @@ def sweep_airspeed(speeds, base_scenario: str = "forward_120kt_open_loop",
                    log=None) -> list[dict]:
     """Trim, run and analyse ``base_scenario`` at each speed [kt]; one row per speed.
 
-    ``overrides``: merged into the blade-element parameters (``simulator.blade_element.
-    overrides``) of every case, e.g. ``{"fuselage": {"weight_lb": 18000}}``, after the base
-    scenario's own. The plant is the base scenario's (its ``blade_element.file``, e.g. a
-    calibration beside the default), trimmed and flown on the same file.
+    The plant is the base scenario's (its ``blade_element.file``, e.g. a calibration beside
+    the default), trimmed from the previous speed's trim and flown on the same file. A speed
+    whose trim fails is a row with ``ok`` false and ``error`` (the sweep goes on).
+
+    Parameters
+    ----------
+    speeds : sequence of float
+        Flight speeds [kt], in the order the trim is continued.
+    base_scenario : str
+        Scenario name or path flown at each speed.
+    duration_s : float, optional
+        Run length [s] replacing the scenario's.
+    overrides : dict, optional
+        Merged into the blade-element parameters (``simulator.blade_element.overrides``) of
+        every case after the base scenario's own (its ``trim`` excepted), e.g.
+        ``{"fuselage": {"weight_lb": 18000}}``.
+    log : callable, optional
+        ``log(text)`` called with one progress line per speed.
+
+    Returns
+    -------
+    list of dict
+        Rows as the module docstring describes (``speed_kt``, ``ok``, ``error``, ``trim``,
+        ``note``, ``axes``, ``loop`` with a vibration controller, ``wall_s`` [s]).
+
+    Raises
+    ------
+    ConfigError
+        A bad base scenario or bad parameters (from loading them).
     """
     from rsra_sim.blade_element.params import TrimError
     from rsra_sim.linearise import blade_element_plant
@@ -158,12 +201,31 @@ def _row_line(row: dict) -> str:
 
 
 def loop_check(sc, plant) -> dict:
-    """``rsra run``'s discrete closed-loop check on this speed's plant (its trim): ``verdict``
-    "stable", "airframe mode, runs" (only the SAS-only airframe's slow mode is unstable:
-    ``rsra run`` warns and runs) or "REFUSED" (the vibration controller adds an unstable root:
-    ``rsra run`` refuses the scenario at this speed); ``spectral_radius`` and the unstable
-    roots s [1/s] (Im >= 0, as [re, im]) with the controller (``unstable``) and SAS only
-    (``unstable_sas_only``). The sweep itself runs the speed either way."""
+    """``rsra run``'s discrete closed-loop check on this speed's plant (its trim).
+
+    The sweep itself runs the speed whatever the verdict.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario at this speed (with its vibration controller).
+    plant : BladeElementPlant
+        Its blade-element plant, trimmed (linearised here at the step rate).
+
+    Returns
+    -------
+    dict
+        ``verdict``: "stable", "airframe mode, runs" (only the SAS-only airframe's slow mode is
+        unstable: ``rsra run`` warns and runs) or "REFUSED" (the vibration controller adds an
+        unstable root: ``rsra run`` refuses it); ``spectral_radius``; the unstable roots s
+        [1/s] (Im >= 0, as [re, im]) with the controller (``unstable``) and SAS only
+        (``unstable_sas_only``).
+
+    Raises
+    ------
+    NotModelled
+        A part of the scenario the discrete model leaves out.
+    """
     import dataclasses
     from rsra_common.interfaces import period_ns
     from rsra_sim.discrete_model import blade_element_loop_model
@@ -186,8 +248,25 @@ def loop_check(sc, plant) -> dict:
 
 
 def plot_sweep(rows: list[dict], path, title: str = "") -> Path:
-    """N/rev of w_dot [ft/s^2], p_dot and q_dot [deg/s^2] against airspeed (truth channel);
-    with a closed-loop base also the attenuation [dB]. Failed speeds are marked."""
+    """Plot the truth N/rev of w_dot [ft/s^2], p_dot and q_dot [deg/s^2] against airspeed.
+
+    With a closed-loop base also the attenuation [dB]. Failed speeds and suspect stalled trims
+    are marked.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`sweep_airspeed`.
+    path : str or path-like
+        The PNG written (parent directories made).
+    title : str
+        Figure title; empty for the default.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

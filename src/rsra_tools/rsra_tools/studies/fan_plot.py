@@ -50,7 +50,28 @@ class FanPlot:
 
 def fan_plot(blade_file: str | None = None, structure_file: str | None = None,
              model_omega: float | None = None) -> FanPlot:
-    """Solve the fan plot of the shipped (or given) blade."""
+    """Solve the fan plot of the shipped (or given) blade, FE and Rayleigh-Ritz.
+
+    Parameters
+    ----------
+    blade_file : str, optional
+        Blade-element parameter file; default the shipped ``blade_element.yaml``.
+    structure_file : str, optional
+        Blade structure file; default the shipped ``blade_structure.yaml``.
+    model_omega : float, optional
+        Rotor speed [rad/s] used when the file's ``rotor.omega_rad_s`` is 0; default the
+        shipped model file's.
+
+    Returns
+    -------
+    FanPlot
+        Frequencies at ``fan_points`` speeds from 0 to ``fan_fraction_max`` of nominal.
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        A file that cannot be read or fails validation.
+    """
     from rsra_sim.blade_element.beam_modes import solve_modes
     from rsra_sim.blade_element.beam_ritz import ritz_frequencies
     from rsra_sim.blade_element.blade_structure import blade_beams, load_blade_structure
@@ -77,7 +98,18 @@ def _nominal_row(fan: FanPlot) -> int:
 
 
 def table_markdown(fan: FanPlot) -> str:
-    """The modes at 100 % speed: per rev, Hz, non-rotating Hz, Southwell K, Ritz difference."""
+    """The modes at 100 % speed: per rev, Hz, non-rotating Hz, Southwell K, Ritz difference.
+
+    Parameters
+    ----------
+    fan : FanPlot
+        A result of :func:`fan_plot`.
+
+    Returns
+    -------
+    str
+        A Markdown table, one row per mode (no trailing newline).
+    """
     i = _nominal_row(fan)
     lines = ["| mode | per rev | Hz | non-rotating Hz | Southwell K | FE - Ritz |",
              "|---|---:|---:|---:|---:|---:|"]
@@ -93,7 +125,15 @@ def table_markdown(fan: FanPlot) -> str:
 
 
 def draw(fan: FanPlot, path: str | Path) -> None:
-    """Write the fan plot PNG (per rev of the nominal speed on the left axis, Hz on the right)."""
+    """Write the fan plot PNG (per rev of the nominal speed on the left axis, Hz on the right).
+
+    Parameters
+    ----------
+    fan : FanPlot
+        A result of :func:`fan_plot`.
+    path : str or Path
+        The PNG written (its directory must exist).
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -135,6 +175,18 @@ def draw(fan: FanPlot, path: str | Path) -> None:
 
 
 def main(out: str = "docs/figures/fan_plot.png") -> FanPlot:
+    """Command line: draw the shipped blade's fan plot and print its table.
+
+    Parameters
+    ----------
+    out : str
+        The PNG written (parent directories made).
+
+    Returns
+    -------
+    FanPlot
+        The fan plot drawn.
+    """
     fan = fan_plot()
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     draw(fan, out)

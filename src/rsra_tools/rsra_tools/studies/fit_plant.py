@@ -62,8 +62,20 @@ _INERTIA = {"Ixx", "Iyy", "Izz", "Ixz", "Ixz_fraction"}        # do not change t
 
 
 def target_transfer(model, n_per_rev: int | None = None) -> np.ndarray:
-    """(6, 3) complex N/rev transfer matrix of a linear model (outputs PATH_OUTPUTS, inputs
-    PATH_INPUTS). ConfigError names a missing state or control."""
+    """(6, 3) complex N/rev transfer matrix of a linear model (PATH_OUTPUTS x PATH_INPUTS).
+
+    Parameters
+    ----------
+    model : rsra_common.model.Model
+        The target: F, G, state and control names, ``omega`` [rad/s], ``n_blades``.
+    n_per_rev : int, optional
+        The harmonic N, evaluated at ``N omega`` (default ``n_blades``).
+
+    Raises
+    ------
+    ConfigError
+        A missing state or control, or F, G shapes that do not match the states.
+    """
     names = list(model.state_names)
     for o in PATH_OUTPUTS:
         if _OUT_STATE[o][0] not in names:
@@ -186,9 +198,17 @@ class PlantEvaluator:
         return out
 
     def evaluate(self, values: Mapping) -> Evaluation:
-        """Trim, linearisation and transfer matrix at ``values``; with a robust closed loop
-        in the bounds, also the loop of every case in ``self.cases`` (FitError 'trim' when
-        the plant does not trim)."""
+        """Trim, linearisation and transfer matrix at ``values``, and the robust loop's cases if any.
+
+        Parameters
+        ----------
+        values : mapping of str to float
+
+        Raises
+        ------
+        FitError
+            ``'trim'`` when the plant (or a case's plant) does not trim.
+        """
         self.n_eval += 1
         phys = self.physical(values)
         key = _trim_key(values)
@@ -254,8 +274,11 @@ class PlantEvaluator:
         return spec
 
     def add_robust(self, ev: Evaluation) -> None:
-        """Fill ``ev.robust``: case label -> (zeta_min, root) for the nominal loop and every
-        case in ``self.cases`` not yet in it (each trim warm-started from the nominal one).
+        """Fill ``ev.robust`` (label -> (zeta_min, root)): the nominal loop and the cases not in it.
+
+        Parameters
+        ----------
+        ev : Evaluation
 
         Raises
         ------
@@ -282,7 +305,14 @@ class PlantEvaluator:
 
 
 def path_residuals(H: np.ndarray, Ht: np.ndarray, phase_weight: float) -> np.ndarray:
-    """The objective's residuals (see the module docstring), 2 per path."""
+    """The objective's residuals (see the module docstring), 2 per path: shape (36,).
+
+    Parameters
+    ----------
+    H, Ht : ndarray, shape (6, 3), complex
+        The plant's and the target's transfer matrices.
+    phase_weight : float
+    """
     eps = 10 ** (CROSS_FLOOR_DB / 20)
     r = []
     for i, o in enumerate(PATH_OUTPUTS):
@@ -300,21 +330,31 @@ def path_residuals(H: np.ndarray, Ht: np.ndarray, phase_weight: float) -> np.nda
 def fit_plant(target_model, bounds: FitBounds, *, target_file: str = "", base_file=None,
               base_overrides=None, max_nfev: int = 60, n_psi: int = 20, start=None,
               log=None, checkpoint=None, stages: int = 2) -> FitResult:
-    """Calibrate the fitted parameters of ``bounds`` (scipy least_squares, trust region
-    reflective, box bounds in the unit coordinates) from the base file's values (or
-    ``start``: name -> value, clipped into the bounds).
+    """Calibrate the fitted parameters of ``bounds`` to the target's N/rev transfer matrix.
 
-    With a robust closed loop (calibration b) the constraint's cases are chosen as an active
-    set: every case (:func:`.fit_plant_robust.cases`, the worst corners from the one-at-a-time
-    dampings) is evaluated at the start; the fit carries the nominal loop and the (at most
-    :data:`MAX_CARRIED`) least-damped cases within 0.02 of ``min_damping``; at its end every case is evaluated again, and a violated one not
-    carried joins the set for another stage (at most ``stages``). ``checkpoint``: a path to
-    which the best point so far is written (JSON name -> value) after each improvement.
+    scipy least_squares (trf, box bounds in unit coordinates). A robust loop's cases are an
+    active set: the nominal loop and at most :data:`MAX_CARRIED` cases within 0.02 of
+    ``min_damping`` are carried; a violated case not carried joins for another stage.
+
+    Parameters
+    ----------
+    target_model, bounds, target_file
+        The target model (F, G), the FitBounds, the target's path (recorded in the result).
+    base_file, base_overrides : str and mapping, optional
+    max_nfev, n_psi, stages : int
+        Evaluations per stage; linearisation azimuths; at most this many stages.
+    start : mapping, optional
+        Name -> start value (default the base file's), clipped into the bounds.
+    log : callable, optional
+    checkpoint : str or path, optional
+        Where the best point so far is written (JSON) after each improvement.
 
     Raises
     ------
-    FitError       a trim failure inside the fit (``key`` 'trim')
-    ConfigError    a bad target or parameter value (names the key)
+    FitError
+        A trim failure inside the fit (``key`` 'trim').
+    ConfigError
+        A bad target, a fixed parameter outside its bound, or no fitted parameter.
     """
     from scipy.optimize import least_squares
     Ht = target_transfer(target_model)
@@ -375,10 +415,17 @@ def fit_plant(target_model, bounds: FitBounds, *, target_file: str = "", base_fi
 def evaluation_result(target_model, bounds: FitBounds, *, target_file: str = "",
                       base_file=None, start=None, n_psi: int = 20,
                       sigma: Mapping | None = None) -> FitResult:
-    """The plant at the base file's values (or ``start``, clipped into the bounds) as a
-    FitResult without a fit (start = best; sigma NaN): what ``--evaluate`` reports and
-    writes (``sigma``: the 1-sigma of the fit that found ``start``, kept in the report).
-    With a robust closed loop in the bounds every case is evaluated."""
+    """The plant at the base file's values (or ``start``) as a FitResult without a fit.
+
+    What ``--evaluate`` reports (start = best); every robust case evaluated; raises as fit_plant.
+
+    Parameters
+    ----------
+    target_model, bounds, target_file, base_file, start, n_psi
+        As :func:`fit_plant`.
+    sigma : mapping, optional
+        The 1-sigma of the fit that found ``start`` (kept in the report; else NaN).
+    """
     Ht = target_transfer(target_model)
     evaluator = PlantEvaluator(bounds, base_file, None, n_psi)
     values = _start_values(evaluator, bounds, start)
