@@ -198,7 +198,7 @@ class PlantEvaluator:
         return out
 
     def evaluate(self, values: Mapping) -> Evaluation:
-        """Trim, linearisation and transfer matrix at ``values``, and the robust loop's cases if any.
+        """Trim, linearisation and transfer matrix at ``values`` (and the robust cases, if any).
 
         Parameters
         ----------

@@ -21,7 +21,31 @@ def _num(d, k, where):
 
 
 def load_bounds(path: str | Path) -> FitBounds:
-    """Read and validate a bounds file; :class:`ConfigError` names the bad key."""
+    """Read and validate a bounds file of ``rsra fit-plant``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file: ``parameters`` (name -> ``lower``, ``upper``, ``source``, optional
+        ``scale``, ``fit``, ``confidence``, ``provisional``, ``note``), optional
+        ``constraints``, ``objective`` (``phase_weight``, ``closed_loop``) and
+        ``trim_speed_kt`` [kt].
+
+    Returns
+    -------
+    FitBounds
+        The parameters in file order, the constraints, and the objective's settings.
+
+    Raises
+    ------
+    ConfigError
+        Naming the bad key and the file: not a mapping; an unknown key, parameter or
+        constraint; no parameters; a bound not a finite number, empty or inverted
+        (upper <= lower); a scale not 'linear'/'log' or a log bound <= 0; no ``source``;
+        ``fit`` not a bool; two parameters setting the same blade_element.yaml key;
+        ``phase_weight`` <= 0; or a bad ``closed_loop``
+        (:func:`.fit_plant_robust.parse_robust_loop`).
+    """
     path = Path(path)
     d = load_yaml(path)
     if not isinstance(d, Mapping):

@@ -52,6 +52,18 @@ def all_cases(evaluator: PlantEvaluator, ev: Evaluation) -> list[LoopCase]:
 def full_robust(evaluator: PlantEvaluator, ev: Evaluation) -> Evaluation:
     """``ev`` with ``robust`` holding every case of the set (``evaluator.cases`` restored).
 
+    Parameters
+    ----------
+    evaluator : PlantEvaluator
+        Its bounds hold the robust closed loop.
+    ev : Evaluation
+        The point; filled in place.
+
+    Returns
+    -------
+    Evaluation
+        ``ev`` itself.
+
     Raises
     ------
     FitError

@@ -11,11 +11,29 @@ __all__ = ["physical_checks", "constraint_residuals"]
 
 
 def physical_checks(ev, bounds, hub_force: bool = True) -> dict:
-    """Hub force per rad of steady disc tilt (fuselage held: the nonlinear rotor marched to its
+    """The physical checks of an evaluated plant; each entry has ``value``, ``ok``, ``expect``.
+
+    Hub force per rad of steady disc tilt (fuselage held: the nonlinear rotor marched to its
     periodic orbit, :func:`rsra_sim.blade_element.trim.steady_cyclic_response`; the free-flight
-    linearisation cannot hold the fuselage), inertia triangle inequality,
-    blade weight, trim attitudes. Each entry: value(s) and ``ok``. ``hub_force`` False skips
-    the (slower) hub-force check: the fit's own evaluations need only the constraints."""
+    linearisation cannot hold the fuselage), the inertia triangle inequality, the blade weight
+    [lb] against its constraint, and the trim attitudes [deg] (report only).
+
+    Parameters
+    ----------
+    ev : Evaluation
+        The plant at a point (its ``params`` and ``trim``).
+    bounds : FitBounds
+        Its ``constraints`` (``blade_weight_lb``).
+    hub_force : bool
+        Run the (slower) hub-force check; the fit's own evaluations need only the
+        constraints.
+
+    Returns
+    -------
+    dict
+        ``hub_force_per_tilt``, ``inertia_triangle``, ``blade_weight_lb``,
+        ``trim_attitude_deg``.
+    """
     from rsra_sim.blade_element.trim import steady_cyclic_response
     p = ev.params
     out = {}
@@ -48,9 +66,22 @@ def physical_checks(ev, bounds, hub_force: bool = True) -> dict:
 
 
 def constraint_residuals(ev, bounds) -> list:
-    """The penalty rows of the objective: the robust closed loop (one per case, calibration
-    (b) only: :func:`.fit_plant_robust.robust_residuals`), the inertia triangle inequality
-    and the blade weight (100 per unit of normalised violation, zero inside)."""
+    """The penalty rows of the objective (100 per unit of normalised violation, zero inside).
+
+    The robust closed loop (one per case, calibration (b) only:
+    :func:`.fit_plant_robust.robust_residuals`), the inertia triangle inequality and the blade
+    weight.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        The plant at a point, its ``checks`` (:func:`physical_checks`) and ``robust`` filled.
+    bounds : FitBounds
+
+    Returns
+    -------
+    list of float
+    """
     from .fit_plant_robust import robust_residuals
     r = []
     if bounds.closed_loop is not None and ev.robust:

@@ -27,9 +27,22 @@ def _db(x):
 
 
 def acceptance(H: np.ndarray, Ht: np.ndarray) -> list:
-    """Per path: (output, input, kind, ok, text) for the issue's acceptance 1:
-    dominant within 25 % and 15 deg; cross within a factor 3 or >= 30 dB below its output's
-    dominant path (of the fitted plant)."""
+    """The acceptance per path of a fitted transfer matrix against the target.
+
+    Dominant paths: within 25 % in magnitude and 15 deg in phase; cross paths: within a
+    factor 3, or >= 30 dB below their output's dominant path (of the fitted plant).
+
+    Parameters
+    ----------
+    H, Ht : ndarray, shape (6, 3), complex
+        The fitted plant's and the target's transfer matrices (PATH_OUTPUTS x PATH_INPUTS).
+
+    Returns
+    -------
+    list of tuple
+        ``(output, input, kind, ok, ratio, dphase_deg)`` per path, ``kind`` ``"dominant"`` or
+        ``"cross"``, ``ratio = |H| / |Ht|``.
+    """
     rows = []
     for i, o in enumerate(PATH_OUTPUTS):
         Df = max(abs(H[i, j]) for j, inp in enumerate(PATH_INPUTS) if (o, inp) in DOMINANT)
@@ -48,6 +61,20 @@ def acceptance(H: np.ndarray, Ht: np.ndarray) -> list:
 
 
 def path_table(H: np.ndarray, Ht: np.ndarray, title: str = "fitted") -> str:
+    """The path table as text: target and fitted magnitude and phase, ratio, acceptance.
+
+    Parameters
+    ----------
+    H, Ht : ndarray, shape (6, 3), complex
+        The plant's and the target's transfer matrices.
+    title : str
+        The plant's column heading.
+
+    Returns
+    -------
+    str
+        Lines joined by newlines, ending with the count and :func:`path_summary`.
+    """
     lines = [f"N/rev paths, target against {title} (magnitude per rad [ft/s^2 | rad/s^2 | rad], "
              "phase [deg]); dominant: 25 % and 15 deg; cross: factor 3 or <= -30 dB of the "
              "output's dominant path",
@@ -73,9 +100,21 @@ ROTOR_OUTPUTS = ("beta_0", "beta_1c", "beta_1s")
 
 
 def path_summary(acc: list) -> str:
-    """The acceptance counted per group: fuselage paths (w_dot, p_dot, q_dot: what the
-    vibration controller attenuates) and rotor (flapping) paths, each dominant and cross,
-    naming the failing dominant paths."""
+    """The acceptance counted per group, naming the failing dominant paths.
+
+    Fuselage paths (w_dot, p_dot, q_dot: what the vibration controller attenuates) and rotor
+    (flapping) paths, each dominant and cross.
+
+    Parameters
+    ----------
+    acc : list of tuple
+        Rows of :func:`acceptance`.
+
+    Returns
+    -------
+    str
+        One line.
+    """
     parts = []
     for title, outs in (("fuselage", FUSELAGE_OUTPUTS), ("rotor (flapping)", ROTOR_OUTPUTS)):
         rows = [r for r in acc if r[0] in outs]
@@ -90,15 +129,45 @@ def path_summary(acc: list) -> str:
 
 
 def bound_flags(bounds, values: Mapping) -> dict:
-    """name -> 'lower' | 'upper' | '' of every fitted parameter at ``values`` (within 0.5 %
-    of its range, in the fit's own coordinate)."""
+    """Which bound each fitted parameter is at (within 0.5 % of its range, in unit coordinates).
+
+    Parameters
+    ----------
+    bounds : FitBounds
+    values : mapping of str to float
+        Name -> value; must hold every fitted parameter.
+
+    Returns
+    -------
+    dict
+        Name -> ``'lower'``, ``'upper'`` or ``''``.
+
+    Raises
+    ------
+    KeyError
+        A fitted parameter missing from ``values``.
+    """
     return {p.name: at_bound(p.to_unit(values[p.name])) for p in bounds.fitted}
 
 
 def at_bound_text(bounds, values: Mapping, checks: Mapping | None = None) -> str:
-    """One line: every fitted parameter at a bound, with its value, and (from ``checks``)
-    the constraints that are active: the blade weight within 0.5 % of its range of a limit,
-    the inertia triangle inequality within 0.5 % of equality."""
+    """One line: the fitted parameters at a bound, with their values, and the active constraints.
+
+    Active (from ``checks``): the blade weight within 0.5 % of its range of a limit, the
+    inertia triangle inequality within 0.5 % of equality.
+
+    Parameters
+    ----------
+    bounds : FitBounds
+    values : mapping of str to float
+        Name -> value of every fitted parameter.
+    checks : mapping, optional
+        The checks of :func:`.fit_plant_checks.physical_checks`; none reported without.
+
+    Returns
+    -------
+    str
+    """
     flags = bound_flags(bounds, values)
     hit = [f"{n} ({values[n]:.6g}, {f})" for n, f in flags.items() if f]
     active = []
@@ -118,8 +187,20 @@ def at_bound_text(bounds, values: Mapping, checks: Mapping | None = None) -> str
 
 
 def robust_table(ev: Evaluation, spec) -> str:
-    """The robust closed loop per case: least damping ratio of the roots with |Im s| above
-    the spec's frequency, the root, and whether it meets min_damping."""
+    """The robust closed loop per case: least damping, its root, and whether it meets the goal.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        Its ``robust`` (label -> (zeta_min, root)).
+    spec : RobustLoopSpec
+        The constraint (``scenario``, ``min_frequency`` [rad/s], ``min_damping``).
+
+    Returns
+    -------
+    str
+        The table's lines; empty when ``ev.robust`` is empty.
+    """
     if not ev.robust:
         return ""
     lines = [f"closed loop of {spec.scenario} (gains + SAS, the discrete loop `rsra run` checks) "
@@ -135,6 +216,18 @@ def robust_table(ev: Evaluation, spec) -> str:
 
 
 def parameter_table(res: FitResult) -> str:
+    """The parameter table as text: start, fitted, 1-sigma, bounds, source, and correlations.
+
+    Parameters
+    ----------
+    res : FitResult
+
+    Returns
+    -------
+    str
+        Lines joined by newlines; relative parameters also as their physical value, and the
+        pairs with correlation ``|r| >= 0.7``.
+    """
     lines = ["parameters (fitted: 1-sigma from the Gauss-Newton Hessian J^T J scaled by the "
              "residual variance)",
              f"  {'name':17} {'start':>11} {'fitted':>11} {'1-sigma':>10} {'lower':>10} "
@@ -165,6 +258,22 @@ def parameter_table(res: FitResult) -> str:
 
 
 def checks_table(ev: Evaluation) -> str:
+    """The physicality checks of an evaluation as text.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        Its ``checks`` must hold every entry of :func:`.fit_plant_checks.physical_checks`.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    KeyError
+        A check missing from ``ev.checks``.
+    """
     c = ev.checks
     hf = c["hub_force_per_tilt"]["value"]
     lines = ["physicality checks",
@@ -216,9 +325,33 @@ def _scalar(v):
 
 def calibrated_text(res: FitResult, base_file: str | None, base_overrides=None,
                     command: str = "") -> tuple:
-    """(text, data) of the calibrated blade_element.yaml: every key of the base file, each
-    fitted value marked with its provenance (fit, bounds, source, 1-sigma), the others with
-    the file they come from."""
+    """The calibrated blade_element.yaml: every key of the base file, with its provenance.
+
+    Each fitted value is marked with its fit, bounds, source and 1-sigma, each fixed one with
+    its source; a ``calibration`` key (:func:`calibration_line`) comes first.
+
+    Parameters
+    ----------
+    res : FitResult
+    base_file : str, optional
+        The base blade-element file; default the shipped ``blade_element.yaml``.
+    base_overrides : mapping, optional
+        Merged onto the base file first.
+    command : str
+        The command line recorded in the header.
+
+    Returns
+    -------
+    text : str
+        The YAML text with comments.
+    data : dict
+        The same values as data.
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        The base file cannot be read.
+    """
     from rsra_common.config import deep_merge
     from rsra_common.paths import config_path
     src = str(base_file or config_path("blade_element.yaml"))
@@ -255,9 +388,22 @@ def calibrated_text(res: FitResult, base_file: str | None, base_overrides=None,
 
 
 def calibration_line(bounds, ev: Evaluation | None = None) -> str:
-    """What a calibration contains, said wherever its plant is shown (the file's
-    ``calibration`` key, printed by `rsra run`, and fit-plant's output); with ``ev`` (b) also
-    whether the robust constraint is met there, and its least damping."""
+    """What a calibration contains, said wherever its plant is shown.
+
+    The file's ``calibration`` key, printed by ``rsra run``, and fit-plant's output.
+
+    Parameters
+    ----------
+    bounds : FitBounds
+        Calibration (a) without a robust closed loop, (b) with one.
+    ev : Evaluation, optional
+        With it, (b) also says whether the robust constraint is met there, and its least
+        damping.
+
+    Returns
+    -------
+    str
+    """
     from .fit_plant_robust import CHOSEN_TO_FLY
     spec = bounds.closed_loop
     if spec is None:
@@ -273,7 +419,27 @@ def calibration_line(bounds, ev: Evaluation | None = None) -> str:
 
 def write_calibrated(path: str | Path, res: FitResult, base_file=None, base_overrides=None,
                      command: str = "") -> Path:
-    """Write the calibrated file atomically (validated before it replaces anything)."""
+    """Write the calibrated file atomically (validated before it replaces anything).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file written (parent directories made).
+    res : FitResult
+    base_file, base_overrides, command
+        As :func:`calibrated_text`.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        The text does not round-trip through the plant's parameter validation (nothing is
+        written), or the base file cannot be read.
+    """
     import os
     import tempfile
     import yaml
@@ -294,7 +460,19 @@ def write_calibrated(path: str | Path, res: FitResult, base_file=None, base_over
 
 
 def report_dict(res: FitResult) -> dict:
-    """The fit as plain data (JSON): paths, parameters, correlations, checks."""
+    """The fit as plain data (JSON): paths, parameters, correlations, checks.
+
+    Parameters
+    ----------
+    res : FitResult
+
+    Returns
+    -------
+    dict
+        ``target``, ``bounds``, costs, ``paths`` / ``paths_start`` (:func:`acceptance` rows
+        with magnitudes and phases [deg]), ``parameters``, ``correlation``, ``checks``,
+        ``calibration``, ``path_summary``, ``at_bound_text``, ``physical``, ``robust``.
+    """
     def path_rows(H):
         return [{"output": o, "input": i, "kind": k, "ok": ok, "ratio": r, "dphase_deg": dp,
                  "fitted": [abs(H[PATH_OUTPUTS.index(o), PATH_INPUTS.index(i)]),

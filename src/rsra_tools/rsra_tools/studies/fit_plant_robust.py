@@ -67,13 +67,38 @@ class LoopCase:
 
     @property
     def label(self) -> str:
+        """The case as printed: ``nominal`` or ``omega +, weight -``."""
         if not self.signs:
             return "nominal"
         return ", ".join(f"{n} {'+' if s > 0 else '-'}" for n, s in self.signs)
 
 
 def parse_robust_loop(obj: object, where: str, path: str) -> RobustLoopSpec | None:
-    """The ``objective.closed_loop`` mapping validated (None when absent or null)."""
+    """The ``objective.closed_loop`` mapping of a bounds file, validated.
+
+    Parameters
+    ----------
+    obj : object
+        The parsed value: ``None``, or a mapping with ``scenario`` and optional
+        ``min_damping`` [0, 1] (default 0.03), ``min_frequency_rad_s`` [0, 1e3] rad/s
+        (default 1), ``weight`` [0, 1e6] (default 300), ``perturbations`` (name -> size in
+        (0, 5], a fraction or ft) and ``corners`` (``all``, ``worst``, ``none``).
+    where : str
+        The field path of ``obj`` for the error messages.
+    path : str
+        The bounds file, for the error messages.
+
+    Returns
+    -------
+    RobustLoopSpec or None
+        ``None`` when ``obj`` is ``None``.
+
+    Raises
+    ------
+    ConfigError
+        Not a mapping; an unknown key or perturbation; no scenario name; a number out of its
+        range (or a bool); ``perturbations`` not a mapping; a bad ``corners``.
+    """
     if obj is None:
         return None
     if not isinstance(obj, Mapping):
@@ -112,8 +137,21 @@ def parse_robust_loop(obj: object, where: str, path: str) -> RobustLoopSpec | No
 
 
 def cases(spec: RobustLoopSpec, corners: bool = True) -> list:
-    """The nominal case, one at a time (both signs), and with ``corners`` and
-    ``spec.corners == 'all'`` every corner."""
+    """The nominal case, one at a time (both signs), and every corner if asked.
+
+    Parameters
+    ----------
+    spec : RobustLoopSpec
+        The constraint (its ``perturbations`` and ``corners``).
+    corners : bool
+        Add every corner (2^n) when ``spec.corners == 'all'`` and there are at least two
+        perturbations.
+
+    Returns
+    -------
+    list of LoopCase
+        Nominal first, then one at a time, then the corners.
+    """
     names = list(spec.perturbations)
     out = [LoopCase()]
     out += [LoopCase(((n, s),)) for n in names for s in (-1, 1)]
@@ -124,8 +162,26 @@ def cases(spec: RobustLoopSpec, corners: bool = True) -> list:
 
 
 def worst_corner_cases(spec: RobustLoopSpec, one_at_a_time: Mapping) -> list:
-    """``corners: worst``: the corner with each parameter on its worse side (lower zeta one
-    at a time, ``one_at_a_time`` label -> zeta) and its neighbours (one sign flipped)."""
+    """``corners: worst``: the corner of each parameter's worse side and its neighbours.
+
+    Parameters
+    ----------
+    spec : RobustLoopSpec
+        The constraint; nothing unless ``spec.corners == 'worst'`` with two or more
+        perturbations.
+    one_at_a_time : mapping of str to float
+        Case label -> zeta of every one-at-a-time case (the worse side: lower zeta).
+
+    Returns
+    -------
+    list of LoopCase
+        The worst corner, then it with each one sign flipped.
+
+    Raises
+    ------
+    KeyError
+        A one-at-a-time case missing from ``one_at_a_time``.
+    """
     names = list(spec.perturbations)
     if spec.corners != "worst" or len(names) < 2:
         return []
@@ -142,8 +198,24 @@ def worst_corner_cases(spec: RobustLoopSpec, one_at_a_time: Mapping) -> list:
 
 
 def case_overrides(spec: RobustLoopSpec, case: LoopCase, physical: Mapping, params) -> dict:
-    """blade_element.yaml key -> value of the perturbed plant (``physical``: the candidate's
-    fitted keys; ``params``: its BladeElementParams, for the keys the fit does not set)."""
+    """blade_element.yaml key -> value of the perturbed plant of ``case``.
+
+    Parameters
+    ----------
+    spec : RobustLoopSpec
+        The perturbation sizes.
+    case : LoopCase
+        The signs of the perturbations applied.
+    physical : mapping of str to float
+        The candidate's fitted keys (blade_element.yaml key -> value).
+    params : BladeElementParams
+        The candidate's parameters, for the keys the fit does not set.
+
+    Returns
+    -------
+    dict
+        ``physical`` with the perturbed keys scaled (``x (1 +- size)``) or offset.
+    """
     current = {"rotor.omega_rad_s": float(params.omega),
                "rotor.lag.damper_ft_lb_s_rad": float(params.lag_damper),
                "fuselage.weight_lb": float(params.weight), "rotor.hub_ft.z": float(params.hub[2])}
@@ -157,8 +229,22 @@ def case_overrides(spec: RobustLoopSpec, case: LoopCase, physical: Mapping, para
 
 
 def loop_damping(cl, min_frequency: float) -> tuple:
-    """(zeta_min, s) of the least-damped root of a ClosedLoop with |Im s| > min_frequency
-    (zeta = -Re s / |s|); (inf, nan) when there is none."""
+    """The least-damped root of a closed loop with ``|Im s| > min_frequency``.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The discrete loop (its ``s_plane`` roots [1/s]).
+    min_frequency : float
+        Roots with ``|Im s|`` at or below it [rad/s] are not judged.
+
+    Returns
+    -------
+    zeta_min : float
+        ``-Re s / |s|``; ``inf`` when no root is judged.
+    s : complex
+        That root (Im >= 0); NaN when there is none.
+    """
     s = np.asarray(cl.s_plane)
     s = s[np.isfinite(s) & (np.abs(s.imag) > min_frequency)]
     if s.size == 0:
@@ -169,5 +255,16 @@ def loop_damping(cl, min_frequency: float) -> tuple:
 
 
 def robust_residuals(spec: RobustLoopSpec, zetas: Mapping) -> list:
-    """One residual per case: ``weight * max(0, min_damping - zeta)`` (label -> zeta)."""
+    """One residual per case: ``weight * max(0, min_damping - zeta)`` (zeta capped at 1).
+
+    Parameters
+    ----------
+    spec : RobustLoopSpec
+    zetas : mapping of str to float
+        Case label -> zeta_min.
+
+    Returns
+    -------
+    list of float
+    """
     return [spec.weight * max(0.0, spec.min_damping - min(z, 1.0)) for z in zetas.values()]

@@ -83,12 +83,40 @@ class FitParameter:
     provisional: bool
 
     def to_unit(self, x: float) -> float:
-        """Physical value -> optimiser coordinate in [0, 1]."""
+        """Physical value -> optimiser coordinate: 0 at ``lower``, 1 at ``upper`` (linear or log).
+
+        Parameters
+        ----------
+        x : float
+            The value in the parameter's unit (> 0 on a log scale).
+
+        Returns
+        -------
+        float
+            Not clipped: outside [0, 1] for a value outside the bounds.
+
+        Raises
+        ------
+        ValueError
+            ``x <= 0`` on a log scale (``math.log``).
+        """
         if self.scale == "log":
             return (math.log(x) - math.log(self.lower)) / (math.log(self.upper) - math.log(self.lower))
         return (x - self.lower) / (self.upper - self.lower)
 
     def from_unit(self, z: float) -> float:
+        """Optimiser coordinate -> physical value, the coordinate first clipped into [0, 1].
+
+        Parameters
+        ----------
+        z : float
+            The unit coordinate.
+
+        Returns
+        -------
+        float
+            The value in the parameter's unit, within [lower, upper].
+        """
         z = min(1.0, max(0.0, float(z)))
         if self.scale == "log":
             return math.exp(math.log(self.lower) + z * (math.log(self.upper) - math.log(self.lower)))
@@ -107,6 +135,7 @@ class FitBounds:
 
     @property
     def fitted(self) -> list[FitParameter]:
+        """The parameters with ``fit: true``, in file order."""
         return [p for p in self.parameters if p.fit]
 
     @property
@@ -153,5 +182,16 @@ class FitResult:
 
 
 def at_bound(z: float) -> str:
-    """'lower' | 'upper' | '' of a unit coordinate (within 0.5 % of the range)."""
+    """Which bound a unit coordinate is at (within 0.5 % of the range).
+
+    Parameters
+    ----------
+    z : float
+        The unit coordinate of a fitted parameter.
+
+    Returns
+    -------
+    str
+        ``'lower'`` (z < 0.005), ``'upper'`` (z > 0.995) or ``''``.
+    """
     return "lower" if z < 5e-3 else ("upper" if z > 1 - 5e-3 else "")
