@@ -25,7 +25,22 @@ FORCING = {"hub": (0.751674, 0.0, -7.92772), "tail_rotor": (-36.5, 0.0, -5.0)}
 
 
 def free_free_bending(beta_l: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(deflection, d/dx) of the free-free beam mode at body x [ft], nose deflection 1."""
+    """The free-free beam bending mode and its slope at body stations, nose deflection 1.
+
+    Parameters
+    ----------
+    beta_l : float
+        The mode's ``beta L`` (4.7300 first, 7.8532 second); > 0.
+    x : array_like
+        Body x [ft] from the c.g. (nose ``NOSE_X``, tail ``TAIL_X``).
+
+    Returns
+    -------
+    deflection : ndarray, shape of ``x``
+        Per unit nose deflection.
+    slope : ndarray, shape of ``x``
+        ``d deflection / dx`` [1/ft].
+    """
     L = NOSE_X - TAIL_X
     xi = (NOSE_X - np.asarray(x, float)) / L
     b = beta_l
@@ -53,8 +68,22 @@ def _point_motion(kind: str, beta_l: float, p: tuple) -> list[float]:
 
 
 def class_shapes(kind: str, beta_l: float = 4.7300) -> dict:
-    """Shape block {point: [x, y, z]} (hub: 6 entries) for one mode kind
-    ('vertical', 'lateral', 'torsion')."""
+    """Shape block of one mode kind: per point, its motion per unit modal coordinate.
+
+    Parameters
+    ----------
+    kind : str
+        ``'vertical'``, ``'lateral'`` (bending) or ``'torsion'`` (any other value is taken
+        as lateral).
+    beta_l : float
+        The bending mode's ``beta L`` (unused for torsion).
+
+    Returns
+    -------
+    dict
+        Point name -> ``[x, y, z]`` translation [ft per unit q] for every station and the
+        tail rotor; the hub has 6 entries (translation, then rotation [rad]).
+    """
     out = {name: _point_motion(kind, beta_l, p)[:3] for name, p in STATIONS.items()}
     out["hub"] = _point_motion(kind, beta_l, FORCING["hub"])
     out["tail_rotor"] = _point_motion(kind, beta_l, FORCING["tail_rotor"])[:3]

@@ -16,7 +16,26 @@ def _pyplot():
 
 
 def plot_inputs(u: np.ndarray, dt: float, omega: float, names, path: Path) -> Path:
-    """Welch PSD of each applied control [rad^2/Hz] with the rotor harmonics k Omega marked."""
+    """Plot the Welch PSD of each applied control [rad^2/Hz], the harmonics k Omega marked.
+
+    Parameters
+    ----------
+    u : ndarray, shape (K, m)
+        The applied controls [rad], one column per control.
+    dt : float
+        Sample interval [s].
+    omega : float
+        Rotor speed [rad/s].
+    names : sequence of str
+        The controls' names (legend), one per column.
+    path : Path
+        The PNG written (its directory must exist).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     import scipy.signal
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -41,7 +60,24 @@ def plot_inputs(u: np.ndarray, dt: float, omega: float, names, path: Path) -> Pa
 
 
 def plot_fit(res, path: Path, rows=("w", "q", "p", "beta_1c_dot"), window_s: float = 1.0) -> Path:
-    """Measured and fitted derivative of a few rows over the last ``window_s`` seconds."""
+    """Plot the measured and fitted derivative of a few rows over the last ``window_s`` seconds.
+
+    Parameters
+    ----------
+    res : IdentResult
+        With ``measured`` and ``fitted`` set.
+    path : Path
+        The PNG written (its directory must exist).
+    rows : sequence of str
+        State names of the rows drawn (those not in the model are skipped).
+    window_s : float
+        Length of the window shown [s].
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     plt = _pyplot()
     rows = [r for r in rows if r in res.state_names]
     n = min(len(res.measured), int(round(window_s / res.dt)))
@@ -65,6 +101,24 @@ def plot_fit(res, path: Path, rows=("w", "q", "p", "beta_1c_dot"), window_s: flo
 
 
 def write_ident_plots(res, u: np.ndarray, omega: float, out_dir) -> list[Path]:
+    """Write the figures ``ident_inputs.png`` and ``ident_fit.png`` into ``out_dir``.
+
+    Parameters
+    ----------
+    res : IdentResult
+        With ``measured`` and ``fitted`` set.
+    u : ndarray, shape (K, m)
+        The applied controls [rad].
+    omega : float
+        Rotor speed [rad/s].
+    out_dir : str or path-like
+        Directory (made if missing).
+
+    Returns
+    -------
+    list of Path
+        The two paths written.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [plot_inputs(u, res.dt, omega, res.control_names, out / "ident_inputs.png"),

@@ -89,6 +89,7 @@ class RowFit:
     kinematic_deviation: float = float("nan")   #: max |fitted - identity| (discrete only)
 
     def to_dict(self) -> dict:
+        """The row's fit as a JSON-able dict (non-finite floats as ``None``)."""
         return {k: (v if not isinstance(v, float) or np.isfinite(v) else None)
                 for k, v in self.__dict__.items()}
 
@@ -133,6 +134,7 @@ class IdentResult:
     inputs: np.ndarray | None = None
 
     def to_dict(self) -> dict:
+        """The model and diagnostics as a JSON-able dict (no data arrays)."""
         return {"method": self.method, "derivative_source": self.derivative_source,
                 "n_samples": self.n_samples, "dt_s": self.dt, "condition": self.condition,
                 "harmonics": list(self.harmonics), "state_names": list(self.state_names),
@@ -142,7 +144,20 @@ class IdentResult:
 
 
 def harmonic_regressors(azimuth: np.ndarray, harmonics) -> np.ndarray:
-    """Columns ``[1, cos h psi, sin h psi for h in harmonics]``, shape (n, 1 + 2 len(harmonics))."""
+    """The constant and harmonic regressor columns of the blade-1 azimuth.
+
+    Parameters
+    ----------
+    azimuth : ndarray, shape (n,)
+        Blade-1 azimuth psi [rad] per sample.
+    harmonics : iterable of int
+        The harmonics h.
+
+    Returns
+    -------
+    ndarray, shape (n, 1 + 2 len(harmonics))
+        ``[1, cos h psi, sin h psi for h in harmonics]``.
+    """
     cols = [np.ones_like(azimuth)]
     for h in harmonics:
         cols += [np.cos(h * azimuth), np.sin(h * azimuth)]
@@ -180,9 +195,25 @@ def _unexcited(s: np.ndarray, vt: np.ndarray, names: list, max_condition: float)
 def logm_frechet_weights(M: np.ndarray, nodes: int = 12):
     """Gauss-Legendre weights and resolvents for the Frechet derivative of the logarithm.
 
-    ``L_log(M, E) = int_0^1 R(t) E R(t) dt`` with ``R(t) = ((M - I) t + I)^-1``; returns
-    ``(w, R)`` with ``R`` of shape (nodes, n, n) so that ``L = sum_q w_q R_q E R_q``.
-    Accurate when the eigenvalues of M are near 1 (M = expm(A dt) with small dt).
+    ``L_log(M, E) = int_0^1 R(t) E R(t) dt`` with ``R(t) = ((M - I) t + I)^-1``, so that
+    ``L = sum_q w_q R_q E R_q``. Accurate when the eigenvalues of M are near 1 (M = expm(A dt)
+    with small dt).
+
+    Parameters
+    ----------
+    M : ndarray, shape (n, n)
+    nodes : int
+        Quadrature nodes.
+
+    Returns
+    -------
+    w : ndarray, shape (nodes,)
+    R : ndarray, shape (nodes, n, n)
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``(M - I) t + I`` singular at a node.
     """
     x, w = np.polynomial.legendre.leggauss(nodes)
     t = 0.5 * (x + 1.0)

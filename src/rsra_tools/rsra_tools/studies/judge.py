@@ -37,8 +37,29 @@ def _get(d, *keys):
 
 
 def envelope_source(data, axis: str):
-    """``(t [s], y)`` of the signal judged: the truth mean over each step if recorded, else
-    the sensed acceleration."""
+    """The signal judged for one axis: the truth mean over each step if recorded, else the sensor.
+
+    Parameters
+    ----------
+    data : RunData
+        The run's topics (a bag read, or an in-process run).
+    axis : str
+        One of ``interfaces.ACCEL_FIELDS`` (e.g. ``"w_dot"``).
+
+    Returns
+    -------
+    t : ndarray
+        Times [s] (the truth mean at its step's mid-point).
+    y : ndarray
+        The acceleration [ft/s^2 or rad/s^2].
+
+    Raises
+    ------
+    KeyError
+        No truth mean (of more than 16 samples) and no accelerometer topic.
+    ValueError
+        An axis not in ``ACCEL_FIELDS`` (with the truth mean).
+    """
     tr = data.topics.get(interfaces.TRUTH)
     if tr is not None and "mean" in tr.fields and len(tr.t) > 16:
         dt = float(np.median(np.diff(tr.t)))
@@ -101,7 +122,21 @@ def time_to_fraction(t: np.ndarray, y: np.ndarray, t_on: float, w_nrev: float,
 
 
 def summary_row(data, result: dict) -> dict:
-    """Flat figures of one analysed run (see the module docstring)."""
+    """Flat figures of one analysed run (the keys in the module docstring).
+
+    Parameters
+    ----------
+    data : RunData or None
+        The run's topics, for the t90 figures (``None``: they are ``None``).
+    result : dict
+        The analysis result (:func:`rsra_tools.analysis.analyze`); missing keys give
+        ``None``.
+
+    Returns
+    -------
+    dict
+        The row.
+    """
     row = {}
     t_on = result.get("switch_on_s")
     omega = result.get("omega_rad_s")

@@ -43,6 +43,22 @@ def _f(v):
 
 
 def load_rows(path) -> list[dict]:
+    """The rows of a sweep's results CSV, as strings.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    list of dict
+        One ``{column: text}`` per case.
+
+    Raises
+    ------
+    OSError
+        The file cannot be read.
+    """
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
 
@@ -62,8 +78,18 @@ def axis_figure(row: dict, ax: str) -> float | None:
 
 
 def headline(row: dict) -> float | None:
-    """Worst headline-axis figure [dB] of a case (:func:`axis_figure`); 0 if it diverged or
-    failed."""
+    """Worst headline-axis figure [dB] of a case (:func:`axis_figure`); 0 if it diverged or failed.
+
+    Parameters
+    ----------
+    row : dict
+        A results row (``status`` and the ``att_*`` columns).
+
+    Returns
+    -------
+    float or None
+        ``None`` when no headline axis has a figure.
+    """
     if row.get("status", "ok") != "ok":
         return 0.0
     v = [x for x in (axis_figure(row, ax) for ax in HEADLINE) if x is not None]
@@ -87,8 +113,21 @@ def _series(rows, variant, x, **fixed):
 
 
 def breakpoints(rows, threshold_db: float = 40.0) -> dict:
-    """Per variant and knob (others zero): the smallest value at which the worst headline
-    axis falls below ``threshold_db`` (None: holds over the range; "n/a": not in the sweep)."""
+    """Per variant and knob (others zero): where the worst headline axis falls below threshold.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Results rows.
+    threshold_db : float
+        The attenuation [dB] a case must keep.
+
+    Returns
+    -------
+    dict
+        Variant -> knob -> the smallest value below the threshold; ``None`` when it holds over
+        the range, ``"n/a"`` when the knob is not in the sweep.
+    """
     out: dict = {}
     for v in VARIANTS:
         out[v] = {}
@@ -105,6 +144,25 @@ def breakpoints(rows, threshold_db: float = 40.0) -> dict:
 
 
 def write_chart(rows: list[dict], stem) -> dict[str, Path]:
+    """Draw the three-panel chart and its table: ``STEM.png`` and ``STEM.md``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Results rows, each with a ``link_controller`` in ``VARIANTS``.
+    stem : str or path-like
+        Output path without suffix (parent directories made).
+
+    Returns
+    -------
+    dict
+        ``{"png": Path, "md": Path}``.
+
+    Raises
+    ------
+    KeyError, ValueError
+        A row without ``link_controller``, or with one not in ``VARIANTS``.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

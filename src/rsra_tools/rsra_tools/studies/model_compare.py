@@ -23,7 +23,26 @@ __all__ = ["dominant_masks", "row_errors", "classified_eigenvalues", "compare_mo
 
 
 def dominant_masks(F: np.ndarray, G: np.ndarray, threshold: float = 0.05):
-    """Boolean masks (n, n), (n, m) of the dominant entries of each row (see module doc)."""
+    """Boolean masks of the dominant entries of each row of F and of G (see the module docstring).
+
+    Parameters
+    ----------
+    F : ndarray, shape (n, n)
+    G : ndarray, shape (n, m)
+    threshold : float
+        An entry is dominant at ``|A_ij| >= threshold * max_j |A_ij|`` (an all-zero row has
+        none); in (0, 1].
+
+    Returns
+    -------
+    mask_F : ndarray of bool, shape (n, n)
+    mask_G : ndarray of bool, shape (n, m)
+
+    Raises
+    ------
+    ValueError
+        ``threshold`` outside (0, 1].
+    """
     if not 0.0 < threshold <= 1.0:
         raise ValueError(f"threshold must be in (0, 1], got {threshold!r}")
 
@@ -34,7 +53,27 @@ def dominant_masks(F: np.ndarray, G: np.ndarray, threshold: float = 0.05):
 
 
 def row_errors(F_ref, G_ref, F, G, threshold: float = 0.05) -> np.ndarray:
-    """Per-row relative error over the reference's dominant entries, shape (n,) (nan: empty row)."""
+    """Per-row relative error over the reference's dominant entries (see the module docstring).
+
+    Parameters
+    ----------
+    F_ref, G_ref : ndarray, shapes (n, n), (n, m)
+        The reference model; its dominant entries are compared.
+    F, G : ndarray, same shapes
+        The model compared.
+    threshold : float
+        As :func:`dominant_masks`.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        NaN for a row with no dominant entry (or a zero one).
+
+    Raises
+    ------
+    ValueError
+        ``threshold`` outside (0, 1].
+    """
     mF, mG = dominant_masks(F_ref, G_ref, threshold)
     out = np.full(F_ref.shape[0], np.nan)
     for i in range(F_ref.shape[0]):
@@ -46,8 +85,18 @@ def row_errors(F_ref, G_ref, F, G, threshold: float = 0.05) -> np.ndarray:
 
 
 def classified_eigenvalues(model) -> dict:
-    """Eigenvalues of F [1/s] by group ``{'fuselage': [...], 'rotor': [...]}`` (Im >= 0 only,
-    sorted by real part)."""
+    """Eigenvalues of F [1/s] grouped by modal participation (Im >= 0 only, sorted by real part).
+
+    Parameters
+    ----------
+    model : rsra_common.model.Model
+        Its F and its fuselage and rotor state indices.
+
+    Returns
+    -------
+    dict
+        ``{'fuselage': [complex, ...], 'rotor': [complex, ...]}``.
+    """
     from vibration_controller.design import classify_roots
     ev, vec = np.linalg.eig(model.F)
     groups = {"fuselage": model.fuselage_state_indices, "rotor": model.rotor_state_indices}
@@ -61,16 +110,29 @@ def classified_eigenvalues(model) -> dict:
 
 
 def compare_models(models, threshold: float = 0.05) -> dict:
-    """Entry-by-entry comparison of ``models`` (first = reference) plus their eigenvalues.
+    """Entry-by-entry comparison of ``models`` (the first is the reference) plus their eigenvalues.
 
-    Returns a dict with ``entries`` (one per dominant entry of the reference: matrix, row,
-    column, values per model, relative difference to the reference per other model),
-    ``row_errors`` (per other model, per row, see module doc) and ``eigenvalues``.
+    Parameters
+    ----------
+    models : sequence of rsra_common.model.Model
+        At least one; all with the same state and control names.
+    threshold : float
+        As :func:`dominant_masks`.
+
+    Returns
+    -------
+    dict
+        ``models`` (names), ``threshold``, ``state_names``, ``entries`` (one per dominant
+        entry of the reference: matrix, row, column, values per model, relative difference to
+        the reference per other model), ``row_errors`` (per other model, per row) and
+        ``eigenvalues`` (per model, per group, ``[re, im]``).
 
     Raises
     ------
     ValueError
-        Models whose state or control names differ.
+        Models whose state or control names differ, or ``threshold`` outside (0, 1].
+    IndexError
+        No model.
     """
     ref = models[0]
     for mdl in models[1:]:

@@ -24,7 +24,22 @@ INPUTS = (("B1s", 0), ("theta_C", 1), ("A1s", 2))
 
 
 def linear_settings(overrides: dict | None = None):
-    """Simulator settings of the linear plant with its airloads (vibration source) off."""
+    """Simulator settings of the linear plant with its airloads (vibration source) off.
+
+    Parameters
+    ----------
+    overrides : dict, optional
+        Simulator overrides merged on top.
+
+    Returns
+    -------
+    SimulatorSettings
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        An override the simulator settings refuse.
+    """
     from rsra_common.config import deep_merge
     from rsra_common.paths import config_path
     from rsra_sim.settings import load_simulator_settings
@@ -34,7 +49,25 @@ def linear_settings(overrides: dict | None = None):
 
 
 def blade_settings(overrides: dict | None = None, speed_kt: float = 0.0):
-    """Simulator settings of the blade-element plant, vibration source off, at ``speed_kt``."""
+    """Simulator settings of the blade-element plant, vibration source off, at ``speed_kt``.
+
+    Parameters
+    ----------
+    overrides : dict, optional
+        Blade-element parameter overrides, merged over the harmonic inflow off and the trim
+        speed.
+    speed_kt : float
+        Trim airspeed [kt].
+
+    Returns
+    -------
+    SimulatorSettings
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        An override the simulator settings refuse.
+    """
     from rsra_common.config import deep_merge
     from rsra_common.paths import config_path
     from rsra_sim.settings import load_simulator_settings
@@ -48,10 +81,32 @@ def blade_settings(overrides: dict | None = None, speed_kt: float = 0.0):
 def nrev_response(model, settings, amp: float = 0.002, duration_s: float = 1.5,
                   settle_s: float = 0.5, harmonic: int | None = None, plant_factory=None,
                   inputs=INPUTS, outputs=OUTPUTS) -> np.ndarray:
-    """Complex N/rev response, shape (len(outputs), len(inputs)) [unit per rad].
+    """Complex N/rev response of a plant, shape (len(outputs), len(inputs)) [unit per rad].
 
-    ``plant_factory()``: a fresh plant per input (e.g. a blade-element plant on a trim
-    computed once); default ``make_plant(model, settings)``.
+    Parameters
+    ----------
+    model : rsra_common.model.Model
+        The model the simulator core is built on (the linear plant's, or the SAS's).
+    settings : SimulatorSettings
+        Of the plant flown (:func:`linear_settings`, :func:`blade_settings`).
+    amp : float
+        Input amplitude [rad].
+    duration_s, settle_s : float
+        Run length per input, and the start of the fitted window [s].
+    harmonic : int, optional
+        The harmonic N (default the number of blades).
+    plant_factory : callable, optional
+        ``plant_factory()``: a fresh plant per input (e.g. a blade-element plant on a trim
+        computed once); default the core's own ``make_plant(model, settings)``.
+    inputs : sequence of (str, int)
+        ``(name, control index)`` pairs, as :data:`INPUTS`.
+    outputs : sequence of (str, str, int)
+        ``(name, "accel" or "state", index)``, as :data:`OUTPUTS`.
+
+    Returns
+    -------
+    ndarray, complex
+        ``H[i, j] = (a_cos - j a_sin) / amp``.
     """
     from rsra_sim.sas import Sas
     from rsra_sim.simulation import SimulatorCore, run_in_process
@@ -88,8 +143,26 @@ STEP_OUTPUTS = (("w", 1), ("q", 3), ("p", 6), ("beta_0", 8), ("beta_1c", 9), ("b
 
 def step_response(model, settings, channel: int, amp: float = 0.002, t_step: float = 0.1,
                   duration_s: float = 0.5) -> np.ndarray:
-    """Model states (n, 14) after each step of a step of ``amp`` [rad] on control
-    ``channel`` at ``t_step`` [s], SAS on (the same loop as :func:`nrev_response`)."""
+    """Model states after each step of a step on one control, SAS on.
+
+    Parameters
+    ----------
+    model : rsra_common.model.Model
+    settings : SimulatorSettings
+    channel : int
+        The control index (0..3) stepped.
+    amp : float
+        Step size [rad].
+    t_step : float
+        Step time [s].
+    duration_s : float
+        Run length [s].
+
+    Returns
+    -------
+    ndarray, shape (K, n_states)
+        The plant state after each step.
+    """
     from rsra_sim.sas import Sas
     from rsra_sim.simulation import SimulatorCore, run_in_process
     core = SimulatorCore(model, settings)

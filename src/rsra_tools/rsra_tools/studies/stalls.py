@@ -59,7 +59,19 @@ class CommandGap:
         self._backlog: dict = {}    # (source, k) -> command answering step k
 
     def newest(self, k: int) -> int:
-        """The newest step the stalled node has answered by the time step k is applied."""
+        """The newest step the stalled node has answered by the time step k is applied.
+
+        Parameters
+        ----------
+        k : int
+            The step.
+
+        Returns
+        -------
+        int
+            ``k`` outside the gap and its drain; -1 during the gap (no command); while draining,
+            the backlog step answered by then.
+        """
         s, n = self.start, self.steps
         if k < s or k >= s + n + (0 if self.drain is None else n):
             return k
@@ -84,7 +96,25 @@ class CommandGap:
 
 
 def window_containing(rw: dict, t: float) -> dict:
-    """The whole-run window holding time t [s] (``analyze(...)['run_windows']``)."""
+    """The whole-run window holding time t (of ``analyze(...)['run_windows']``).
+
+    Parameters
+    ----------
+    rw : dict
+        The run windows (``windows``: each with ``t0``, ``t1`` [s]).
+    t : float
+        Run time [s].
+
+    Returns
+    -------
+    dict
+        The window with ``t0 <= t < t1``.
+
+    Raises
+    ------
+    ValueError
+        No window holds ``t``.
+    """
     for w in rw["windows"]:
         if w["t0"] <= t < w["t1"]:
             return w
@@ -92,7 +122,26 @@ def window_containing(rw: dict, t: float) -> dict:
 
 
 def gap_run(scenario, gap: CommandGap | None, window_s: float = 5.0) -> dict:
-    """Run ``scenario`` in process with ``gap``; returns ``analyze``'s result (run windows)."""
+    """Run ``scenario`` in process with ``gap`` and analyse it with whole-run windows.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    gap : CommandGap or None
+        The command schedule (``None``: no gap).
+    window_s : float
+        Length of the whole-run windows [s].
+
+    Returns
+    -------
+    dict
+        :func:`rsra_tools.analysis.core.analyze`'s result (``run_windows`` included).
+
+    Raises
+    ------
+    RuntimeError
+        The run diverged.
+    """
     from rsra_tools.analysis.core import analyze
     from rsra_tools.bag.memory import run_data
     from rsra_tools.runs.inproc import run_inproc
@@ -103,6 +152,19 @@ def gap_run(scenario, gap: CommandGap | None, window_s: float = 5.0) -> dict:
 
 
 def main(argv=None) -> int:
+    """Command line: per gap length, the truth attenuation of the window holding the gap.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``--steps N ...``, ``--at T``, ``--duration S``, ``--scenario NAME`` (default
+        ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+    """
     import argparse
     from rsra_common.interfaces import period_ns
     from rsra_tools.runs.scenario import load_scenario
