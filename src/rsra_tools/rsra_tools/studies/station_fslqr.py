@@ -49,6 +49,19 @@ def station_fslqr_model(model, modes, m_f, J, combos, weights, base_design: dict
         Filter weight per chosen channel.
     base_design : dict
         A model file's ``design`` section (harmonic, damping, control weights).
+
+    Returns
+    -------
+    model : RotorcraftModel
+        States: the model's (fuselage ones renamed ``*_f``), the modal ``eta_i``,
+        ``eta_i_dot``, and the six slots ``u .. r``.
+    design : dict
+        ``base_design`` with ``channels`` (slot -> weight) of the chosen channels.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 1 or more than six channels in ``combos``.
     """
     from rsra_common.model import RotorcraftModel
     from .station_model import station_design_model
@@ -86,8 +99,37 @@ def station_fslqr_model(model, modes, m_f, J, combos, weights, base_design: dict
 
 
 def fly_station_fslqr(scenario, combos, weights, model_path: Path, duration_s=6.0):
-    """Design on :func:`station_fslqr_model` (written to ``model_path``) and fly it in
-    process; returns ``(rows, core)`` for :func:`.station_hhc.judged_stations`."""
+    """Design on :func:`station_fslqr_model` and fly it in process.
+
+    The design model is that of ``blade_element_hover_linearised.yaml`` with the shipped
+    fuselage modes and blade-element parameters.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario flown (its controller settings; its own vibration controller is
+        replaced).
+    combos : array_like, shape (c, 3 S)
+        The station channels (:func:`combos_for`).
+    weights : list of float
+        Filter weight per channel.
+    model_path : Path
+        Where the design model file is written.
+    duration_s : float
+        Run length [s].
+
+    Returns
+    -------
+    rows : dict
+        ``truth`` (K, 3 S) station accelerations, ``t`` (K,) [s], ``u`` (K, 4) [rad].
+    core : SimulatorCore
+        The core flown (for :func:`.station_hhc.judged_stations`).
+
+    Raises
+    ------
+    ValueError
+        As :func:`station_fslqr_model`.
+    """
     from rsra_common.model import load_model
     from rsra_common.model_write import template_design, write_model
     from rsra_common.paths import config_path
@@ -128,7 +170,24 @@ def fly_station_fslqr(scenario, combos, weights, model_path: Path, duration_s=6.
 
 
 def combos_for(names: list, channels: list) -> np.ndarray:
-    """Combination rows: each channel a ``{'<station>.<axis>': coefficient}`` mapping."""
+    """Combination rows of the station outputs, one per channel.
+
+    Parameters
+    ----------
+    names : list of str
+        The station outputs (``'<station>.<axis>'``, ``fuselage_modes.output_names``).
+    channels : list of dict
+        Each a ``{'<station>.<axis>': coefficient}`` mapping.
+
+    Returns
+    -------
+    ndarray, shape (len(channels), len(names))
+
+    Raises
+    ------
+    ValueError
+        A key not in ``names``.
+    """
     out = np.zeros((len(channels), len(names)))
     for j, ch in enumerate(channels):
         for key, c in ch.items():

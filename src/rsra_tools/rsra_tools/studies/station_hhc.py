@@ -34,13 +34,35 @@ class StationT:
 
 
 def channel_names(stations) -> list:
-    """``<station>.<axis>`` for every station and axis (the station output order)."""
+    """``<station>.<axis>`` for every station and axis (the station output order).
+
+    Parameters
+    ----------
+    stations : iterable of str
+        Station names.
+
+    Returns
+    -------
+    list of str
+        Three per station: ``.x``, ``.y``, ``.z``.
+    """
     return [f"{s}.{a}" for s in stations for a in "xyz"]
 
 
 def weights_for(names: list, chosen: dict) -> np.ndarray:
-    """Channel weights: ``chosen`` maps a station (all axes) or a ``station.axis`` to its
-    weight; the rest get 0."""
+    """Channel weights: a station (all its axes) or a ``station.axis`` mapped to its weight.
+
+    Parameters
+    ----------
+    names : list of str
+        The channels (:func:`channel_names`).
+    chosen : dict
+        ``station`` or ``station.axis`` -> weight (``station.axis`` wins); the rest get 0.
+
+    Returns
+    -------
+    ndarray, shape (len(names),)
+    """
     w = np.zeros(len(names))
     for i, n in enumerate(names):
         st = n.split(".")[0]
@@ -75,6 +97,11 @@ def identify_station_t(scenario, amp_rad: float = 0.002, settle_s: float = 0.6,
         Whole revolutions fitted per segment.
     controls : tuple of int
         Control indices identified (the rest held at trim).
+
+    Returns
+    -------
+    StationT
+        T (3 S, len(controls)) [ft/s^2 per rad], the mean of the cosine and sine estimates.
 
     Raises
     ------
@@ -125,8 +152,22 @@ def identify_station_t(scenario, amp_rad: float = 0.002, settle_s: float = 0.6,
 
 
 def predicted_table(st: StationT, weights, control_weight: float = 0.0) -> dict:
-    """``{channel: attenuation_db}`` of the HHC's steady state on ``st`` (the linear model)
-    for the channel ``weights``, and ``'_u_deg'`` the converged N/rev amplitudes [deg]."""
+    """The HHC's steady state on ``st`` (the linear model) for the channel ``weights``.
+
+    Parameters
+    ----------
+    st : StationT
+    weights : array_like, shape (len(st.names),)
+        Channel weights (:func:`weights_for`).
+    control_weight : float
+        Weight on the control amplitude.
+
+    Returns
+    -------
+    dict
+        ``{channel: attenuation_db}``, and ``'_u_deg'``: the converged N/rev amplitudes
+        [deg] per control.
+    """
     from vibration_controller.station_hhc import optimal_residual
     u, zs = optimal_residual(st.T, st.z0, weights, control_weight)
     out: dict = {n: float(20 * np.log10(abs(a) / abs(b)))
@@ -137,11 +178,34 @@ def predicted_table(st: StationT, weights, control_weight: float = 0.0) -> dict:
 
 def fly_station_hhc(scenario, st: StationT, weights, control_weight: float = 0.0,
                     gain: float = 0.5, update_revs: int = 2, switch_on_time_s: float = 1.0):
-    """Fly the station HHC on T (in process); returns ``runs.inproc.RunArrays``.
+    """Fly the station HHC on T in process (it replaces the scenario's vibration controller).
 
-    The law replaces the scenario's vibration controller (the run carries its command on the
-    applied topic and no controller status: analyse it with ``analyze`` and the switch-on
-    time given by the caller's windows)."""
+    The run carries its command on the applied topic and no controller status: judge it with
+    :func:`judged_stations` and the switch-on time given by the caller.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario flown (its plant and ``duration_s``).
+    st : StationT
+        The T the law is designed on (its ``controls``).
+    weights : array_like
+        Channel weights.
+    control_weight, gain : float
+        Weight on the control amplitude; update gain.
+    update_revs : int
+        Revolutions per update.
+    switch_on_time_s : float
+        When the law switches on [s].
+
+    Returns
+    -------
+    rows : dict
+        ``truth`` (K, M, 3 S) station samples, ``cg`` the c.g. truth samples, ``t`` (K,)
+        [s], ``u`` (K, 4) [rad].
+    law : StationHhc
+    core : SimulatorCore
+    """
     from rsra_tools.runs.inproc import RunArrays, build_cores  # noqa: F401
     from vibration_controller.station_hhc import StationHhc, StationHhcSpec
     from rsra_sim.simulation import run_in_process

@@ -15,8 +15,10 @@ __all__ = ["station_design_model", "model_station_t"]
 
 
 def station_design_model(model, modes, m_f: float, J: np.ndarray):
-    """``(A, B, C, D)``: states ``[x (n); q (k); q' (k)]``, inputs the model's controls,
-    outputs every station's x, y, z acceleration [ft/s^2] (``fuselage_modes.output_names``).
+    """The linear design model with the fuselage modes and the station outputs.
+
+    States ``[x (n); q (k); q' (k)]``, inputs the model's controls, outputs every station's x,
+    y, z acceleration [ft/s^2] (``fuselage_modes.output_names`` order).
 
     Parameters
     ----------
@@ -26,6 +28,11 @@ def station_design_model(model, modes, m_f: float, J: np.ndarray):
         Fuselage mass [slug].
     J : ndarray (3, 3)
         Fuselage inertia about the c.g. [slug ft^2].
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+        Shapes (n + 2k, n + 2k), (n + 2k, m), (3 S, n + 2k), (3 S, m).
     """
     from rsra_common.interfaces import ACCEL_FIELDS
     from rsra_sim.fuselage_modes import state_space
@@ -53,7 +60,26 @@ def station_design_model(model, modes, m_f: float, J: np.ndarray):
 
 
 def model_station_t(A, B, C, D, omega_h: float, controls) -> np.ndarray:
-    """T (outputs, len(controls)) at ``omega_h`` [rad/s]: ``C (i w I - A)^-1 B + D``."""
+    """The station T at ``omega_h``: ``C (i w I - A)^-1 B + D`` on the chosen controls.
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        A model of :func:`station_design_model`.
+    omega_h : float
+        Frequency [rad/s].
+    controls : sequence of int
+        Control (column) indices.
+
+    Returns
+    -------
+    ndarray, complex, shape (outputs, len(controls))
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        ``i omega_h I - A`` singular.
+    """
     B = B[:, list(controls)]
     X = np.linalg.solve(1j * omega_h * np.eye(A.shape[0]) - A, B)
     return C @ X + D[:, list(controls)]
