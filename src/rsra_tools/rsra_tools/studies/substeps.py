@@ -45,9 +45,24 @@ def transfer_trim():
 
 
 def transfer_at(substeps: int, trim_result=None, duration_s: float = 1.5) -> np.ndarray:
-    """(6, 3) complex 5/rev transfer of the blade-element plant at ``substeps`` (on
-    ``trim_result``, :func:`transfer_trim`, when given; each input ``duration_s`` long, the
-    fit after 0.5 s)."""
+    """(6, 3) complex 5/rev transfer of the blade-element plant at ``substeps`` [unit per rad].
+
+    Parameters
+    ----------
+    substeps : int
+        RK4 sub-steps per step of the plant.
+    trim_result : TrimResult, optional
+        The trim every input's plant starts on (:func:`transfer_trim`); default each plant
+        trims itself.
+    duration_s : float
+        Run length per input [s]; the fit starts after 0.5 s.
+
+    Returns
+    -------
+    ndarray, shape (6, 3), complex
+        As :func:`.nrev_response.nrev_response` (outputs by ``OUTPUTS``, inputs by
+        ``INPUTS``).
+    """
     from rsra_common.model import load_model
     from rsra_common.paths import config_path
     from .nrev_response import blade_settings, nrev_response
@@ -67,8 +82,26 @@ def transfer_at(substeps: int, trim_result=None, duration_s: float = 1.5) -> np.
 
 
 def main_job_figures(substeps: int, scenario: str = "hover_blade_element") -> dict:
-    """Per axis: 5/rev level before / after [unit], phase before / after [deg] and
-    attenuation [dB] of the scenario run in process at ``substeps``, judged on the truth."""
+    """The main job's figures of ``scenario`` run in process at ``substeps``, judged on the truth.
+
+    Parameters
+    ----------
+    substeps : int
+        RK4 sub-steps per step of the plant.
+    scenario : str
+        Scenario name (a blade-element plant).
+
+    Returns
+    -------
+    dict
+        Per axis (w_dot, p_dot, q_dot): ``n_rev_before``, ``n_rev_after`` [unit],
+        ``phase_before_deg``, ``phase_after_deg`` [deg], ``attenuation_db`` [dB].
+
+    Raises
+    ------
+    rsra_common.config.ConfigError
+        A bad scenario.
+    """
     from rsra_tools.analysis import analyze
     from rsra_tools.bag.memory import run_data
     from rsra_tools.runs.inproc import run_inproc
@@ -85,7 +118,20 @@ def main_job_figures(substeps: int, scenario: str = "hover_blade_element") -> di
 
 
 def compare(H: np.ndarray, H_ref: np.ndarray) -> tuple[float, float]:
-    """Largest amplitude difference [%] and phase difference [deg] of H against H_ref."""
+    """Largest amplitude difference [%] and phase difference [deg] of H against H_ref.
+
+    Parameters
+    ----------
+    H, H_ref : ndarray, complex, same shape
+        Transfer matrices (``H_ref`` without zero entries).
+
+    Returns
+    -------
+    amp_pct : float
+        ``max |(|H| / |H_ref|) - 1|`` [%].
+    phase_deg : float
+        ``max |angle(H / H_ref)|`` [deg].
+    """
     amp = np.max(np.abs(np.abs(H) / np.abs(H_ref) - 1.0)) * 100.0
     ph = np.max(np.abs(np.degrees(np.angle(H / H_ref))))
     return float(amp), float(ph)
@@ -105,6 +151,19 @@ def _figures_diff(f: dict, ref: dict) -> tuple[float, float, float]:
 
 
 def main(argv=None) -> int:
+    """Command line: each sub-step count's transfer and main-job figures against the reference.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``--counts N ...``, ``--reference N``, ``--scenarios NAME ...`` (default
+        ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+    """
     import argparse
     ap = argparse.ArgumentParser(prog="python -m rsra_tools.studies.substeps")
     ap.add_argument("--counts", type=int, nargs="+", default=[1, 2, 4, 8, 16, 32])

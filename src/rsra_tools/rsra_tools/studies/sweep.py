@@ -180,6 +180,18 @@ class SweepSpec:
 
 
 def load_spec(path) -> SweepSpec:
+    """Read and validate a sweep spec file into a :class:`SweepSpec` (:func:`parse_spec`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The spec YAML; a relative ``base`` path in it is taken from the file's directory.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key and the file: unreadable YAML, or as :func:`parse_spec`.
+    """
     d = load_yaml(path)
     try:
         return parse_spec(d, base_dir=Path(path).parent)
@@ -188,7 +200,25 @@ def load_spec(path) -> SweepSpec:
 
 
 def parse_spec(d: dict, base_dir: Path | None = None) -> SweepSpec:
-    """Validate a spec mapping (structure, knobs, distributions); see the module docstring."""
+    """Validate a spec mapping into a :class:`SweepSpec`; see the module docstring.
+
+    Parameters
+    ----------
+    d : dict
+        The spec as read.
+    base_dir : Path, optional
+        Directory a relative ``base`` YAML path is taken from.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key: an unknown key, base, parameter or distribution; a bad number
+        (``duration_s`` <= 0, ``step_rate_hz`` < 1, ``seed`` or ``settle_s`` < 0); no
+        parameters; not one distribution; an empty list; a value not a choice (categorical) or
+        not a number; a range on a categorical knob, not two finite numbers, ``low >= high``
+        or ``std <= 0``; ``samples`` missing with random parameters, out of [1, 1e6], or set
+        without.
+    """
     from rsra_tools.runs.scenario import scenario_path
     check_keys(d, _SPEC_KEYS)
     base = d.get("base", "hover")
@@ -270,7 +300,13 @@ def parse_spec(d: dict, base_dir: Path | None = None) -> SweepSpec:
 
 
 def expand_cases(spec: SweepSpec) -> list[dict]:
-    """Every case's parameter values, in a deterministic order (grid x draws)."""
+    """Every case, ``{"draw": i, "params": {name: value}}``, in a fixed order (draws x grid).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        Its ``seed`` seeds the draws (PCG64); ``samples`` draws, each crossed with the grid.
+    """
     rng = np.random.Generator(np.random.PCG64(spec.seed))
     draws = []
     for _ in range(spec.samples):
@@ -305,6 +341,14 @@ def case_scenario_dict(spec: SweepSpec, params: dict) -> dict:
 
 
 def case_hash(spec: SweepSpec, scenario: dict) -> str:
+    """A case's identity (16 hex digits): hash of its scenario, the base file's text, ``settle_s``.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    scenario : dict
+        The case's scenario mapping.
+    """
     key = json.dumps({"scenario": scenario, "base": spec.base_path.read_text(), "v": 1,
                       "settle_s": spec.settle_s},
                      sort_keys=True, default=str)
@@ -322,6 +366,17 @@ def base_scenario(spec: SweepSpec):
 
 def validate_cases(spec: SweepSpec, cases: list[dict]) -> list[dict]:
     """Build and validate every case's scenario (no run); returns the runnable cases.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    cases : list of dict
+        Cases of :func:`expand_cases`.
+
+    Returns
+    -------
+    list of dict
+        ``{"index", "hash", "draw", "params", "scenario", "settle_s"}`` per case.
 
     Raises
     ------
@@ -350,16 +405,27 @@ def run_case(case: dict, t_text: str | None = None, write_bag: bool = False,
              allow_low_margin: bool = False) -> dict:
     """Run one case in this process; never raises: failures are recorded in the row.
 
-    Before it runs, the case's loop is checked as ``rsra run`` checks it
-    (:func:`loop_margin`): one damped below ``loop_check.min_damping`` is not run (status
-    ``refused``) unless ``allow_low_margin``; the row carries ``loop_zeta`` and, flown
-    anyway, ``low_margin``.
+    Before it runs, the case's loop is checked as ``rsra run`` checks it (:func:`loop_margin`):
+    one damped below ``loop_check.min_damping`` is not run (status ``refused``) unless
+    ``allow_low_margin``; the row carries ``loop_zeta`` and, flown anyway, ``low_margin``.
 
-    ``t_text``: the T file (its text, so a remote worker needs no shared file system) an
-    HHC case flies unless its scenario names one.
+    Parameters
+    ----------
+    case : dict
+        A case of :func:`validate_cases`.
+    t_text : str, optional
+        The T file's text an HHC case flies unless its scenario names one (a remote worker
+        needs no shared file system); default the nominal T file.
+    write_bag : bool
+        Analyse the run written to a bag (else the in-memory data).
+    allow_low_margin : bool
+        Fly a case below the minimum damping.
 
-    Returns the row: ``case``, ``index``, the parameters, ``status`` (ok, diverged, refused
-    or failed), ``reason``, ``wall_s`` and the figures of :func:`rsra_tools.studies.judge.summary_row`.
+    Returns
+    -------
+    dict
+        ``case``, ``index``, ``draw``, the parameters, ``status`` (ok, diverged, refused or
+        failed), ``reason``, ``wall_s`` and the figures of :func:`.judge.summary_row`.
     """
     t0 = time.perf_counter()
     row = {"case": case["hash"], "index": case["index"], "draw": case["draw"]}

@@ -23,14 +23,39 @@ def _num(v):
 
 
 def group_key(row: dict) -> str:
+    """The group of a sweep row: its controller, link controller or label (else ``"run"``).
+
+    Parameters
+    ----------
+    row : dict
+        A results row.
+
+    Returns
+    -------
+    str
+    """
     return str(row.get("controller") or row.get("link_controller") or row.get("label") or "run")
 
 
 def worst_case(rows: list[dict]) -> dict:
     """Per group: cases, ok, worst (lowest) attenuation per axis [dB] and the case holding it.
 
-    A diverged or failed case is the worst possible outcome of its group: it is counted and
-    its attenuation is taken as None (reported as "diverged/failed" by the caller).
+    A diverged or failed case is the worst possible outcome of its group: it is counted in
+    ``not_ok`` and gives no attenuation (reported as "diverged/failed" by the caller). A case
+    judged one-sided counts with its 95 % lower bound.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Results rows (``status``, ``att_db.<axis>``, ``att_bound.<axis>``,
+        ``att_ci95_lo_db.<axis>``, ``case`` or ``label``).
+
+    Returns
+    -------
+    dict
+        Group -> ``{"cases", "ok", "not_ok", "worst": {axis: dB or None}, "worst_case":
+        {axis: case}, "worst_is_bound": {axis: bool}}`` (the last only once an axis has a
+        figure).
     """
     out: dict[str, dict[str, Any]] = {}
     for r in rows:
@@ -54,6 +79,27 @@ def worst_case(rows: list[dict]) -> dict:
 
 
 def write_sweep_plots(rows: list[dict], params: list[str], plot_dir) -> dict[str, Path]:
+    """Write attenuation against each swept parameter, and the worst case per group, as PNGs.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Results rows.
+    params : list of str
+        The swept parameters (column names); controller columns are skipped.
+    plot_dir : str or path-like
+        Directory (made if missing).
+
+    Returns
+    -------
+    dict
+        Parameter -> PNG path, and ``"worst_case"`` -> its PNG path.
+
+    Raises
+    ------
+    KeyError
+        A row without one of ``params``.
+    """
     plt = _plt()
     d = Path(plot_dir)
     d.mkdir(parents=True, exist_ok=True)
