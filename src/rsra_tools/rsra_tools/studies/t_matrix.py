@@ -235,18 +235,54 @@ def nominal_t_file(scenario, **ident_kw) -> str:
     """Path of a T identified on :func:`nominal_scenario` (cached by a content hash).
 
     The cache key covers the model, simulator and blade-element files' contents, the kept
-    overrides,
-    the controller's channels/outputs/harmonic, the seed and the identification
-    parameters, so a changed input is identified afresh. Written atomically: parallel
-    sweep workers may race without harm.
+    overrides, the controller's channels/outputs/harmonic, the seed and the identification
+    parameters, so a changed input is identified afresh. Written atomically: parallel sweep
+    workers may race without harm.
+
+    Parameters
+    ----------
+    scenario : rsra_tools.runs.scenario.Scenario
+        An HHC scenario (its ``hhc_settings``).
+    **ident_kw
+        Keyword arguments of :func:`identify_t`.
+
+    Returns
+    -------
+    str
+        The T file's path (:func:`cached_t_file`).
+
+    Raises
+    ------
+    ValueError
+        As :func:`identify_t` (``amplitude_rad`` outside (0, 0.03] rad).
+    rsra_common.config.ConfigError
+        Nominal overrides the simulator settings refuse.
     """
     return cached_t_file(nominal_scenario(scenario), scenario.hhc_settings, ident_kw)
 
 
 def run_t_file(scenario, **ident_kw) -> str | None:
-    """Path of a T identified on the run's OWN configuration (cached), the independent
-    reference the HHC's convergence is checked against (``hhc.check.reference``); None when
-    the run flies the nominal plant (then the model's own T is the reference)."""
+    """Path of a T identified on the run's OWN configuration (cached); None on the nominal plant.
+
+    The independent reference the HHC's convergence is checked against
+    (``hhc.check.reference``); on the nominal plant the model's own T is the reference.
+
+    Parameters
+    ----------
+    scenario : rsra_tools.runs.scenario.Scenario
+        An HHC scenario.
+    **ident_kw
+        Keyword arguments of :func:`identify_t`.
+
+    Returns
+    -------
+    str or None
+
+    Raises
+    ------
+    ValueError
+        As :func:`identify_t`.
+    """
     nom = nominal_scenario(scenario)
     if nom.simulator_overrides == (scenario.simulator_overrides or {}):
         return None
@@ -317,14 +353,38 @@ def cached_t_file(sc, s, ident_kw) -> str:
 
 
 def with_t_file(scenario, t_file: str):
-    """``scenario`` with its HHC settings pointing at ``t_file``."""
+    """``scenario`` with its HHC settings pointing at ``t_file``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    t_file : str
+        Path of the T file flown.
+
+    Returns
+    -------
+    Scenario
+        A copy; ``scenario`` is unchanged.
+    """
     import dataclasses
     return dataclasses.replace(scenario, hhc_settings=dataclasses.replace(
         scenario.hhc_settings, t_file=str(t_file)))
 
 
 def with_check_reference(scenario, t_file: str):
-    """``scenario`` with its HHC convergence checked against the T in ``t_file``."""
+    """``scenario`` with its HHC convergence checked against the T in ``t_file``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    t_file : str
+        Path of the reference T file.
+
+    Returns
+    -------
+    Scenario
+        A copy; ``scenario`` is unchanged.
+    """
     import dataclasses
     return dataclasses.replace(scenario, hhc_settings=dataclasses.replace(
         scenario.hhc_settings, check_reference=str(t_file)))
