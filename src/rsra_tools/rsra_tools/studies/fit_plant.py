@@ -21,11 +21,11 @@ Objective (least squares on residuals)
         default: it decides whether a loop attenuates);
     cross paths (every other): ln((|H| + eps D)/(|H_t| + eps D)), eps = -30 dB, D the target's
         dominant magnitude of that output (a path far below its output's dominant path counts
-        as the floor), and w_phase (|H_t| / D) angle(H / H_t);
-    the closed loop (``objective.closed_loop_scenario``: the scenario's gains + SAS on the
-    plant's linearisation): 20 per 1/s that its least stable root lies right of
-    CLOSED_LOOP_MARGIN; physical constraints that the box bounds cannot state (blade
-    weight, inertia triangle inequality): a residual of weight 100 per unit of normalised violation, zero inside (a
+        as the floor), and w_phase min(1, |H_t| / D) angle(H / H_t);
+    the robust closed loop (``objective.closed_loop``, :mod:`.fit_plant_robust`: the scenario's
+    gains + SAS on the plant's linearisation and its perturbed cases): ``weight * max(0,
+    min_damping - zeta_min)`` per case; physical constraints the box bounds cannot state (blade
+    weight, inertia triangle inequality): 100 per unit of normalised violation, zero inside (a
     penalty: the report accepts 0.1 % of the range at an active constraint).
 """
 from __future__ import annotations
