@@ -125,6 +125,7 @@ class FitParameter:
 
 @dataclass(frozen=True)
 class FitBounds:
+    """A validated bounds file (:func:`.fit_plant_bounds.load_bounds`)."""
     parameters: tuple[FitParameter, ...]          # in file order
     constraints: dict[str, tuple[float, float, str]]   # name -> (lower, upper, source)
     path: str
@@ -151,6 +152,7 @@ class FitBounds:
 
 @dataclass
 class Evaluation:
+    """The plant at one point of the fit: values, N/rev transfer H, linearisation, trim, checks."""
     values: dict[str, float]     # name -> physical value
     H: np.ndarray                # (6, 3)
     lin: LinearisationResult     # the full MBC model
@@ -167,6 +169,7 @@ class Evaluation:
 
 @dataclass
 class FitResult:
+    """A fit's outcome: start and best evaluations, costs, 1-sigma, correlation, bound flags."""
     bounds: FitBounds
     target_file: str
     Ht: np.ndarray

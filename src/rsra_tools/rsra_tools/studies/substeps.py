@@ -1,7 +1,6 @@
 """How many RK4 sub-steps the blade-element plant needs: its figures against a reference count.
 
-For each sub-step count, against the reference count (default 8, the count before issue 29,
-and 32 beside it):
+For each sub-step count, against the reference count (default 8) and against 32:
 
 * the 5/rev transfer matrix of the simulated plant (:func:`.nrev_response.nrev_response`:
   SAS on, vibration source off; w_dot, q_dot, p_dot and beta_0, beta_1c, beta_1s per B1s,

@@ -166,6 +166,7 @@ _SPEC_KEYS = {"base", "duration_s", "step_rate_hz", "seed", "samples", "paramete
 
 @dataclass
 class SweepSpec:
+    """A validated sweep spec (:func:`parse_spec`): the base scenario, its overrides, the knobs."""
     base: str
     base_path: Path
     overrides: dict[str, float]   # duration_s / step_rate_hz onto the base scenario

@@ -338,6 +338,11 @@ def cached_t_file(sc, s, ident_kw) -> str:
     -------
     str
         The T file's path, under the key :func:`t_cache_key`; written atomically.
+
+    Raises
+    ------
+    ValueError
+        As :func:`identify_t` (``amplitude_rad`` outside (0, 0.03] rad), when not cached.
     """
     import os
     h = t_cache_key(sc, s, ident_kw)
