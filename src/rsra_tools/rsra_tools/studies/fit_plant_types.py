@@ -115,7 +115,7 @@ class FitParameter:
         Returns
         -------
         float
-            The value in the parameter's unit, within [lower, upper].
+            The value in the parameter's unit, in [lower, upper] (to rounding on a log scale).
         """
         z = min(1.0, max(0.0, float(z)))
         if self.scale == "log":
