@@ -21,7 +21,6 @@ ALLOWED = {
     "rsra_sim/blade_element/dynamics.py::derivative":
         "the numba kernel: the measured split cost 10 % per call and changed its last bits "
         "(its physical terms are named in comments; docs/notes/flexible.md section 5)",
-    "rsra_tools/stability/closed_loop.py::closed_loop": "not split yet (issue 31, left open)",
 }
 
 

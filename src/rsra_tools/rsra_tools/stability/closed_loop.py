@@ -20,6 +20,7 @@ function, so the matrix is the loop as coded here and not an algebraic rewrite o
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -78,45 +79,94 @@ class ClosedLoop:
 
 
 def closed_loop(scenario, loop_model=None) -> ClosedLoop:
-    """The discrete closed loop of ``scenario`` (a :class:`rsra_tools.runs.scenario.Scenario`).
+    """The discrete closed loop of a scenario, at its step rate.
 
-    ``loop_model``: ``(Ad, Bd, omega)`` or ``(Ad, Bd, omega, state_names)`` of a
-    blade-element plant already linearised and discretised at the scenario's step
-    (:func:`rsra_sim.discrete_model.discrete_loop_model`, model states first), used instead of
-    trimming and linearising the scenario's plant (calibration loops, perturbations).
+    Parameters
+    ----------
+    scenario : rsra_tools.runs.scenario.Scenario
+        The run: its plant, sensors, SAS, controller and command path.
+    loop_model : tuple, optional
+        ``(Ad, Bd, omega)`` or ``(Ad, Bd, omega, state_names)`` of a blade-element plant
+        already linearised and discretised at the scenario's step
+        (:func:`rsra_sim.discrete_model.discrete_loop_model`, model states first), used instead
+        of trimming and linearising the scenario's plant (calibration loops, perturbations).
+
+    Returns
+    -------
+    ClosedLoop
+        Its eigenvalues, the loop's matrices (``A_cl``, the break at the plant input ``B_w``,
+        the command ``C_u``) and what the model leaves out (``notes``).
 
     Raises
     ------
     NotModelled
-        If the scenario has a part the model leaves out (the estimator, servos, the HHC).
+        If the scenario has a part the model leaves out (the estimator, servos, the HHC), or
+        a plant other than the linear and the blade-element plant.
     """
     from rsra_common.interfaces import period_ns
-    from rsra_sim.accelerometer import lever_arm_matrix
-    from rsra_sim.plant import BODY_VELOCITY_NAMES, LinearPlant
-    from rsra_sim.sas import gain_matrices
-    from rsra_sim.simulation import make_plant
-    from vibration_controller.controller import build_controller
-
-    st = scenario.simulator_settings
-    model = scenario.model
     dt = period_ns(scenario.step_rate_hz) * 1e-9
-    notes = []
+    notes: list[str] = []
+    pl = _plant_part(scenario, dt, loop_model, notes)
+    loop = _LoopStep(pl=pl, dt=dt, sensor=_sensor_part(scenario, dt, notes),
+                     sas=_sas_part(scenario, pl),
+                     ctrl=_controller_part(scenario, dt, pl))
+    ns, m = loop.ns, scenario.model.n_controls
+    cols = [loop.step(e) for e in np.eye(ns)]
+    A_cl = np.column_stack([c[0] for c in cols])
+    C_u = np.column_stack([c[1] for c in cols])
+    B_w = np.column_stack([loop.step(np.zeros(ns), e)[0] for e in np.eye(m)])
+    ev = np.linalg.eigvals(A_cl)
+    ev = ev[np.argsort(-np.abs(ev))]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_plane = np.log(ev.astype(complex)) / dt
+    ctrl_on = loop.ctrl is not None
+    return ClosedLoop(eigenvalues=ev, spectral_radius=float(np.abs(ev).max()), s_plane=s_plane,
+                      rate_hz=1.0 / dt, delay_steps=loop.sensor.d,
+                      command_delay_steps=loop.sensor.pu,
+                      loop_delay_steps=(scenario.controller_settings.loop_delay_steps
+                                        if ctrl_on else 0.0),
+                      mode=scenario.controller_settings.mode if ctrl_on else "",
+                      notes=notes, matrix=A_cl, input_matrix=B_w, output_matrix=C_u,
+                      state_names=loop.state_names())
+
+
+@dataclass
+class _PlantPart:
+    """The plant in the loop: ``X_{k+1} = Ad X_k + Bd u_k``, where each model state sits."""
+    Ad: np.ndarray
+    Bd: np.ndarray
+    omega: float
+    pos: dict[int, int]          # model state index -> row of X
+    names: list[str]             # of X
+    model: Any
+
+
+def _plant_part(scenario, dt: float, loop_model, notes: list[str]) -> _PlantPart:
+    """The plant's discrete model: given, the linear plant's own, or the blade-element plant's
+    linearisation about its trim (full MBC state, lag and inflow kept)."""
+    from rsra_sim.plant import LinearPlant
+    from rsra_sim.simulation import make_plant
+    st, model = scenario.simulator_settings, scenario.model
     plant = make_plant(model, st) if loop_model is None else None
-    omega = plant.omega if plant is not None else float(loop_model[2])
+    names: list[str] | None = None
     if loop_model is not None:
+        omega = float(loop_model[2])
         Ad, Bd = np.asarray(loop_model[0]), np.asarray(loop_model[1])
         pos = {i: i for i in range(model.n_states)}
         notes.append(f"given plant linearisation ({Ad.shape[0]} states)")
+        if len(loop_model) > 3:
+            names = list(loop_model[3])
     elif isinstance(plant, LinearPlant):
+        omega = plant.omega
         keep = [i for i in range(plant.i_w) if i != plant.i_psi]     # no exosystem, no heading
         Ad = plant.Ad[np.ix_(keep, keep)]
         Bd = plant.Bd[keep]
         pos = {i: j for j, i in enumerate(keep)}
-    elif st.plant == "blade_element":
-        # the blade-element plant's own linearisation about its trim (full MBC state, lag
-        # and inflow kept): its first 14 states are the model states in model order
+    elif st.plant == "blade_element" and plant is not None:
+        # its first 14 states are the model states in model order
         from rsra_sim.discrete_model import blade_element_loop_model
-        Ad, Bd, plant_names, spread = blade_element_loop_model(plant, dt)
+        omega = plant.omega
+        Ad, Bd, names, spread = blade_element_loop_model(plant, dt)
         pos = {i: i for i in range(model.n_states)}
         notes.append(f"blade-element plant linearised about its trim ({Ad.shape[0]} states, "
                      f"periodic spread {spread:.3f})")
@@ -124,135 +174,192 @@ def closed_loop(scenario, loop_model=None) -> ClosedLoop:
         raise NotModelled("the discrete closed loop is built for the linear and the "
                           "blade-element plant")
     npl = Ad.shape[0]
-    vel = np.array([pos[model.state_index(s)] for s in BODY_VELOCITY_NAMES])
+    if names is None:
+        order = sorted(pos, key=lambda i: pos[i])[:npl]
+        names = [model.state_names[i] if i < model.n_states else f"plant.{i}" for i in order]
+        names += [f"plant.{i}" for i in range(len(names), npl)]
+    return _PlantPart(Ad=Ad, Bd=Bd, omega=omega, pos=pos, names=names, model=model)
+
+
+@dataclass
+class _SensorPart:
+    """The accelerometer (lever arm L, d steps of delay) and the command path's delay pu."""
+    L: np.ndarray
+    d: int
+    pu: int
+
+
+def _sensor_part(scenario, dt: float, notes: list[str]) -> _SensorPart:
+    """The accelerometer's lever arm and delay line, and the command path's fixed delay (the
+    pipeline and the link's latency: a command is due floor(latency / dt) steps later;
+    jitter and loss are not in a linear model)."""
+    from rsra_sim.accelerometer import lever_arm_matrix
+    st = scenario.simulator_settings
     acc_spec = st.sensors.accelerometer
-    L = lever_arm_matrix(acc_spec.location_ft)
-    d = int(acc_spec.delay_steps)
     if acc_spec.sampling != "mean_over_step":
         notes.append(f"accelerometer sampling {acc_spec.sampling!r} modelled as mean_over_step")
     if st.actuation.lag_enabled:
         notes.append("actuator lag not modelled")
-    # the command path's fixed delay [steps]: the pipeline and the link's latency
-    # (rsra_sim.link: a command is due floor(latency / dt) steps later; jitter and loss are
-    # not in a linear model)
     link = getattr(st.actuation, "link", None)
     pu = max(int(getattr(st.actuation, "pipeline_steps", 0)),
              int(np.floor(link.latency_s / dt + 1e-9)) if link is not None else 0)
     if link is not None and (link.jitter_s > 0 or link.loss > 0):
         notes.append("link jitter and loss not modelled (latency only)")
-    m = model.n_controls
+    return _SensorPart(L=lever_arm_matrix(acc_spec.location_ft), d=int(acc_spec.delay_steps),
+                       pu=pu)
+
+
+@dataclass
+class _SasPart:
+    """``u_sas = Kx X + kf p_f``, the roll-rate low-pass ``p_f += alpha (p - p_f)``."""
+    Kx: np.ndarray
+    kf: np.ndarray
+    alpha: float
+    ip: int
+
+
+def _sas_part(scenario, pl: _PlantPart) -> _SasPart:
+    """The SAS's gains on the plant's state (zero when it is off)."""
+    from rsra_common.interfaces import period_ns
+    from rsra_sim.sas import gain_matrices
+    st, model = scenario.simulator_settings, pl.model
+    dt = period_ns(scenario.step_rate_hz) * 1e-9
     Kx, kf = gain_matrices(model, st.sas)
     sas_on = bool(scenario.sas and st.sas.enabled)
     Kx = Kx[:, :] if sas_on else 0.0 * Kx
     kf = kf if sas_on else 0.0 * kf
-    Kx_pl = np.zeros((m, npl))
+    Kx_pl = np.zeros((model.n_controls, pl.Ad.shape[0]))
     for i in range(model.n_states):
-        Kx_pl[:, pos[i]] = Kx[:, i]
+        Kx_pl[:, pl.pos[i]] = Kx[:, i]
     alpha = 1.0 - np.exp(-dt * 2.0 * np.pi * st.sas.roll_rate_lowpass_hz)
-    ip = pos[model.state_index("p")]
+    return _SasPart(Kx=Kx_pl, kf=kf, alpha=alpha, ip=pl.pos[model.state_index("p")])
 
-    ctrl = None
-    nf = 0
-    cs = scenario.controller_settings
-    if scenario.vibration_controller and getattr(scenario, "controller_type", "fs_lqr") == "hhc":
+
+@dataclass
+class _ControllerPart:
+    """The FS-LQR: its filters ``z_k = Phi z_{k-1} + Gamma (a_{k-1} + a_k)`` on the sensed
+    channels ``src`` and ``u = Kv [x_model; z]``."""
+    law: Any
+    src: np.ndarray
+    Phi: np.ndarray
+    Gam: np.ndarray
+    nf: int
+    Kv: np.ndarray
+    rot: np.ndarray
+    fus: np.ndarray
+
+
+def _controller_part(scenario, dt: float, pl: _PlantPart) -> _ControllerPart | None:
+    """The vibration controller as designed (None without one)."""
+    from vibration_controller.controller import build_controller
+    st, cs = scenario.simulator_settings, scenario.controller_settings
+    if not scenario.vibration_controller:
+        return None
+    if getattr(scenario, "controller_type", "fs_lqr") == "hhc":
         raise NotModelled("the HHC updates once per revolution; its convergence is checked "
                           "on its T matrix instead")
-    if scenario.vibration_controller and cs.mode == "estimated_rotor":
+    if cs.mode == "estimated_rotor":
         raise NotModelled("the estimator (mode estimated_rotor) is not in the discrete loop model")
-    if scenario.vibration_controller and getattr(st.actuation, "servo", None) is not None:
+    if getattr(st.actuation, "servo", None) is not None:
         raise NotModelled("servo dynamics are not in the discrete loop model")
-    if scenario.vibration_controller:
-        ctrl, _ = build_controller(scenario.model_file, cs, dt)
-        law = ctrl.law
-        fb = law.filters
-        src = np.asarray(fb._src)
-        if getattr(law, "filter_domain", "time") == "azimuth":
-            # poles follow the plant's rotor: the step's azimuth increment is omega dt
-            mats = fb.matrices(omega * dt)
-            nf = len(mats)
-            Phi, Gam = np.zeros((2 * nf, 2 * nf)), np.zeros((2 * nf, nf))
-            for i, (p11, p12, p21, p22, g1, g2) in enumerate(mats):
-                Phi[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[p11, p12], [p21, p22]]
-                Gam[2 * i:2 * i + 2, i] = [g1, g2]
-        else:
-            Phi, Gam = fb.Phi, fb.Gamma
-            nf = Gam.shape[1]
-        Kv = law.K * ctrl._out_mask[:, None]          # u = Kv [x_model; z] (sign folded)
-        rot = np.array([pos[i] for i in law.rotor_idx])
-        fus = np.array([pos[i] for i in law.fuselage_idx])
-        n_model = law.n_model
-    # layout
-    o_v = npl
-    o_m = o_v + 6
-    o_a = o_m + 6 * d
-    o_z = o_a + nf
-    o_p = o_z + 2 * nf
-    o_u = o_p + 1
-    ns = o_u + m * pu
+    ctrl, _ = build_controller(scenario.model_file, cs, dt)
+    law = ctrl.law
+    fb = law.filters
+    if getattr(law, "filter_domain", "time") == "azimuth":
+        # poles follow the plant's rotor: the step's azimuth increment is omega dt
+        mats = fb.matrices(pl.omega * dt)
+        nf = len(mats)
+        Phi, Gam = np.zeros((2 * nf, 2 * nf)), np.zeros((2 * nf, nf))
+        for i, (p11, p12, p21, p22, g1, g2) in enumerate(mats):
+            Phi[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[p11, p12], [p21, p22]]
+            Gam[2 * i:2 * i + 2, i] = [g1, g2]
+    else:
+        Phi, Gam = fb.Phi, fb.Gamma
+        nf = Gam.shape[1]
+    return _ControllerPart(law=law, src=np.asarray(fb._src), Phi=Phi, Gam=Gam, nf=nf,
+                           Kv=law.K * ctrl._out_mask[:, None],   # sign folded
+                           rot=np.array([pl.pos[i] for i in law.rotor_idx]),
+                           fus=np.array([pl.pos[i] for i in law.fuselage_idx]))
 
-    def step(s, w=None):
+
+@dataclass
+class _LoopStep:
+    """One step of the loop as the lockstep simulator executes it (the module docstring)."""
+    pl: _PlantPart
+    dt: float
+    sensor: _SensorPart
+    sas: _SasPart
+    ctrl: _ControllerPart | None
+
+    def __post_init__(self) -> None:
+        from rsra_sim.plant import BODY_VELOCITY_NAMES
+        model = self.pl.model
+        self.npl = self.pl.Ad.shape[0]
+        self.vel = np.array([self.pl.pos[model.state_index(s)] for s in BODY_VELOCITY_NAMES])
+        self.nf = self.ctrl.nf if self.ctrl is not None else 0
+        self.m = model.n_controls
+        self.o_v = self.npl
+        self.o_m = self.o_v + 6
+        self.o_a = self.o_m + 6 * self.sensor.d
+        self.o_z = self.o_a + self.nf
+        self.o_p = self.o_z + 2 * self.nf
+        self.o_u = self.o_p + 1
+        self.ns = self.o_u + self.m * self.sensor.pu
+
+    def step(self, s: np.ndarray, w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(s_{k+1}, u_k)``: the next state, and the command given to the plant; ``w`` is
         added to that command at the plant input (the loop broken there)."""
-        X = s[:npl]
-        v_prev = s[o_v:o_v + 6]
-        v = X[vel]
-        meas = L @ (v - v_prev) / dt
+        d, pu, dt = self.sensor.d, self.sensor.pu, self.dt
+        X = s[:self.npl]
+        v = X[self.vel]
+        meas = self.sensor.L @ (v - s[self.o_v:self.o_v + 6]) / dt
+        new_line = None
         if d:
-            line = s[o_m:o_a].reshape(d, 6)              # line[0] = m_{k-1}, line[-1] = m_{k-d}
+            line = s[self.o_m:self.o_a].reshape(d, 6)     # line[0] = m_{k-1}, line[-1] = m_{k-d}
             y = line[-1]
             new_line = np.vstack([meas[None, :], line[:-1]])
         else:
             y = meas
-        u = Kx_pl @ X + kf * s[o_p]
-        out = np.zeros(ns)
-        if ctrl is not None:
-            a = y[src]
-            z = Phi @ s[o_z:o_p] + Gam @ (s[o_a:o_z] + a)
-            xa = np.zeros(Kv.shape[1])
-            xa[law.rotor_idx] = X[rot]
-            if law.needs_fuselage:
-                xa[law.fuselage_idx] = X[fus]
-            xa[n_model:] = z
-            u = u + Kv @ xa
-            out[o_a:o_z] = a
-            out[o_z:o_p] = z
+        u = self.sas.Kx @ X + self.sas.kf * s[self.o_p]
+        out = np.zeros(self.ns)
+        if self.ctrl is not None:
+            u = u + self._vibration(s, X, y, out)
         if pu:                                            # u_{k-pu} is applied at step k
-            uline = s[o_u:].reshape(pu, m)
-            out[o_u:] = np.vstack([u[None, :], uline[:-1]]).ravel()
+            uline = s[self.o_u:].reshape(pu, self.m)
+            out[self.o_u:] = np.vstack([u[None, :], uline[:-1]]).ravel()
             u = uline[-1]
-        out[:npl] = Ad @ X + Bd @ (u if w is None else u + w)
-        out[o_v:o_v + 6] = v
-        if d:
-            out[o_m:o_a] = new_line.ravel()
-        out[o_p] = s[o_p] + alpha * (X[ip] - s[o_p])
+        out[:self.npl] = self.pl.Ad @ X + self.pl.Bd @ (u if w is None else u + w)
+        out[self.o_v:self.o_v + 6] = v
+        if new_line is not None:
+            out[self.o_m:self.o_a] = new_line.ravel()
+        out[self.o_p] = s[self.o_p] + self.sas.alpha * (X[self.sas.ip] - s[self.o_p])
         return out, u
 
-    cols = [step(e) for e in np.eye(ns)]
-    A_cl = np.column_stack([c[0] for c in cols])
-    C_u = np.column_stack([c[1] for c in cols])
-    B_w = np.column_stack([step(np.zeros(ns), e)[0] for e in np.eye(m)])
-    if loop_model is not None and len(loop_model) > 3:
-        plant_names = list(loop_model[3])
-    elif loop_model is not None or isinstance(plant, LinearPlant):
-        order = sorted(pos, key=lambda i: pos[i])[:npl]
-        plant_names = [model.state_names[i] if i < model.n_states else f"plant.{i}"
-                       for i in order]
-        plant_names += [f"plant.{i}" for i in range(len(plant_names), npl)]
-    names = (list(plant_names) + [f"v_prev.{i}" for i in range(6)]
-             + [f"accel_line.{j}.{i}" for j in range(d) for i in range(6)]
-             + [f"filter_in.{i}" for i in range(nf)] + [f"filter.{i}" for i in range(2 * nf)]
-             + ["sas_p_filter"] + [f"command_line.{j}.{i}" for j in range(pu) for i in range(m)])
-    ev = np.linalg.eigvals(A_cl)
-    ev = ev[np.argsort(-np.abs(ev))]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s_plane = np.log(ev.astype(complex)) / dt
-    return ClosedLoop(eigenvalues=ev, spectral_radius=float(np.abs(ev).max()), s_plane=s_plane,
-                      rate_hz=1.0 / dt, delay_steps=d, command_delay_steps=pu,
-                      loop_delay_steps=(scenario.controller_settings.loop_delay_steps
-                                        if ctrl is not None else 0.0),
-                      mode=scenario.controller_settings.mode if ctrl is not None else "",
-                      notes=notes, matrix=A_cl, input_matrix=B_w, output_matrix=C_u,
-                      state_names=names)
+    def _vibration(self, s: np.ndarray, X: np.ndarray, y: np.ndarray,
+                   out: np.ndarray) -> np.ndarray:
+        """The FS-LQR's command from the sensed y; its filter states into ``out``."""
+        c = self.ctrl
+        assert c is not None
+        law = c.law
+        a = y[c.src]
+        z = c.Phi @ s[self.o_z:self.o_p] + c.Gam @ (s[self.o_a:self.o_z] + a)
+        xa = np.zeros(c.Kv.shape[1])
+        xa[law.rotor_idx] = X[c.rot]
+        if law.needs_fuselage:
+            xa[law.fuselage_idx] = X[c.fus]
+        xa[law.n_model:] = z
+        out[self.o_a:self.o_z] = a
+        out[self.o_z:self.o_p] = z
+        return c.Kv @ xa
+
+    def state_names(self) -> list[str]:
+        """Names of s: the plant's states, then the loop's own."""
+        d, pu, nf, m = self.sensor.d, self.sensor.pu, self.nf, self.m
+        return (list(self.pl.names) + [f"v_prev.{i}" for i in range(6)]
+                + [f"accel_line.{j}.{i}" for j in range(d) for i in range(6)]
+                + [f"filter_in.{i}" for i in range(nf)]
+                + [f"filter.{i}" for i in range(2 * nf)] + ["sas_p_filter"]
+                + [f"command_line.{j}.{i}" for j in range(pu) for i in range(m)])
 
 
 def format_closed_loop(cl: ClosedLoop, n: int = 4) -> str:
