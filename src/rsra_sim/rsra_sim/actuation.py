@@ -87,12 +87,30 @@ class Servo:
         self.reset(y0)
 
     def reset(self, y0) -> None:
+        """Servos at rest at ``y0``, backlash centred.
+
+        Parameters
+        ----------
+        y0 : sequence of float (m,)
+            Positions [rad] of the servos and of the swashplate side.
+        """
         self.y = [float(v) for v in y0]     # servo positions [rad]
         self.v = [0.0] * len(self.y)        # servo velocities [rad/s]
         self.out = list(self.y)             # swashplate side of the backlash [rad]
 
     def step(self, cmd: list) -> list:
-        """Advance one step with the commands ``cmd`` (list of m) held; returns the outputs."""
+        """Advance one step (ZOH, deadband, rate limit, backlash) with ``cmd`` held.
+
+        Parameters
+        ----------
+        cmd : list of float (m,)
+            Commanded positions [rad].
+
+        Returns
+        -------
+        list of float (m,)
+            The swashplate-side outputs [rad] (the servo's own list, updated in place).
+        """
         for i, c in enumerate(cmd):
             y, v = self.y[i], self.v[i]
             e = c - y
@@ -226,6 +244,7 @@ class Actuation:
         self.reset()
 
     def reset(self) -> None:
+        """Back to trim: sources, predictor, lag, servo, limit flags and counters cleared."""
         for s in self.sources.values():
             s.reset(self.m)
         if self.predictor is not None:
@@ -258,9 +277,27 @@ class Actuation:
             meant: Mapping[str, int] | None = None) -> np.ndarray:
         """Mix the step-k commands (source -> array of m increments [rad], or None = none).
 
-        ``meant``: source -> the step its command was meant for (default k; an earlier one
-        for a late command, :attr:`rsra_sim.link.CommandPath.meant`). Under ``advance_nrev``
-        a late command's N/rev part is moved on by the steps it is late, as a missed one's is.
+        Parameters
+        ----------
+        k : int
+            The step mixed.
+        commands : mapping source -> array (m,) [rad] or None
+            Increments on trim. A source not configured is counted (``unknown_source``) and
+            ignored; one with not m finite values is counted (``nonfinite_events``) and
+            its source starts fading, as a missing one does once stale.
+        meant : mapping source -> int, optional
+            The step each command was meant for (default k; an earlier one for a late
+            command, :attr:`rsra_sim.link.CommandPath.meant`). Under ``advance_nrev`` a late
+            command's N/rev part is moved on by the steps it is late, as a missed one's is.
+
+        Returns
+        -------
+        ndarray (m,)
+            The applied input [rad] after lag, servo, rate and position limits: the
+            actuation's :attr:`u` buffer, overwritten by the next call.
+
+        Notes
+        -----
         Small fixed-size vectors: plain Python floats are faster here than numpy calls.
         """
         for name in commands:

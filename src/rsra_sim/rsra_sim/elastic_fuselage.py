@@ -57,10 +57,22 @@ class ElasticFuselageSpec:
 def spec_from_dict(d: Mapping | None) -> ElasticFuselageSpec:
     """Validate the ``elastic_fuselage`` section (None or absent: off).
 
+    Parameters
+    ----------
+    d : mapping or None
+        Keys ``enabled`` (bool), ``file`` (str), ``frequencies_hz`` (mode name -> Hz,
+        each in (0, 200]).
+
+    Returns
+    -------
+    ElasticFuselageSpec
+        When enabled, its modes file has been loaded (and retuned) once to check it.
+
     Raises
     ------
     ConfigError
-        An unknown key or a bad value, named ``elastic_fuselage.<key>``.
+        An unknown key or a bad value, named ``elastic_fuselage.<key>``; when enabled, also
+        what :func:`load_modes_for` raises.
     """
     if d is None:
         return ElasticFuselageSpec()
@@ -82,10 +94,20 @@ def spec_from_dict(d: Mapping | None) -> ElasticFuselageSpec:
 def load_modes_for(spec: ElasticFuselageSpec) -> FuselageModes:
     """The modes ``spec`` names, retuned as it asks.
 
+    Parameters
+    ----------
+    spec : ElasticFuselageSpec
+        Its ``file`` ('' = the shipped one) and ``frequencies_hz``.
+
+    Returns
+    -------
+    FuselageModes
+
     Raises
     ------
     ConfigError
-        A mode name in ``frequencies_hz`` that the file does not have.
+        A mode name in ``frequencies_hz`` that the file does not have, or a file that
+        :func:`rsra_sim.fuselage_modes.load_fuselage_modes` refuses.
     """
     modes = load_fuselage_modes(spec.file or None)
     for name, hz in spec.frequencies_hz:
@@ -172,21 +194,51 @@ class ElasticFuselage:
         return self.samples.shape[1]
 
     def static_state(self, f: np.ndarray) -> np.ndarray:
-        """The modal state at rest under the constant forcing ``f`` (9,): q = B f / omega^2."""
+        """The modal state at rest under the constant forcing ``f`` (9,): q = B f / omega^2.
+
+        Parameters
+        ----------
+        f : ndarray (9,)
+            F_hub [lb], M_hub [ft lb], F_tr [lb].
+
+        Returns
+        -------
+        ndarray (2k,)
+            [q, q' = 0].
+        """
         k = self.k
         x = np.zeros(2 * k)
         x[:k] = (self._Bf[k:] @ f) / self.modes.omega ** 2
         return x
 
     def reset(self, f0: np.ndarray) -> None:
-        """Start at rest under the forcing ``f0`` (9,) (the trim loads: no starting ring)."""
+        """Start at rest under the forcing ``f0`` (9,) (the trim loads: no starting ring).
+
+        Parameters
+        ----------
+        f0 : array_like (9,)
+            The forcing at the start (see :meth:`static_state`); samples, mean, end -> NaN.
+        """
         self.x[:] = self.static_state(np.asarray(f0, float))
         self.samples[:] = np.nan
         self.mean[:] = np.nan
         self.end[:] = np.nan
 
     def elastic_accel(self, x: np.ndarray, f: np.ndarray) -> np.ndarray:
-        """Elastic station accelerations ``Phi q''`` (3 s,) at state x under forcing f."""
+        """Elastic station accelerations ``Phi q''`` (3 s,) at state x under forcing f.
+
+        Parameters
+        ----------
+        x : ndarray (2k,)
+            Modal state [q, q'].
+        f : ndarray (9,)
+            Forcing (see :meth:`static_state`).
+
+        Returns
+        -------
+        ndarray (3s,)
+            [ft/s^2], no rigid-body part.
+        """
         k = self.k
         return self._Phi @ (self._A[k:] @ x + self._Bf[k:] @ f)
 
@@ -194,7 +246,19 @@ class ElasticFuselage:
              end_cg: np.ndarray | None = None) -> None:
         """Advance one step with the forcing linear from ``f0`` to ``f1`` (9,) and form the
         station truth from the plant's c.g. truth ``truth_cg`` (M, 6), ``mean_cg`` (6,) and,
-        if given, ``end_cg`` (6,) the c.g. acceleration at the step's end."""
+        if given, ``end_cg`` (6,) the c.g. acceleration at the step's end.
+
+        Parameters
+        ----------
+        f0, f1 : ndarray (9,)
+            Forcing at the step's start and end (see :meth:`static_state`).
+        truth_cg : ndarray (M, 6)
+            The plant's c.g. accelerations at the M truth points.
+        mean_cg : ndarray (6,)
+            Their exact step mean.
+        end_cg : ndarray (6,), optional
+            The c.g. acceleration at the step's end; None leaves :attr:`end` as it was.
+        """
         k = self.k
         qd = self._qd
         qd[0] = self.x[k:]

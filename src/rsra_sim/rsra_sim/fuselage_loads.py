@@ -32,7 +32,22 @@ __all__ = ["BladeElementLoads", "LinearPlantLoads", "loads_for", "moment_to_hub"
 
 
 def moment_to_hub(force: np.ndarray, moment_cg: np.ndarray, r_hub: np.ndarray) -> np.ndarray:
-    """``M_cg - r_hub x F`` (3,): the moment about the hub of a load given about the c.g."""
+    """``M_cg - r_hub x F`` (3,): the moment about the hub of a load given about the c.g.
+
+    Parameters
+    ----------
+    force : ndarray (3,)
+        Force [lb], body axes.
+    moment_cg : ndarray (3,)
+        Its moment about the c.g. [ft lb].
+    r_hub : ndarray (3,)
+        Hub from the c.g. [ft].
+
+    Returns
+    -------
+    ndarray (3,)
+        Moment about the hub [ft lb].
+    """
     return moment_cg - np.cross(r_hub, force)
 
 
@@ -66,13 +81,36 @@ class BladeElementLoads:
         return out
 
     def start(self, out: np.ndarray) -> np.ndarray:
-        """Loads at the start of the step just taken (9,), from the plant's step."""
+        """Loads at the start of the step just taken (9,), from the plant's step.
+
+        Parameters
+        ----------
+        out : ndarray (9,)
+            Filled and returned: F_hub [lb], M_hub [ft lb], F_tr [lb].
+
+        Returns
+        -------
+        ndarray (9,)
+            ``out``.
+        """
         p = self.plant
         return self._loads(p._aux, p._samples[0, :6], out)
 
     def end(self, u: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Loads at the end of the step just taken under its held command (9,) (``u``: that
-        command, already held by the plant)."""
+        """Loads at the end of the step just taken under its held command (9,).
+
+        Parameters
+        ----------
+        u : ndarray
+            That command (unused: the plant already holds it).
+        out : ndarray (9,)
+            Filled and returned: F_hub [lb], M_hub [ft lb], F_tr [lb].
+
+        Returns
+        -------
+        ndarray (9,)
+            ``out``.
+        """
         p = self.plant
         # through the kernel's state_derivative, the entry the plant itself calls from
         # Python: calling the kernel's derivative directly would compile it as an entry of
@@ -83,10 +121,29 @@ class BladeElementLoads:
         return self._loads(self._aux, self._dy[:6], out)
 
     def before_step(self, u: np.ndarray) -> None:
-        """Nothing: the start loads come out of the step itself."""
+        """Nothing: the start loads come out of the step itself.
+
+        Parameters
+        ----------
+        u : ndarray
+            The command about to be applied (unused).
+        """
 
     def initial(self, u: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Loads now, before any step, with the command ``u`` (the trim at reset)."""
+        """Loads now, before any step, with the command ``u`` (the trim at reset).
+
+        Parameters
+        ----------
+        u : ndarray (m,)
+            Command [rad] added to the plant's ``u_trim`` and set as its held command.
+        out : ndarray (9,)
+            Filled and returned: F_hub [lb], M_hub [ft lb], F_tr [lb].
+
+        Returns
+        -------
+        ndarray (9,)
+            ``out``.
+        """
         p = self.plant
         p._uc[:] = p.u_trim + u
         return self.end(u, out)
@@ -123,25 +180,78 @@ class LinearPlantLoads:
         return out
 
     def before_step(self, u: np.ndarray) -> None:
-        """Hold the loads at the step start with the command about to be applied."""
+        """Hold the loads at the step start with the command about to be applied.
+
+        Parameters
+        ----------
+        u : ndarray (m,)
+            That command [rad], as the plant's ``state_derivative`` takes it.
+        """
         self._loads(u, self._start)
 
     def start(self, out: np.ndarray) -> np.ndarray:
-        """Loads at the start of the step just taken (9,), held by :meth:`before_step`."""
+        """Loads at the start of the step just taken (9,), held by :meth:`before_step`.
+
+        Parameters
+        ----------
+        out : ndarray (9,)
+            Filled and returned: F_hub [lb], M_hub [ft lb], F_tr [lb].
+
+        Returns
+        -------
+        ndarray (9,)
+            ``out``.
+        """
         out[:] = self._start
         return out
 
     def end(self, u: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Loads at the end of the step just taken under its held command ``u`` (9,)."""
+        """Loads at the end of the step just taken under its held command ``u`` (9,).
+
+        Parameters
+        ----------
+        u : ndarray (m,)
+            That command [rad], as the plant's ``state_derivative`` takes it.
+        out : ndarray (9,)
+            Filled and returned: F_hub [lb], M_hub [ft lb], F_tr [lb].
+
+        Returns
+        -------
+        ndarray (9,)
+            ``out``.
+        """
         return self._loads(u, out)
 
     def initial(self, u: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Loads now, before any step, with the command ``u``."""
+        """Loads now, before any step, with the command ``u``.
+
+        Parameters
+        ----------
+        u : ndarray (m,)
+            The command [rad], as the plant's ``state_derivative`` takes it.
+        out : ndarray (9,)
+            Filled and returned: F_hub [lb], M_hub [ft lb], F_tr [lb].
+
+        Returns
+        -------
+        ndarray (9,)
+            ``out``.
+        """
         return self._loads(u, out)
 
 
 def loads_for(plant, r_hub):
     """The load source of ``plant`` (blade-element or linear).
+
+    Parameters
+    ----------
+    plant : LinearPlant or BladeElementPlant
+    r_hub : array (3,)
+        Hub from the c.g. [ft] (linear plant only; the blade-element plant has its own).
+
+    Returns
+    -------
+    LinearPlantLoads or BladeElementLoads
 
     Raises
     ------

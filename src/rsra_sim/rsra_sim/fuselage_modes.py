@@ -102,7 +102,26 @@ def _mode(d: Mapping, i: int, stations: tuple) -> tuple:
 
 
 def modes_from_dict(d: Mapping) -> FuselageModes:
-    """Validate a parsed fuselage_modes.yaml (see the file for the layout)."""
+    """Validate a parsed fuselage_modes.yaml (see the file for the layout).
+
+    Parameters
+    ----------
+    d : mapping
+        Keys ``stations`` (name -> {x, y, z} [ft]), ``forcing`` (hub, tail_rotor points)
+        and ``modes`` (list of name, frequency_hz, damping_ratio, generalized_mass_slug,
+        shape).
+
+    Returns
+    -------
+    FuselageModes
+
+    Raises
+    ------
+    ConfigError
+        On an unknown or missing key, no station or one named ``hub``/``tail_rotor``, an
+        empty mode list, duplicate mode names, a shape row of the wrong length, or a value
+        out of range (frequency in (0, 200] Hz, damping in [0, 0.5], mass > 0).
+    """
     check_keys(d, ("stations", "forcing", "modes"))
     st = check_keys(d.get("stations"), [str(k) for k in (d.get("stations") or {})], "stations")
     stations = tuple(str(k) for k in st)
@@ -130,7 +149,23 @@ def modes_from_dict(d: Mapping) -> FuselageModes:
 
 
 def load_fuselage_modes(path: str | Path | None = None) -> FuselageModes:
-    """Load and validate ``path`` (default: the shipped config/fuselage_modes.yaml)."""
+    """Load and validate ``path`` (default: the shipped config/fuselage_modes.yaml).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The YAML file (empty or None: the shipped one).
+
+    Returns
+    -------
+    FuselageModes
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or parsed, or :func:`modes_from_dict` refuses it (the
+        error names the file).
+    """
     from rsra_common.paths import config_path
     path = Path(path) if path else config_path("fuselage_modes.yaml")
     return parse_yaml_file(path, modes_from_dict)
@@ -138,6 +173,20 @@ def load_fuselage_modes(path: str | Path | None = None) -> FuselageModes:
 
 def with_frequency(modes: FuselageModes, name: str, frequency_hz: float) -> FuselageModes:
     """The same modes with mode ``name`` retuned to ``frequency_hz`` (e.g. near N/rev).
+
+    Parameters
+    ----------
+    modes : FuselageModes
+        Left unchanged.
+    name : str
+        The mode to retune.
+    frequency_hz : float
+        Its new natural frequency [Hz] (not range-checked).
+
+    Returns
+    -------
+    FuselageModes
+        A copy with that one frequency replaced.
 
     Raises
     ------
@@ -158,13 +207,38 @@ def input_names() -> list[str]:
 
 
 def output_names(modes: FuselageModes) -> list[str]:
-    """``<station>.<axis>`` for every station and axis, the order of the outputs."""
+    """``<station>.<axis>`` for every station and axis, the order of the outputs.
+
+    Parameters
+    ----------
+    modes : FuselageModes
+
+    Returns
+    -------
+    list of str (3 s,)
+    """
     return [f"{s}.{a}" for s in modes.stations for a in _AXES]
 
 
 def state_space(modes: FuselageModes):
     """(A, B, C, D) of the modal model: x = [q (k), q' (k)], inputs :func:`input_names`,
-    outputs :func:`output_names` [ft/s^2]."""
+    outputs :func:`output_names` [ft/s^2].
+
+    Parameters
+    ----------
+    modes : FuselageModes
+        k modes, s stations.
+
+    Returns
+    -------
+    A : ndarray (2k, 2k)
+    B : ndarray (2k, 15)
+        Inputs: the 6 c.g. accelerations, hub force [lb] and moment [ft lb], tail-rotor
+        force [lb].
+    C : ndarray (3s, 2k)
+    D : ndarray (3s, 15)
+        Rigid-body lever-arm terms and the direct modal force feedthrough.
+    """
     k = len(modes.names)
     w = modes.omega
     A = np.zeros((2 * k, 2 * k))
@@ -185,7 +259,26 @@ def state_space(modes: FuselageModes):
 
 def harmonic_response(modes: FuselageModes, omega: float, u: np.ndarray) -> np.ndarray:
     """Complex station accelerations (3 s,) for the complex input amplitudes ``u`` (15,) at
-    frequency ``omega`` [rad/s]: ``C (i omega I - A)^-1 B u + D u``."""
+    frequency ``omega`` [rad/s]: ``C (i omega I - A)^-1 B u + D u``.
+
+    Parameters
+    ----------
+    modes : FuselageModes
+    omega : float
+        Frequency [rad/s].
+    u : ndarray (15,), complex
+        Input amplitudes in :func:`input_names` order.
+
+    Returns
+    -------
+    ndarray (3s,), complex
+        Station accelerations [ft/s^2] in :func:`output_names` order.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``i omega I - A`` is singular (an undamped mode at exactly ``omega``).
+    """
     A, B, C, D = state_space(modes)
     x = np.linalg.solve(1j * omega * np.eye(A.shape[0]) - A, B @ u)
     return C @ x + D @ u

@@ -63,6 +63,7 @@ class SimulatorSettings:
 
     @property
     def dt(self) -> float:
+        """The step [s]: ``1 / step_rate_hz``."""
         return 1.0 / self.step_rate_hz
 
 

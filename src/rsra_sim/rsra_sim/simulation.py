@@ -91,7 +91,23 @@ class SensorFrame:
     stations: np.ndarray | None = None
 
     def get(self, name: str) -> float:
-        """A channel by name: an ACCEL_FIELDS or FUSELAGE_FIELDS entry."""
+        """A channel by name: an ACCEL_FIELDS or FUSELAGE_FIELDS entry.
+
+        Parameters
+        ----------
+        name : str
+            An ``ACCEL_FIELDS`` or ``FUSELAGE_FIELDS`` name.
+
+        Returns
+        -------
+        float
+            That channel's value (units of the field).
+
+        Raises
+        ------
+        ValueError
+            If ``name`` is in neither list.
+        """
         if name in ACCEL_FIELDS:
             return float(self.accel[ACCEL_FIELDS.index(name)])
         return float(self.fuselage[FUSELAGE_FIELDS.index(name)])
@@ -122,7 +138,24 @@ def make_plant(model: RotorcraftModel, settings: SimulatorSettings,
     """The plant described by ``settings``: :class:`LinearPlant` or, with
     ``plant: blade_element``, the nonlinear
     :class:`rsra_sim.blade_element.plant.BladeElementPlant` (trimmed at construction, or on
-    ``trim_result``, e.g. a trim continued from a lower airspeed)."""
+    ``trim_result``, e.g. a trim continued from a lower airspeed).
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+        The linear model (its ``omega`` [rad/s] is scaled by ``settings.omega_scale``).
+    settings : SimulatorSettings
+        ``plant``, ``dt`` [s], rotor perturbation, ``omega_ramp`` (start [s], duration [s],
+        final scale), initial state/offset and the blade-element file and overrides.
+    trim_result : optional
+        A blade-element trim to start from (blade-element plant only; default: trim at
+        construction).
+
+    Returns
+    -------
+    Plant
+        A :class:`LinearPlant` or a ``BladeElementPlant``.
+    """
     if settings.plant == "blade_element":
         from .blade_element.params import load_blade_element_params
         from .blade_element.plant import BladeElementPlant
@@ -218,6 +251,13 @@ class SimulatorCore:
         self.reset(seed)
 
     def reset(self, seed: int = 0) -> None:
+        """Back to step 0 at trim: reseed the generator, reset plant, actuation and sensors.
+
+        Parameters
+        ----------
+        seed : int
+            Seed of the new ``Generator(PCG64(seed))`` (also passed to the plant and stations).
+        """
         self.seed = seed
         self.rng = np.random.Generator(np.random.PCG64(seed))
         self.plant.reset(seed)
@@ -236,12 +276,29 @@ class SimulatorCore:
 
     @property
     def counters(self) -> dict:
+        """The actuation's counters (see :meth:`Actuation.counters`)."""
         return self.actuation.counters()
 
     def sensors(self, k: int, copy: bool = True) -> SensorFrame:
         """Measurements for step k (must be the current step). See the module docstring.
 
-        With ``copy=False`` the arrays are the sensor model's buffers, valid until the next call.
+        Parameters
+        ----------
+        k : int
+            The step asked for; must equal the core's current step.
+        copy : bool
+            If False, the arrays are the sensor model's buffers, valid until the next call.
+
+        Returns
+        -------
+        SensorFrame
+            Accelerometer, fuselage, encoder azimuth [rad, in [0, 2 pi)], blade and MBC
+            measurements (NaN blade/MBC values without blade sensors), station outputs.
+
+        Raises
+        ------
+        ValueError
+            If ``k`` is not the current step.
         """
         if k != self.k:
             raise ValueError(f"sensors({k}) requested but the simulator is at step {self.k}")
@@ -291,6 +348,8 @@ class SimulatorCore:
 
         Raises
         ------
+        ValueError
+            If ``k`` is not the current step.
         Diverged
             If a guarded state leaves its bound after the step.
         """
@@ -322,7 +381,18 @@ class SimulatorCore:
         return u.copy()
 
     def truth(self, copy: bool = True) -> TruthFrame:
-        """The truth of the step last applied (k - 1), at the accelerometer's point."""
+        """The truth of the step last applied (k - 1), at the accelerometer's point.
+
+        Parameters
+        ----------
+        copy : bool
+            If False, the arrays are the core's buffers, valid until the next step.
+
+        Returns
+        -------
+        TruthFrame
+            Step k - 1's exact samples, mean and start velocity (NaN before any step).
+        """
         c = (lambda a: a.copy()) if copy else (lambda a: a)
         k = self.k - 1
         return TruthFrame(k=k, t=k * self.dt, samples=c(self.truth_samples),
@@ -351,7 +421,24 @@ def run_in_process(core: SimulatorCore, n_steps: int, sas: Sas | None = None,
                    record: Callable[[SensorFrame, np.ndarray], None] | None = None) -> None:
     """Lockstep loop without ROS: sensors(k) -> SAS/controller commands -> apply(k).
 
-    ``record(frame, u)`` is called after apply(k); ``core.truth()`` then holds step k's truth.
+    Parameters
+    ----------
+    core : SimulatorCore
+        Advanced from its current step.
+    n_steps : int
+        Steps to run.
+    sas : Sas, optional
+        Its command from the fuselage channels goes in as source ``"sas"``.
+    controller : callable SensorFrame -> ndarray (m,), optional
+        Its increments [rad] go in as source ``"vibration_controller"``.
+    record : callable (SensorFrame, ndarray (m,)) -> None, optional
+        Called after apply(k) with the frame and the applied input [rad];
+        ``core.truth()`` then holds step k's truth. Frames are copies when given.
+
+    Raises
+    ------
+    Diverged
+        From :meth:`SimulatorCore.apply`, if a guarded state leaves its bound.
     """
     for _ in range(n_steps):
         k = core.k

@@ -28,7 +28,18 @@ STATION_STREAM = 30
 
 def station_spec(cg: AccelerometerSpec) -> AccelerometerSpec:
     """The c.g. accelerometer's settings for a station package: its x, y, z channels (the
-    rotational ones carry nothing and are off), at the station itself (no lever arm)."""
+    rotational ones carry nothing and are off), at the station itself (no lever arm).
+
+    Parameters
+    ----------
+    cg : AccelerometerSpec
+        The c.g. accelerometer's settings (left unchanged).
+
+    Returns
+    -------
+    AccelerometerSpec
+        A copy: rotational noise, bias, quantisation 0; location (0, 0, 0); frame ``stations``.
+    """
     def lin(v):
         return tuple(float(a) for a in v[:3]) + (0.0, 0.0, 0.0)
     return replace(cg, noise_density=lin(cg.noise_density), bias=lin(cg.bias),
@@ -81,7 +92,17 @@ class FuselageStations:
 
     def reset(self, seed: int, u: np.ndarray, accel_cg_now: np.ndarray) -> None:
         """Start at rest under the loads of the command ``u`` (the trim), sensing
-        ``accel_cg_now`` (6,) moved to each station."""
+        ``accel_cg_now`` (6,) moved to each station.
+
+        Parameters
+        ----------
+        seed : int
+            With :data:`STATION_STREAM`, the seed of the stations' noise generator.
+        u : ndarray (m,)
+            The command [rad] at reset.
+        accel_cg_now : ndarray (6,)
+            The c.g. acceleration now [ft/s^2, rad/s^2].
+        """
         self.rng = np.random.Generator(np.random.PCG64(
             np.random.SeedSequence([int(seed), STATION_STREAM])))
         self.loads.initial(u, self._f0)
@@ -93,13 +114,30 @@ class FuselageStations:
         self._gather()
 
     def before_step(self, u: np.ndarray) -> None:
-        """Called just before the plant steps with ``u``."""
+        """Called just before the plant steps with ``u``.
+
+        Parameters
+        ----------
+        u : ndarray (m,)
+            The command [rad] about to be held over the step.
+        """
         self.loads.before_step(u)
 
     def after_step(self, u: np.ndarray, truth_cg: np.ndarray, mean_cg: np.ndarray,
                    end_cg: np.ndarray | None) -> None:
-        """Advance the modes over the step just taken and sense it (``end_cg``: the c.g.
-        acceleration at the step's end, needed by anti-alias sampling only)."""
+        """Advance the modes over the step just taken and sense it into :attr:`output`.
+
+        Parameters
+        ----------
+        u : ndarray (m,)
+            The command [rad] held over the step.
+        truth_cg : ndarray (M, 6)
+            The plant's c.g. accelerations at its truth points.
+        mean_cg : ndarray (6,)
+            Their exact step mean.
+        end_cg : ndarray (6,) or None
+            The c.g. acceleration at the step's end, needed by anti-alias sampling only.
+        """
         self.loads.start(self._f0)
         self.loads.end(u, self._f1)
         fus = self.fuselage
@@ -120,7 +158,30 @@ class FuselageStations:
 
 def build_stations(spec: ElasticFuselageSpec | None, plant, accel_spec: AccelerometerSpec,
                    dt: float) -> FuselageStations | None:
-    """The stations of a run, or None when the elastic fuselage is off."""
+    """The stations of a run, or None when the elastic fuselage is off.
+
+    Parameters
+    ----------
+    spec : ElasticFuselageSpec or None
+        None or not enabled: no stations.
+    plant : Plant
+        The run's plant (linear or blade-element).
+    accel_spec : AccelerometerSpec
+        The c.g. accelerometer's settings.
+    dt : float
+        Step [s].
+
+    Returns
+    -------
+    FuselageStations or None
+
+    Raises
+    ------
+    ConfigError
+        If the modes file or a retuned mode name is refused (:func:`load_modes_for`).
+    TypeError
+        If the plant has no load source (:func:`loads_for`).
+    """
     if spec is None or not spec.enabled:
         return None
     return FuselageStations(spec, plant, accel_spec, dt)
