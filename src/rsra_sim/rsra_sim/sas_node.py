@@ -24,6 +24,18 @@ from .node_params import load_settings_param
 
 
 class SasNode:
+    """The SAS as a node: each new FuselageState step answered on the SAS command topic.
+
+    Parameters
+    ----------
+    stop : stop flag
+        From ``install_stop_handlers``; :meth:`spin` returns once it is set.
+
+    Raises
+    ------
+    ParamError
+        If a node parameter or the simulator settings it names is refused.
+    """
 
     def __init__(self, stop):
         from rclpy.node import Node
@@ -86,6 +98,7 @@ class SasNode:
                 self.log.warning(f"publish refused ({exc}); {self.publish_failures} so far")
 
     def spin(self):
+        """Spin until the stop flag is set (subscription fast path, services every 200 steps)."""
         from rclpy.executors import SingleThreadedExecutor
         from rsra_common.fastspin import SubscriptionSpinner
         ex = SingleThreadedExecutor(context=self.node.context)
@@ -101,6 +114,18 @@ class SasNode:
 
 
 def main(args=None):
+    """Entry point of ``rsra_sas``: build the node, spin it, shut rclpy down.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        ROS arguments for ``rclpy.init``.
+
+    Returns
+    -------
+    int
+        ``EXIT_PARAM`` if a parameter is refused, else 0.
+    """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     stop = install_stop_handlers()

@@ -225,7 +225,14 @@ class SimNode:
 
     # -- the run --------------------------------------------------------------------------
     def run(self) -> int:
-        """Wait for the peers, run the clock loop, publish the final status; the exit code."""
+        """Wait for the peers, run the clock loop, publish the final status; the exit code.
+
+        Returns
+        -------
+        int
+            0 (finished or interrupted), ``EXIT_STARTUP`` (peers not ready within the
+            startup timeout) or ``EXIT_DIVERGED`` (final status sent with ``diverged``).
+        """
         self._create_entities()
         loop = self._make_loop()
         t_end = time.monotonic() + self.startup_timeout_s
@@ -266,6 +273,19 @@ class SimNode:
 
 
 def main(args=None):
+    """Entry point of ``rsra_simulator``: build the node, run it, shut rclpy down.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        ROS arguments for ``rclpy.init``.
+
+    Returns
+    -------
+    int
+        The exit code: ``EXIT_PARAM`` if a parameter is refused, else :meth:`SimNode.run`'s
+        (0 on Ctrl-C).
+    """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     stop = install_stop_handlers()

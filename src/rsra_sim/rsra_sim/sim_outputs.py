@@ -94,7 +94,18 @@ class SimOutputs:
             p[ACCEL] += 1
 
     def publish_sensors(self, k: int, fr) -> None:
-        """Step k's sensors from the core's frame ``fr``, then the pending applied command."""
+        """Step k's sensors from the core's frame ``fr``, then the pending applied command.
+
+        Publishes /clock, the accelerometer (unless dropped from ``drop_accel_k`` on; NaN at
+        ``nan_accel_k``), the fuselage state, the stations if any, then the rotor state.
+
+        Parameters
+        ----------
+        k : int
+            The step; stamps are ``k * period_ns``. A republished step counts once.
+        fr : SensorFrame
+            The core's measurements of step k.
+        """
         stamp = k * self.period_ns
         sec, nsec = divmod(stamp, 1_000_000_000)
         c = self.msg_clock
@@ -187,10 +198,39 @@ class SimOutputs:
                        diverged: bool, message: str, command_age=(0, 0, 0), *,
                        final: bool = False, received: dict | None = None,
                        timing: dict | None = None) -> None:
-        """A SimulatorStatus stamped at step ``k`` (counts since the start; p99 [us];
-        ``command_age``: steps whose applied command was 0, 1, 2+ steps old; ``final``: the
-        run's last; ``received``: command topic -> distinct steps received; ``timing``: the
-        real-time loop's figures, keys as the message fields ``wall_s`` .. ``rebase_lag_s``)."""
+        """Publish a SimulatorStatus stamped at step ``k`` (counts since the start).
+
+        Parameters
+        ----------
+        k : int
+            The step it is stamped at.
+        clock_mode : str
+            The loop's clock mode.
+        rate_hz : float
+            Step rate [Hz].
+        lockstep_timeouts, deadline_misses, rejected, stale : int
+            Event counts since the start.
+        p99_us : float
+            99th-percentile latency [us].
+        diverged : bool
+            Whether the run diverged.
+        message : str
+            Free text.
+        command_age : sequence of 3 int
+            Steps whose applied command was 0, 1, 2+ steps old.
+        final : bool
+            The run's last status.
+        received : dict, optional
+            Command topic -> distinct steps received.
+        timing : dict, optional
+            The real-time loop's figures, keys as the message fields ``wall_s`` ..
+            ``rebase_lag_s`` (each cast to the field's type).
+
+        Raises
+        ------
+        AttributeError
+            If a ``timing`` key is not a SimulatorStatus field.
+        """
         m = self.msg_status
         self.published[SIM_STATUS] += 1
         m.final = bool(final)
@@ -224,6 +264,13 @@ class SimOutputs:
         lose the end of the run. Acknowledgements come with the writers' heartbeat
         cycle, so this typically takes a fraction of a second; it never exceeds
         ``bound_s`` in total.
+
+        Parameters
+        ----------
+        log : logger
+            Gets a warning when the bound runs out or a publisher cannot wait (never raises).
+        bound_s : float
+            Total wait bound [s].
         """
         from rclpy.duration import Duration
         t0 = time.monotonic()
