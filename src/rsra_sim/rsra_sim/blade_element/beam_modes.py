@@ -82,12 +82,37 @@ class RotatingBeam:
 
     @property
     def length(self) -> float:
+        """Root-to-tip length of the table [ft]."""
         return float(self.r_ft[-1] - self.r_ft[0])
 
     def mass_at(self, r: np.ndarray) -> np.ndarray:
+        """Mass per length [slug/ft] at radii ``r``, linear between stations.
+
+        Parameters
+        ----------
+        r : ndarray
+            Radii [ft] (held at the end values outside the table).
+
+        Returns
+        -------
+        ndarray
+            Shape of ``r``.
+        """
         return np.interp(r, self.r_ft, self.mass_slug_ft)
 
     def ei_at(self, r: np.ndarray) -> np.ndarray:
+        """Bending stiffness EI [lb ft^2] at radii ``r``, linear between stations.
+
+        Parameters
+        ----------
+        r : ndarray
+            Radii [ft] (held at the end values outside the table).
+
+        Returns
+        -------
+        ndarray
+            Shape of ``r``.
+        """
         return np.interp(r, self.r_ft, self.ei_lb_ft2)
 
 
@@ -120,12 +145,27 @@ class BeamModes:
 
     @property
     def frequency_hz(self) -> np.ndarray:
+        """Natural frequencies [Hz]."""
         return self.frequency_rad_s / (2.0 * np.pi)
 
 
 def tension(beam: RotatingBeam, omega: float, r: np.ndarray) -> np.ndarray:
     """Centrifugal tension ``T(r) = Omega^2 integral_r^tip m rho d rho`` [lb], exact for the
-    piecewise-linear m (Simpson's rule on each piece), shape of ``r``."""
+    piecewise-linear m (Simpson's rule on each piece), shape of ``r``.
+
+    Parameters
+    ----------
+    beam : RotatingBeam
+    omega : float
+        Rotor speed [rad/s].
+    r : array_like
+        Radii [ft], clipped to the beam's root and tip.
+
+    Returns
+    -------
+    ndarray
+        Tension [lb], shape of ``r`` (0 at the tip).
+    """
     rt = beam.r_ft
     r = np.clip(np.asarray(r, float), rt[0], rt[-1])
 
@@ -159,6 +199,14 @@ def _hermite(xi: np.ndarray, h: float):
 
 def fe_matrices(beam: RotatingBeam, omega: float, n_elements: int = 40):
     """Assembled FE matrices over every nodal DOF (w_0, w'_0, w_1, ...), no constraints.
+
+    Parameters
+    ----------
+    beam : RotatingBeam
+    omega : float
+        Rotor speed [rad/s] (tension; in-plane softening).
+    n_elements : int
+        Uniform elements before the table stations are added as nodes.
 
     Returns
     -------
@@ -213,6 +261,21 @@ def solve_modes(beam: RotatingBeam, omega: float, n_modes: int = 4,
                 n_elements: int = 40) -> BeamModes:
     """The ``n_modes`` lowest rotating modes at rotor speed ``omega`` [rad/s].
 
+    Parameters
+    ----------
+    beam : RotatingBeam
+    omega : float
+        Rotor speed [rad/s].
+    n_modes : int
+        Modes wanted (a hinged root's rigid rotation counts as one).
+    n_elements : int
+        Uniform elements of the mesh (see :func:`fe_matrices`).
+
+    Returns
+    -------
+    BeamModes
+        Ascending frequencies, shapes scaled to tip deflection +1.
+
     Raises
     ------
     ValueError
@@ -241,7 +304,20 @@ def solve_modes(beam: RotatingBeam, omega: float, n_modes: int = 4,
 
 def shapes_at(modes: BeamModes, r_ft: np.ndarray, derivative: int = 0) -> np.ndarray:
     """Mode shapes (``derivative=0``) or their slopes (1) at radii ``r_ft``, Hermite
-    interpolation of the FE solution, shape (k, len(r)) [ft/ft] or [1/ft]."""
+    interpolation of the FE solution, shape (k, len(r)) [ft/ft] or [1/ft].
+
+    Parameters
+    ----------
+    modes : BeamModes
+    r_ft : array_like (p,)
+        Radii [ft], clipped to the mesh.
+    derivative : int
+        0: shapes, 1: slopes, 2: curvatures (the Hermite second derivative).
+
+    Returns
+    -------
+    ndarray (k, p)
+    """
     r = np.clip(np.asarray(r_ft, float), modes.node_r_ft[0], modes.node_r_ft[-1])
     nodes = modes.node_r_ft
     e = np.clip(np.searchsorted(nodes, r, side="right") - 1, 0, nodes.size - 2)
@@ -255,6 +331,12 @@ def shapes_at(modes: BeamModes, r_ft: np.ndarray, derivative: int = 0) -> np.nda
 def modal_mass_integrals(beam: RotatingBeam, modes: BeamModes) -> dict:
     """The mass integrals of each mode that couple it to the hub (for the kernel coupling).
 
+    Parameters
+    ----------
+    beam : RotatingBeam
+        The beam the modes were solved for.
+    modes : BeamModes
+
     Returns
     -------
     dict of ndarray (k,)
@@ -262,6 +344,11 @@ def modal_mass_integrals(beam: RotatingBeam, modes: BeamModes) -> dict:
         [slug] (hinge shear per unit modal acceleration); ``moment`` ``integral m (r - r_0) phi
         dr`` [slug ft] (hinge moment per unit modal acceleration). Exact for the FE shapes
         (the consistent mass against the nodal vectors of 1 and r - r_0).
+
+    Raises
+    ------
+    ValueError
+        If the modes were not solved on a mesh of this beam.
     """
     nodes, M, _, _ = fe_matrices(beam, modes.omega_rotor, _elements_of(beam, modes.node_r_ft))
     full = np.zeros((M.shape[0], modes.shape.shape[0]))
@@ -294,6 +381,19 @@ def coriolis_integrals(beam: RotatingBeam, lag: BeamModes, flap: BeamModes) -> n
     (flap modes k, l; symmetric in k, l). For the rigid blade (``phi = (r - r_0)/L``) it is
     ``I_beta / L^3``, the plant's ``2 Omega beta beta'`` term. Gauss quadrature on the FE
     mesh (5 points per element, the inner integral accumulated exactly element by element).
+
+    Parameters
+    ----------
+    beam : RotatingBeam
+        Its mass per length weights the integral.
+    lag : BeamModes
+        The in-plane modes j.
+    flap : BeamModes
+        The flap modes k, l.
+
+    Returns
+    -------
+    ndarray (n_lag, n_flap, n_flap)
 
     Raises
     ------

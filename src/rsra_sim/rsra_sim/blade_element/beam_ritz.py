@@ -65,6 +65,21 @@ def ritz_frequencies(beam: RotatingBeam, omega: float, n_modes: int = 4,
                      n_terms: int = 14) -> np.ndarray:
     """The ``n_modes`` lowest frequencies [rad/s] at rotor speed ``omega`` [rad/s].
 
+    Parameters
+    ----------
+    beam : RotatingBeam
+    omega : float
+        Rotor speed [rad/s].
+    n_modes : int
+        Frequencies wanted.
+    n_terms : int
+        Polynomial terms of the Rayleigh-Ritz basis.
+
+    Returns
+    -------
+    ndarray (n_modes,)
+        Ascending [rad/s] (negative eigenvalues clipped to 0).
+
     Raises
     ------
     ValueError

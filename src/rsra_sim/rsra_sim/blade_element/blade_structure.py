@@ -64,7 +64,25 @@ def _table(d: Mapping, key: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def structure_from_dict(d: Mapping) -> BladeStructure:
-    """Validate a parsed blade_structure.yaml."""
+    """Validate a parsed blade_structure.yaml.
+
+    Parameters
+    ----------
+    d : mapping
+        Keys ``flap``, ``lag`` (``r_over_R``, ``ei_lb_ft2``), ``modes``, ``elements``,
+        ``fan_plot``.
+
+    Returns
+    -------
+    BladeStructure
+
+    Raises
+    ------
+    ConfigError
+        On an unknown or missing key; an EI table with fewer than 2 stations, not one EI
+        per station, r/R not strictly increasing from 0 to 1, or an EI not > 0; or modes
+        (1..8), elements (8..400), fan plot fraction (0.5..2) or points (3..200) out of range.
+    """
     check_keys(d, ("flap", "lag", "modes", "elements", "fan_plot"))
     fr, fe = _table(d, "flap")
     lr, le = _table(d, "lag")
@@ -81,7 +99,22 @@ def structure_from_dict(d: Mapping) -> BladeStructure:
 
 
 def load_blade_structure(path: str | Path | None = None) -> BladeStructure:
-    """Load and validate ``path`` (default: the shipped config/blade_structure.yaml)."""
+    """Load and validate ``path`` (default: the shipped config/blade_structure.yaml).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The YAML file (empty or None: the shipped one).
+
+    Returns
+    -------
+    BladeStructure
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or :func:`structure_from_dict` refuses it (naming the file).
+    """
     from rsra_common.paths import config_path
     path = Path(path) if path else config_path("blade_structure.yaml")
     return parse_yaml_file(path, structure_from_dict)
@@ -90,7 +123,20 @@ def load_blade_structure(path: str | Path | None = None) -> BladeStructure:
 def blade_beams(params: BladeElementParams, structure: BladeStructure
                 ) -> tuple[RotatingBeam, RotatingBeam]:
     """(flap beam, lag beam) of one blade: the plant's mass ``m(s) = m_avg (1 + k (2 s/L - 1))``
-    from the hinge (``e R``) to the tip, the structure file's EI, the plant's hinge springs."""
+    from the hinge (``e R``) to the tip, the structure file's EI, the plant's hinge springs.
+
+    Parameters
+    ----------
+    params : BladeElementParams
+        Radius, hinge offset, blade mass and taper, flap and lag springs.
+    structure : BladeStructure
+        The EI tables over r/R.
+
+    Returns
+    -------
+    flap, lag : RotatingBeam
+        Hinged-root beams; the lag one in plane.
+    """
     R, e, k = params.radius, params.hinge_offset, params.blade_mass_taper
     m_avg = params.m_blade / (R * (1.0 - e))
 

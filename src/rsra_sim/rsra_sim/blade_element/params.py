@@ -139,18 +139,22 @@ class BladeElementParams:
 
     @property
     def mass_total(self) -> float:
+        """Aircraft mass ``weight / g`` [slug]."""
         return self.weight / self.g
 
     @property
     def mass_fuselage(self) -> float:
+        """Mass less the blades' [slug]."""
         return self.mass_total - self.n_blades * self.m_blade
 
     @property
     def solidity(self) -> float:
+        """Rotor solidity ``N c / (pi R)`` [-]."""
         return self.n_blades * self.chord / (np.pi * self.radius)
 
     @property
     def tip_speed(self) -> float:
+        """``Omega R`` [ft/s]."""
         return self.omega * self.radius
 
     @property
@@ -183,8 +187,27 @@ def _xyz(d, key, prefix):
 
 def params_from_dict(d: Mapping, model_omega: float, source: str | None = None
                      ) -> BladeElementParams:
-    """Validate a parsed blade_element.yaml; ``model_omega`` [rad/s] is used when
-    ``rotor.omega_rad_s`` is 0."""
+    """Validate a parsed blade_element.yaml.
+
+    Parameters
+    ----------
+    d : mapping
+        The parsed file (every section required).
+    model_omega : float
+        Rotor speed [rad/s] used when ``rotor.omega_rad_s`` is 0.
+    source : str, optional
+        The file it came from, named in the error.
+
+    Returns
+    -------
+    BladeElementParams
+
+    Raises
+    ------
+    ConfigError
+        Naming the dotted field of the first bad, missing or unknown value (also a fuselage
+        lighter than the blades, or elastic lag modes without the lag hinge).
+    """
     try:
         return _parse(d, model_omega)
     except ConfigError as exc:
@@ -359,8 +382,25 @@ def load_blade_element_params(path: str | Path | None = None, model_omega: float
     path that does not exist is looked up in the shipped config/, e.g.
     ``blade_element_fg_only.yaml``).
 
-    ``model_omega`` [rad/s]: the rotor speed used when ``rotor.omega_rad_s`` is 0 (a run passes
-    its model's, scaled); None reads the shipped model file's (:func:`model_file_omega`)."""
+    Parameters
+    ----------
+    path : str or Path, optional
+        The parameter file.
+    model_omega : float, optional
+        Rotor speed [rad/s] used when ``rotor.omega_rad_s`` is 0 (a run passes its model's,
+        scaled); None reads the shipped model file's (:func:`model_file_omega`).
+    overrides : mapping, optional
+        Merged into the file's mapping before it is validated.
+
+    Returns
+    -------
+    BladeElementParams
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or :func:`params_from_dict` refuses it (naming the file).
+    """
     from rsra_common.paths import config_path
     path = Path(path) if path else config_path("blade_element.yaml")
     if not path.is_absolute() and not path.exists() and config_path(str(path)).exists():

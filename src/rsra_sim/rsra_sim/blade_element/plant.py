@@ -33,7 +33,17 @@ MIN_TRUTH_POINTS = 8
 
 def truth_points_of(substeps: int) -> int:
     """M truth samples per step for ``substeps`` RK4 sub-steps: the smallest multiple of
-    substeps that is at least :data:`MIN_TRUTH_POINTS`."""
+    substeps that is at least :data:`MIN_TRUTH_POINTS`.
+
+    Parameters
+    ----------
+    substeps : int
+        RK4 sub-steps per plant step (>= 1; 0 raises ZeroDivisionError).
+
+    Returns
+    -------
+    int
+    """
     n = int(substeps)
     return n * -(-MIN_TRUTH_POINTS // n)
 
@@ -118,7 +128,22 @@ class BladeElementPlant(Plant):
 
     # -- pure functions for identification / linearisation ----------------------------------
     def derivative(self, y: np.ndarray, u: np.ndarray, t: float) -> np.ndarray:
-        """Full-state derivative ``y' = f(y, u, t)``, u = absolute controls (4,) [rad]."""
+        """Full-state derivative ``y' = f(y, u, t)``, u = absolute controls (4,) [rad].
+
+        Parameters
+        ----------
+        y : ndarray (ny,)
+            Kernel state (:attr:`full_state` layout).
+        u : ndarray (4,)
+            Absolute controls [rad] (not increments on trim).
+        t : float
+            Time [s]; the azimuth is ``psi0 + omega t``.
+
+        Returns
+        -------
+        ndarray (ny,)
+            A new array.
+        """
         dy = np.zeros(self.ny)
         self._kern.derivative(float(t), np.asarray(y, float), np.asarray(u, float), self.P, self.seg,
                      self.harm, self._bdd, dy, np.zeros(K.NAUX), np.zeros_like(self._W))
@@ -128,7 +153,21 @@ class BladeElementPlant(Plant):
                     out: np.ndarray | None = None) -> np.ndarray:
         """The 14 paper states of full state y at time t (perturbations from trim).
 
-        With ``dy`` (the full-state derivative at y) it returns the model-state derivative."""
+        Parameters
+        ----------
+        y : ndarray (ny,)
+            Kernel state.
+        t : float
+            Time [s] (sets the azimuth of the MBC transform).
+        dy : ndarray (ny,), optional
+            The full-state derivative at y: then the model-state derivative is returned.
+        out : ndarray (14,), optional
+            Filled and returned (default: a new array).
+
+        Returns
+        -------
+        ndarray (14,)
+        """
         N = self.n_blades
         x = np.empty(14) if out is None else out
         s1, s2, s3 = np.empty(N), np.empty(N), np.empty(N)
@@ -140,6 +179,13 @@ class BladeElementPlant(Plant):
 
     # -- Plant interface -------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> None:
+        """Back to the trimmed initial state at step 0.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Unused (the plant is deterministic).
+        """
         self._y[:] = self._y0
         self._k = 0
         self._acc[:] = 0.0
@@ -153,6 +199,15 @@ class BladeElementPlant(Plant):
                        self._ref, self._mbc_ref, self._x, self._mbc_now, self._rate_now, self._s3)
 
     def step(self, u: np.ndarray, evaluate_accelerations: bool = True) -> None:
+        """Advance one step ``dt`` (``substeps`` RK4 sub-steps) with ``u_trim + u`` held.
+
+        Parameters
+        ----------
+        u : ndarray (4,)
+            Control increments on trim [rad].
+        evaluate_accelerations : bool
+            Also evaluate :attr:`accelerations` at the step's end.
+        """
         uc = self._uc
         uc[:] = self.u_trim
         uc += u
@@ -164,6 +219,19 @@ class BladeElementPlant(Plant):
         self._k += 1
 
     def state_derivative(self, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Model-state derivative (14,) now, under ``u_trim + u``.
+
+        Parameters
+        ----------
+        u : ndarray (4,)
+            Control increments on trim [rad].
+        out : ndarray (14,), optional
+            Filled and returned (default: a new array).
+
+        Returns
+        -------
+        ndarray (14,)
+        """
         uc = self._uc
         uc[:] = self.u_trim
         uc += u
@@ -175,6 +243,7 @@ class BladeElementPlant(Plant):
 
     @property
     def state(self) -> np.ndarray:
+        """The 14 model states now (perturbations from trim; a buffer)."""
         return self._x
 
     @property
@@ -184,23 +253,40 @@ class BladeElementPlant(Plant):
 
     @property
     def accelerations(self) -> np.ndarray:
+        """(14,) model-state derivative at the last step's end (if evaluated)."""
         return self._acc
 
     @property
     def yaw(self) -> float:
+        """Heading psi [rad]."""
         return float(self._y[8])
 
     @property
     def step_index(self) -> int:
+        """Steps taken since reset."""
         return self._k
 
     @property
     def azimuth(self) -> float:
+        """Blade-1 azimuth ``psi0 + omega k dt`` [rad] (not wrapped)."""
         return self.psi0 + self.omega * self._k * self.dt
 
     def rotor_mbc(self, out_mbc: np.ndarray | None = None,
                   out_rate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """All N MBC coordinates (minus their trim means) and rates, from the blades."""
+        """All N MBC coordinates (minus their trim means) and rates, from the blades.
+
+        Parameters
+        ----------
+        out_mbc, out_rate : ndarray (N,), optional
+            Filled and returned (default: new arrays).
+
+        Returns
+        -------
+        mbc : ndarray (N,)
+            [rad], :attr:`mbc_names` order.
+        rate : ndarray (N,)
+            [rad/s].
+        """
         N = self.n_blades
         mbc = np.empty(N) if out_mbc is None else out_mbc
         rate = np.empty(N) if out_rate is None else out_rate
@@ -233,6 +319,7 @@ class BladeElementPlant(Plant):
 
     @property
     def blade_flap_rate(self) -> np.ndarray:
+        """Blade flap rates [rad/s] (view)."""
         return self._y[9 + self.n_blades:9 + 2 * self.n_blades]
 
     @property

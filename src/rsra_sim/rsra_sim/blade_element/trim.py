@@ -144,11 +144,34 @@ def trim(params: BladeElementParams, speed_kt: float = 0.0, psi0: float = 0.0,
          steps_per_rev: int = _STEPS_PER_REV, orbit_tolerance: float = 1e-11) -> TrimResult:
     """Trim level flight at ``speed_kt`` [kt]; see the module docstring.
 
-    ``initial``: a trim at a nearby speed (or of nearby parameters) to start from (controls,
-    attitudes, rotor state and its Newton Jacobian); sweeping the speed this way keeps Newton
-    on the attached-flow branch at high speed. ``steps_per_rev`` RK4 steps per revolution
-    and ``orbit_tolerance`` (max change of the rotor state over a revolution) define the
-    periodic orbit: coarser values trade accuracy for speed (calibration loops).
+    Parameters
+    ----------
+    params : BladeElementParams
+    speed_kt : float
+        Airspeed [kt]; above the continuation step without ``initial``, trimmed by
+        continuation from hover.
+    psi0 : float
+        Blade-1 azimuth at t = 0 [rad].
+    tolerance : float, optional
+        Normalised residual bound (fraction of W, W R; default ``params.trim_tolerance``).
+    max_iterations : int, optional
+        Newton iterations (default ``params.trim_max_iterations``).
+    verbose : bool
+        Print each Newton iteration.
+    initial : TrimResult, optional
+        A trim at a nearby speed (or of nearby parameters) to start from (controls,
+        attitudes, rotor state and its Newton Jacobian); sweeping the speed this way keeps
+        Newton on the attached-flow branch at high speed.
+    steps_per_rev : int
+        RK4 steps per revolution of the periodic orbit.
+    orbit_tolerance : float
+        Max change of the rotor state over a revolution that counts as periodic; coarser
+        values trade accuracy for speed (calibration loops).
+
+    Returns
+    -------
+    TrimResult
+        Controls [rad] in control order, attitudes, residuals, orbit start ``y0``.
 
     Raises
     ------
