@@ -14,6 +14,24 @@ import numpy as np
 
 
 def main(argv=None) -> int:
+    """The ``trim``, ``frf`` and ``cost`` commands (module docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command line without the program name (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0; 1 if a trim failed (the other speeds still run); 2 if the parameters are refused
+        (``trim``).
+
+    Raises
+    ------
+    SystemExit
+        From argparse, on a bad command line or ``--help``.
+    """
     from rsra_common.config import ConfigError
     from rsra_common.model import load_model
     from rsra_common.paths import config_path
@@ -71,7 +89,31 @@ FRF_INPUTS = (("B1s", 0), ("theta_C", 1), ("A1s", 2))
 def frf_response(model, s, amp: float = 0.002, outs=FRF_OUTPUTS, ins=FRF_INPUTS):
     """Complex N/rev response (len(outs), len(ins)) [unit per rad]: ``amp cos(N Omega t)`` per
     input, SAS on, fitted after 0.5 s with rsra_common.harmonic_fit's one time convention
-    (truth step means at t_k + dt/2, states after the step at t_k + dt)."""
+    (truth step means at t_k + dt/2, states after the step at t_k + dt).
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+        Sets N Omega and builds each :class:`SimulatorCore`.
+    s : SimulatorSettings
+        The run's settings (1.5 s simulated per input).
+    amp : float
+        Input amplitude [rad].
+    outs : sequence of (name, "accel" or "state", index)
+        Outputs: truth step-mean acceleration index or plant model-state index.
+    ins : sequence of (name, control index)
+        Inputs, one run each.
+
+    Returns
+    -------
+    ndarray (len(outs), len(ins)), complex
+        Response per rad of input.
+
+    Raises
+    ------
+    Diverged
+        If a run leaves the guard bounds.
+    """
     import numpy as np
     from rsra_common.harmonic_fit import response, sample_times
     from rsra_sim.sas import Sas

@@ -58,8 +58,25 @@ class ElasticModes:
 def elastic_modes(params, structure=None) -> ElasticModes:
     """Solve the plant's blade modes at ``params.omega`` for ``params.elastic_*``.
 
-    ``structure``: a :class:`.blade_structure.BladeStructure` (default: the shipped
-    config/blade_structure.yaml)."""
+    Parameters
+    ----------
+    params : BladeElementParams
+        Rotor speed, blade mass, springs, ``elastic_flap_modes``, ``elastic_lag_modes``,
+        ``elastic_damping_ratio``.
+    structure : BladeStructure, optional
+        The EI tables (default: the shipped config/blade_structure.yaml).
+
+    Returns
+    -------
+    ElasticModes
+
+    Raises
+    ------
+    ConfigError
+        If the default structure file is refused (:func:`.blade_structure.load_blade_structure`).
+    ValueError
+        If the mesh cannot give the modes asked for (:func:`.beam_modes.solve_modes`).
+    """
     from .blade_structure import blade_beams, load_blade_structure
     st = structure if structure is not None else load_blade_structure()
     fb, lb = blade_beams(params, st)
@@ -72,7 +89,23 @@ def elastic_modes(params, structure=None) -> ElasticModes:
 
 
 def block_layout(n_flap: int, n_lag: int, n_seg: int, n_points: int = N_POINTS) -> dict:
-    """Offsets (from the block start) and strides of the packed elastic block."""
+    """Offsets (from the block start) and strides of the packed elastic block.
+
+    Parameters
+    ----------
+    n_flap, n_lag : int
+        Elastic flap and lag modes (E = n_flap + n_lag).
+    n_seg : int
+        Aerodynamic segments per blade.
+    n_points : int
+        Structural quadrature points.
+
+    Returns
+    -------
+    dict of str -> int
+        ``point_stride``, ``points``, ``segment_stride``, ``segments``, ``stiffness``,
+        ``damping`` offsets/strides [floats] and the block ``size``.
+    """
     E = n_flap + n_lag
     sp = 2 + E + n_flap ** 2 + n_lag ** 2
     lay = {"point_stride": sp, "points": 0, "segment_stride": 2 * E,
@@ -109,8 +142,22 @@ def _bending_stiffness(beam: RotatingBeam, modes: BeamModes, idx: np.ndarray) ->
 
 def modal_block(params, em: ElasticModes | None = None, n_points: int = N_POINTS
                 ) -> np.ndarray:
-    """The packed elastic block (:func:`block_layout`) for ``params`` (modes solved if
-    ``em`` is None)."""
+    """The packed elastic block (:func:`block_layout`) for ``params``.
+
+    Parameters
+    ----------
+    params : BladeElementParams
+    em : ElasticModes, optional
+        The modes (default: solved, :func:`elastic_modes`).
+    n_points : int
+        Gauss-Legendre points along the span.
+
+    Returns
+    -------
+    ndarray (size,)
+        Per point s [ft], m w, shapes, foreshortening integrals; per segment shapes and
+        slopes; the modal stiffness and damping matrices (E x E each).
+    """
     em = em if em is not None else elastic_modes(params)
     nf, nz = em.n_flap, em.n_lag
     E = nf + nz

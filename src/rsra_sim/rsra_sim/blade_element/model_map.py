@@ -33,7 +33,23 @@ def mbc_from_blades(psi1, N, Om, beta, bdot, bdd, use_bdd, m, md, mdd):
     """MBC coordinates m, rates md (and accelerations mdd if use_bdd) of N blades.
 
     blade = L m  =>  m = L^-1 beta,  md = L^-1 (beta' - Om L' m),
-    mdd = L^-1 (beta'' - 2 Om L' md - Om^2 L'' m)  (L', L'': azimuth derivatives)."""
+    mdd = L^-1 (beta'' - 2 Om L' md - Om^2 L'' m)  (L', L'': azimuth derivatives).
+
+    Parameters
+    ----------
+    psi1 : float
+        Blade-1 azimuth [rad]; blade i at ``psi1 + 2 pi i / N``.
+    N : int
+        Blades.
+    Om : float
+        Rotor speed [rad/s].
+    beta, bdot, bdd : ndarray (N,)
+        Blade angles [rad], rates [rad/s], accelerations [rad/s^2] (bdd read only if use_bdd).
+    use_bdd : bool
+        Also form the accelerations mdd.
+    m, md, mdd : ndarray (N,)
+        Filled in :func:`rsra_common.mbc.mbc_names` order (mdd zero unless use_bdd).
+    """
     even = N % 2 == 0
     # column codes: 0, +1, -1, +2, -2, ... [, even]
     for j in range(N):
@@ -92,8 +108,32 @@ def mbc_from_blades(psi1, N, Om, beta, bdot, bdd, use_bdd, m, md, mdd):
 def model_states(psi1, y, dy, use_dy, N, Om, ref, mbc_ref, x, mbc, mrate, mtmp):
     """The paper's 14 model states (use_dy False) or their derivative (use_dy True).
 
-    Also fills mbc (minus mbc_ref) and mrate with all N MBC coordinates and rates (state
-    mode). ref (14,): trim values subtracted from the states. mtmp (N,) scratch."""
+    Parameters
+    ----------
+    psi1 : float
+        Blade-1 azimuth [rad].
+    y : ndarray (ny,)
+        Kernel state (blade angles at 9.., rates at 9 + N..).
+    dy : ndarray (ny,)
+        Its derivative (read only if use_dy).
+    use_dy : bool
+        False: states into x; True: their derivatives.
+    N : int
+        Blades.
+    Om : float
+        Rotor speed [rad/s].
+    ref : ndarray (14,)
+        Trim values subtracted from the states (state mode only).
+    mbc_ref : ndarray (N,)
+        Trim MBC means subtracted from mbc (state mode only).
+    x : ndarray (14,)
+        Filled: the model states or their derivatives.
+    mbc, mrate : ndarray (N,)
+        Filled: all N MBC coordinates (minus mbc_ref) and rates in state mode; the rates
+        and accelerations' inputs (coordinates, rates, not referenced) in derivative mode.
+    mtmp : ndarray (N,)
+        Scratch (the MBC accelerations in derivative mode).
+    """
     b = y[9:9 + N]
     bd = y[9 + N:9 + 2 * N]
     if not use_dy:

@@ -44,7 +44,19 @@ W_PER_BLADE = 12 + 2 + 2 + 3 + 3
 
 
 def elastic_dofs(n_flap: int, n_lag: int, lag: bool) -> int:
-    """DOFs per blade of the elastic kernel: beta, zeta (if lag), the elastic modes."""
+    """DOFs per blade of the elastic kernel: beta, zeta (if lag), the elastic modes.
+
+    Parameters
+    ----------
+    n_flap, n_lag : int
+        Elastic flap and lag modes.
+    lag : bool
+        Whether the lag hinge is on.
+
+    Returns
+    -------
+    int
+    """
     return 1 + (1 if lag else 0) + int(n_flap) + int(n_lag)
 
 
@@ -52,7 +64,20 @@ def scratch_size(n_blades: int, n_elastic: int = 0, lag: bool = True) -> int:
     """Length [floats] of the scratch buffer W of the derivative for N blades; with
     ``n_elastic`` = n_flap + n_lag > 0 elastic modes that of :func:`.elastic.derivative_elastic`
     (per blade its loads (6), mass matrix, generalised forces and coupling (7 per DOF) and
-    their solution (7 per DOF), the DOF directions at a point (3 per DOF))."""
+    their solution (7 per DOF), the DOF directions at a point (3 per DOF)).
+
+    Parameters
+    ----------
+    n_blades : int
+    n_elastic : int
+        Elastic modes per blade (0: the rigid kernel's size).
+    lag : bool
+        Whether the lag hinge is on (elastic kernel only).
+
+    Returns
+    -------
+    int
+    """
     base = W_FIXED + W_PER_BLADE * int(n_blades)
     if n_elastic <= 0:
         return base
@@ -62,29 +87,85 @@ def scratch_size(n_blades: int, n_elastic: int = 0, lag: bool = True) -> int:
 
 def n_state(n_blades: int, lag: bool, n_elastic: int = 0) -> int:
     """Length of the kernel state: 13 + 2 N (+ 2 N lag angles and rates when enabled)
-    (+ 2 E N modal coordinates and rates of E = n_flap + n_lag elastic modes)."""
+    (+ 2 E N modal coordinates and rates of E = n_flap + n_lag elastic modes).
+
+    Parameters
+    ----------
+    n_blades : int
+    lag : bool
+    n_elastic : int
+        E, elastic modes per blade.
+
+    Returns
+    -------
+    int
+    """
     return 13 + (4 if lag else 2) * n_blades + 2 * int(n_elastic) * n_blades
 
 
 def n_elastic(p) -> int:
-    """Elastic modes per blade (flap + lag) of :class:`BladeElementParams` p (0: rigid)."""
+    """Elastic modes per blade (flap + lag) of :class:`BladeElementParams` p (0: rigid).
+
+    Parameters
+    ----------
+    p : BladeElementParams
+        Missing ``elastic_*`` attributes count as 0.
+
+    Returns
+    -------
+    int
+    """
     return int(getattr(p, "elastic_flap_modes", 0)) + int(getattr(p, "elastic_lag_modes", 0))
 
 
 def state_size(p) -> int:
-    """:func:`n_state` of :class:`BladeElementParams` p."""
+    """:func:`n_state` of :class:`BladeElementParams` p.
+
+    Parameters
+    ----------
+    p : BladeElementParams
+
+    Returns
+    -------
+    int
+    """
     return n_state(p.n_blades, p.lag_enabled, n_elastic(p))
 
 
 def scratch_size_of(p) -> int:
-    """:func:`scratch_size` of :class:`BladeElementParams` p."""
+    """:func:`scratch_size` of :class:`BladeElementParams` p.
+
+    Parameters
+    ----------
+    p : BladeElementParams
+
+    Returns
+    -------
+    int
+    """
     return scratch_size(p.n_blades, n_elastic(p), p.lag_enabled)
 
 
 def pack(p, mode: float = MODE_FREE, psi0: float = 0.0):
     """(P, seg, harm) arrays for the kernel from :class:`BladeElementParams`.
 
-    seg (3, n_seg): quadrature points r/R, weights, (r/R)^radial_exponent; harm (nh, 3)."""
+    Parameters
+    ----------
+    p : BladeElementParams
+    mode : float
+        ``MODE_FREE``, ``MODE_FROZEN`` or ``MODE_PRESCRIBED`` (stored in P, not checked).
+    psi0 : float
+        Blade-1 azimuth at t = 0 [rad].
+
+    Returns
+    -------
+    P : ndarray (NP,) or (NP + block size,)
+        Packed parameters; with elastic modes the :func:`.modal.modal_block` follows.
+    seg : ndarray (3, n_seg)
+        Quadrature points r/R, weights, (r/R)^radial_exponent.
+    harm : ndarray (nh, 3)
+        ``p.harmonics`` as rows.
+    """
     P = np.zeros(NP)
     P[_N] = p.n_blades
     P[_R] = p.radius
