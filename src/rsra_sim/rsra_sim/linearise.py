@@ -87,8 +87,10 @@ def jacobians(f: Callable, y: np.ndarray, u: np.ndarray, t: float, y_scale=None,
               rel_step: float = 1e-6):
     """Central-difference Jacobians of ``f(y, u, t)``: ``A`` (n, n), ``B`` (n, m).
 
-    The step for variable j is ``rel_step * max(|y_j|, y_scale_j)`` (scales default to 1 in the
-    variable's unit), so small and large states are perturbed in proportion.
+    Parameters
+    ----------
+    f, y, u, t : callable ``f(y, u, t) -> y'``; the point: array_like (n,), (m,), float [s]
+    y_scale, u_scale, rel_step : step of variable j ``rel_step * max(|y_j|, y_scale_j)``
     """
     y = np.asarray(y, float)
     u = np.asarray(u, float)
@@ -253,6 +255,10 @@ def reduce_model(A: np.ndarray, B: np.ndarray, keep: Sequence[int],
     """Reduce to the states ``keep`` (in that order): ``residualise`` states are condensed
     (``x_d' = 0``), every other state is truncated. Returns ``(F, G)``.
 
+    Parameters
+    ----------
+    A, B, keep, residualise : ndarray (n, n), ndarray (n, m); sequences of state indices
+
     Raises
     ------
     ValueError
@@ -321,10 +327,8 @@ def linearise_plant(plant, y0, u0, omega: float, n_blades: int, model_names, *, 
     The orbit is integrated over one revolution (DOP853); the kept states are those of q that
     ``model_state`` selects (checked: its Jacobian in MBC coordinates must be a selection; the
     column of an azimuth state ``azimuth_index``, on which the MBC coordinates depend, is
-    left out of the check and truncated).
-
-    Returns ``(F, G, info)`` with ``info`` holding the orbit's periodicity error and the
-    averaged full MBC model.
+    left out of the check and truncated). Returns ``(F, G, info)`` with ``info`` holding the
+    orbit's periodicity error and the averaged full MBC model.
     """
     from scipy.integrate import solve_ivp
     y0 = np.asarray(y0, float)
@@ -390,8 +394,7 @@ def blade_element_state_names(n_blades: int, lag: bool = False, n_flap: int = 0,
 
 def blade_element_layout(n_blades: int, lag: bool, n_flap: int = 0,
                          n_lag: int = 0) -> RotorLayout:
-    """The rotating DOFs of the blade-element kernel state (flap, lag when on, the elastic
-    modal coordinates)."""
+    """Rotating DOFs of the blade-element kernel state: flap, lag when on, elastic modes."""
     names = blade_element_state_names(n_blades, lag, n_flap, n_lag)
     ix = lambda pre: tuple(names.index(f"{pre}_{i}") for i in range(1, n_blades + 1))  # noqa: E731
     extra = tuple((ix(c), ix(f"{c}_dot"), c) for c in elastic_prefixes(n_flap, n_lag))
