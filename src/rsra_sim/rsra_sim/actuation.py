@@ -64,7 +64,18 @@ class ServoSpec:
 
 
 class Servo:
-    """Second-order servos with rate limit, deadband and backlash; exact ZOH per step."""
+    """Second-order servos with rate limit, deadband and backlash; exact ZOH per step.
+
+    Parameters
+    ----------
+    spec : ServoSpec
+        Per-channel natural frequency [Hz], damping, rate limit [rad/s], hysteresis and
+        deadband [rad].
+    dt : float
+        Step [s].
+    y0 : sequence of float (m,)
+        Initial positions [rad] (:meth:`reset`).
+    """
 
     def __init__(self, spec: ServoSpec, dt: float, y0: np.ndarray):
         self.spec = spec
@@ -199,6 +210,15 @@ class _Source:
 
 class Actuation:
     """Stateful mixer at step ``dt`` [s]. :meth:`mix` returns the applied u (preallocated).
+
+    Parameters
+    ----------
+    spec : ActuationSpec
+    dt : float
+        Step [s].
+    omega_nrev_rad_s : float
+        N/rev frequency [rad/s] along which ``missed_command: advance_nrev`` advances a
+        missed vibration-controller command.
 
     Attributes
     ----------

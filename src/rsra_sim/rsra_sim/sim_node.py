@@ -65,7 +65,18 @@ CLOCK_MODES = ("lockstep", "realtime")
 
 
 class SimNode:
-    """Owns an rclpy Node; :meth:`run` is the whole life of the simulator."""
+    """Owns an rclpy Node; :meth:`run` is the whole life of the simulator.
+
+    Parameters
+    ----------
+    stop : stop flag
+        From ``install_stop_handlers``; a set flag ends the run (or the startup wait).
+
+    Raises
+    ------
+    ParamError
+        If a node parameter, the model file or the simulator settings it names is refused.
+    """
 
     def __init__(self, stop):
         from rclpy.node import Node

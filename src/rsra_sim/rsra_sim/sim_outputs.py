@@ -27,7 +27,21 @@ __all__ = ["SimOutputs"]
 
 
 class SimOutputs:
-    """Publishers and messages of the simulator node (``node``: an rclpy Node)."""
+    """Publishers and messages of the simulator node.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        Creates the publishers.
+    core : SimulatorCore
+        Frame id, truth points, rotor speed and the stations of the run.
+    period_ns : int
+        Step period [ns]; step k is stamped ``k * period_ns``.
+    drop_accel_k : int, optional
+        Test hook: no accelerometer message from this step on.
+    nan_accel_k : int, optional
+        Test hook: the accelerometer message of this step carries NaN.
+    """
 
     def __init__(self, node, core, period_ns: int, drop_accel_k: int | None = None,
                  nan_accel_k: int | None = None):
