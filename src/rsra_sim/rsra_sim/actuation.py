@@ -303,7 +303,7 @@ class Actuation:
             The step mixed.
         commands : mapping source -> array (m,) [rad] or None
             Increments on trim. A source not configured is counted (``unknown_source``) and
-            ignored; one with not m finite values is counted (``nonfinite_events``) and
+            ignored; one without m finite values is counted (``nonfinite_events``) and
             its source starts fading, as a missing one does once stale.
         meant : mapping source -> int, optional
             The step each command was meant for (default k; an earlier one for a late

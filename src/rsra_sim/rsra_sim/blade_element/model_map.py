@@ -129,8 +129,7 @@ def model_states(psi1, y, dy, use_dy, N, Om, ref, mbc_ref, x, mbc, mrate, mtmp):
     x : ndarray (14,)
         Filled: the model states or their derivatives.
     mbc, mrate : ndarray (N,)
-        Filled: all N MBC coordinates (minus mbc_ref) and rates in state mode; the rates
-        and accelerations' inputs (coordinates, rates, not referenced) in derivative mode.
+        Filled: all N MBC coordinates and rates (mbc minus mbc_ref in state mode only).
     mtmp : ndarray (N,)
         Scratch (the MBC accelerations in derivative mode).
     """

@@ -206,7 +206,7 @@ class BladeElementPlant(Plant):
         u : ndarray (4,)
             Control increments on trim [rad].
         evaluate_accelerations : bool
-            Also evaluate :attr:`accelerations` at the step's end.
+            Also evaluate :attr:`accelerations` (at the step's start).
         """
         uc = self._uc
         uc[:] = self.u_trim
@@ -253,7 +253,7 @@ class BladeElementPlant(Plant):
 
     @property
     def accelerations(self) -> np.ndarray:
-        """(14,) model-state derivative at the last step's end (if evaluated)."""
+        """(14,) model-state derivative at the start of the last step (if evaluated)."""
         return self._acc
 
     @property
