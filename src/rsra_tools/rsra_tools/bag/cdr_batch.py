@@ -46,16 +46,33 @@ class MessageLayout:
 
     @property
     def size(self) -> int:
+        """Byte length (int) of one message of this layout, the template's length."""
         return int(self.template.shape[0])
 
 
 def message_layout(template_msg, msgtype: str, store) -> MessageLayout:
-    """The layout of ``msgtype`` messages shaped like ``template_msg`` (a rosbags message).
+    """The fixed layout of ``msgtype`` messages shaped like ``template_msg``.
+
+    Parameters
+    ----------
+    template_msg : rosbags message
+        A message of ``msgtype`` whose strings and sequence lengths every message of the
+        batch shares; it is serialised once with ``store.serialize_cdr``.
+    msgtype : str
+        Its message type name (``rsra_msgs/msg/RotorState``).
+    store : rosbags Typestore
+        The typestore that knows ``msgtype``.
+
+    Returns
+    -------
+    MessageLayout
+        The template's CDR bytes (a copy) and every numeric field's offset, dtype, count.
 
     Raises
     ------
     LayoutError
-        A field the fixed-layout walk does not know (nested sequences, wide strings).
+        A field the fixed-layout walk does not know (nested sequences, wide strings), or
+        an encapsulation :func:`rsra_common.cdr.encoding` refuses.
     """
     raw = bytes(store.serialize_cdr(template_msg, msgtype))
     try:
@@ -123,8 +140,33 @@ def _put(view: np.ndarray, col: np.ndarray, name: str) -> None:
 
 def serialize_batch(template_msg, msgtype: str, store, columns: Mapping[str, Any],
                     n: int) -> np.ndarray:
-    """``n`` messages of ``msgtype`` as an (n, size) uint8 array, one CDR message a row
-    (see :func:`fill_fields` for ``columns``)."""
+    """``n`` messages of ``msgtype`` as an (n, size) uint8 array, one CDR message a row.
+
+    Parameters
+    ----------
+    template_msg : rosbags message
+        The template of :func:`message_layout`.
+    msgtype : str
+        Its message type name.
+    store : rosbags Typestore
+        The typestore that knows ``msgtype``.
+    columns : mapping
+        Field name -> value for every numeric field, as in :func:`fill_fields`.
+    n : int
+        Number of messages (rows).
+
+    Returns
+    -------
+    ndarray, shape (n, size), uint8
+        Row i is the CDR bytes of message i (encapsulation header included).
+
+    Raises
+    ------
+    LayoutError
+        As :func:`message_layout` and :func:`fill_fields`.
+    TypeError
+        A column numpy's ``same_kind`` rule does not cast into its field.
+    """
     layout = message_layout(template_msg, msgtype, store)
     rows = np.empty((n, layout.size), np.uint8)
     rows[:] = layout.template

@@ -24,13 +24,35 @@ class UnsupportedLayout(Exception):
 
 
 def message_layout(raw: bytes, msgtype: str, store) -> tuple[list, list]:
-    """Field offsets of one CDR message (byte order and alignment from its encapsulation,
-    :func:`rsra_common.cdr.encoding`: CDR or CDR2, either byte order).
+    """Field offsets of one CDR message, walked with the typestore's field definitions.
 
-    Returns ``(fields, prefixes)``: fields ``(name, offset, dtype, count)``
-    (count None for a scalar) and the offsets of every uint32 length prefix,
-    whose values must be equal across messages for the layout to be shared.
-    Alignment is relative to the end of the 4-byte encapsulation header.
+    Byte order and alignment come from its encapsulation (:func:`rsra_common.cdr.encoding`:
+    CDR or CDR2, either byte order); alignment is relative to the end of the 4-byte
+    encapsulation header.
+
+    Parameters
+    ----------
+    raw : bytes
+        One serialized message, encapsulation header included.
+    msgtype : str
+        Its message type name (a key of ``store.fielddefs``).
+    store : rosbags Typestore
+        The typestore that knows ``msgtype`` and its nested types.
+
+    Returns
+    -------
+    (list, list)
+        ``fields``: ``(name, offset, dtype, count)`` per numeric leaf (flattened name,
+        byte offset in ``raw``, numpy dtype in the message's byte order, element count or
+        None for a scalar); ``prefixes``: the byte offset in ``raw`` of every uint32
+        length prefix, whose values must be equal across messages for the layout to be
+        shared.
+
+    Raises
+    ------
+    UnsupportedLayout
+        An encapsulation ``encoding`` refuses, a non-primitive base type, a sequence of
+        non-primitives, another node type, or a walk past the end of ``raw``.
     """
     from rosbags.typesys.base import Nodetype
     from rsra_common.cdr import HEADER_SIZE, CdrError, encoding

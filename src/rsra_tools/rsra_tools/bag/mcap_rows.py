@@ -59,16 +59,47 @@ class StepRows:
         self._buf: np.ndarray | None = None   # the rows block() reuses (template once)
 
     def steps_per_chunk(self, chunk_bytes: int = CHUNK_BYTES) -> int:
-        """Whole steps in a chunk of about ``chunk_bytes`` (at least one)."""
+        """Whole steps in a chunk of about ``chunk_bytes`` (at least one).
+
+        Parameters
+        ----------
+        chunk_bytes : int
+            Target uncompressed chunk size [bytes], default :data:`CHUNK_BYTES`.
+
+        Returns
+        -------
+        int
+            ``max(1, chunk_bytes // width)``.
+        """
         return max(1, chunk_bytes // self.width)
 
     def block(self, stamps_ns: np.ndarray, columns: Sequence[Mapping[str, Any]]) -> np.ndarray:
-        """(m, width) uint8 rows for m steps: ``columns[i]`` fills message i (see
-        :func:`.cdr_batch.fill_fields`); log and publish time are ``stamps_ns`` (m,).
+        """The (m, width) uint8 rows of m steps: every message's fields and both times written.
 
         The rows are a view of one buffer that the next call overwrites (write them first):
-        the template is copied into it once, and every call writes every numeric field and
-        both times, so a fresh (page-faulted, template-filled) block per chunk is not needed.
+        the template is copied into it once (again only when a longer block is asked for), and
+        every call writes every numeric field and both times.
+
+        Parameters
+        ----------
+        stamps_ns : ndarray, shape (m,)
+            Log and publish time of each step [ns], cast to uint64.
+        columns : sequence of mapping
+            ``columns[i]`` fills message i of the step (field name -> (m,) or (m, count)
+            values, or a shared scalar), see :func:`.cdr_batch.fill_fields`.
+
+        Returns
+        -------
+        ndarray, shape (m, width), uint8
+            The MCAP message records of each step, one row a step.
+
+        Raises
+        ------
+        LayoutError
+            A column set that does not match its layout, or an integer out of its field's
+            range (:func:`.cdr_batch.fill_fields`).
+        TypeError
+            A column that ``same_kind`` casting does not put into its field.
         """
         m = len(stamps_ns)
         if self._buf is None or self._buf.shape[0] < m:
@@ -98,8 +129,16 @@ def _record(opcode: int, body: bytes) -> bytes:
 
 
 def close_pending_chunk(writer) -> None:
-    """Close rosbags' pending chunk (the schemas and channels written at ``add_connection``)
-    so that the batches that follow start a chunk of their own."""
+    """Close rosbags' pending chunk so that the batches that follow start a chunk of their own.
+
+    The pending chunk holds the schemas and channels written at ``add_connection``; an
+    empty pending chunk is left as it is, one without messages gets a 0..0 time range.
+
+    Parameters
+    ----------
+    writer : rosbags.rosbag2.Writer
+        An open writer with MCAP storage (rosbags 0.11's ``McapWriter``).
+    """
     storage = writer.storage
     if storage.chunk.bio.tell():
         if not storage.chunk.msgs:          # no messages: a valid empty time range
@@ -108,8 +147,29 @@ def close_pending_chunk(writer) -> None:
 
 
 def write_chunk(writer, rows: StepRows, block: np.ndarray, stamps_ns: np.ndarray) -> None:
-    """Write ``block`` (from ``rows.block(stamps_ns, ...)``) as one MCAP chunk of an open
-    rosbags ``Writer`` whose pending chunk is empty (:func:`close_pending_chunk`)."""
+    """Write ``block`` as one MCAP chunk of an open rosbags ``Writer``, with its indexes.
+
+    Writes the chunk record, one message-index record per channel and the chunk-index
+    entry, and updates the writer's and storage's message counts and time range, as
+    rosbags' ``Writer.write`` would for the same messages. An empty block writes nothing.
+
+    Parameters
+    ----------
+    writer : rosbags.rosbag2.Writer
+        An open writer with MCAP storage whose pending chunk is empty
+        (:func:`close_pending_chunk`).
+    rows : StepRows
+        The row layout ``block`` was built with.
+    block : ndarray, shape (m, rows.width), uint8
+        From ``rows.block(stamps_ns, ...)``.
+    stamps_ns : ndarray, shape (m,)
+        The steps' stamps [ns] (the block's log times), cast to uint64.
+
+    Raises
+    ------
+    RuntimeError
+        rosbags' pending chunk is not empty.
+    """
     storage = writer.storage
     m = len(stamps_ns)
     if m == 0:

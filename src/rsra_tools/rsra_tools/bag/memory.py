@@ -29,7 +29,22 @@ def _cmd_topic(t, u, flags=None) -> TopicData:
 
 
 def run_data(r) -> RunData:
-    """``RunData`` of an in-process run ``r`` (RunArrays)."""
+    """The ``RunData`` that reading the bag of in-process run ``r`` would give, without a bag.
+
+    Parameters
+    ----------
+    r : rsra_tools.runs.inproc.RunArrays
+        A finished in-process run: its first ``r.steps`` steps are used, stamped
+        ``k * period_ns`` [s]. Optional parts (``sas``, ``vibration``, ``truth_samples``,
+        ``command_age``) give their topics or fields only when present.
+
+    Returns
+    -------
+    RunData
+        Path ``"<in-process>"``, topics accel, rotor state, applied command, [SAS command,
+        vibration command and controller status], [truth], and one simulator status
+        message; ``received`` None, not truncated, decoder ``"memory"`` for every topic.
+    """
     n = r.steps
     t = np.arange(n) * (r.period_ns * 1e-9)
     topics = {}

@@ -83,15 +83,31 @@ def resolve_bag(path: str | os.PathLike) -> Path:
 def read_raw(bag: str | os.PathLike):
     """The raw CDR messages of a bag, tolerating a recording that was never finalized.
 
-    Returns ``(raws, msgtypes, store, custom, truncated, warnings)``: ``raws`` maps
-    topic -> list of CDR bytes in log order, ``msgtypes`` topic -> type name, ``store``
-    a typestore that decodes them, ``custom`` the metadata's custom data (or None).
-    Shared by :func:`read_run`, the replay node and ``rsra replay-check``.
+    A finalized bag is read with rosbags' ``AnyReader``; a directory without
+    ``metadata.yaml``, or a file whose summary or footer rosbags cannot open, is read with
+    the non-seeking MCAP stream reader (then ``truncated`` may be True). Shared by
+    :func:`read_run`, the replay node and ``rsra replay-check``.
+
+    Parameters
+    ----------
+    bag : path
+        A rosbag2 directory, a directory with only ``*.mcap``, one ``.mcap`` file, or a run
+        directory with ``bag/`` (:func:`resolve_bag`).
+
+    Returns
+    -------
+    tuple
+        ``(raws, msgtypes, store, custom, truncated, warnings)``: ``raws`` topic -> list of
+        CDR bytes in log order, ``msgtypes`` topic -> type name, ``store`` a typestore that
+        decodes them, ``custom`` the metadata's custom data (or None), ``truncated`` bool,
+        ``warnings`` list of str.
 
     Raises
     ------
     BagError
-        Missing path, not a bag, empty or corrupt file.
+        Missing path; a directory with no ``.mcap`` file; an empty ``.mcap`` file; a bad
+        MCAP magic; corrupt metadata; any other rosbags read error; no ``rsra_msgs``
+        definitions found (:func:`repo_typestore`).
     """
     from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag2 import ReaderError
@@ -190,7 +206,22 @@ def read_run(bag: str | os.PathLike, topics: Iterable[str] | None = None,
 def plain_read(bag: str | os.PathLike) -> int:
     """Benchmark baseline: open with rosbags' AnyReader and deserialize every message.
 
-    Returns the number of messages read.
+    Parameters
+    ----------
+    bag : path
+        A finalized rosbag2 bag directory or ``.mcap`` file (no fallback, no
+        run-directory resolution).
+
+    Returns
+    -------
+    int
+        Number of messages read.
+
+    Raises
+    ------
+    BagError
+        No ``rsra_msgs`` definitions found (:func:`repo_typestore`); rosbags' own errors
+        pass through unchanged.
     """
     from rosbags.highlevel import AnyReader
     n = 0

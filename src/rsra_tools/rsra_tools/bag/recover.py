@@ -12,7 +12,27 @@ _MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
 def read_with_anyreader(path: Path) -> tuple[dict, dict, Any, dict | None]:
-    """Raw messages per topic via rosbags: ``(raws, msgtypes, typestore, custom)``."""
+    """Raw messages per topic of a finalized bag, read with rosbags' ``AnyReader``.
+
+    Parameters
+    ----------
+    path : Path
+        A rosbag2 directory or ``.mcap`` file.
+
+    Returns
+    -------
+    tuple
+        ``(raws, msgtypes, typestore, custom)``: topic -> list of CDR bytes in log order,
+        topic -> type name, the reader's typestore (types from the bag's definitions), and
+        the metadata's ``custom_data`` (None if absent).
+
+    Raises
+    ------
+    BagError
+        No ``rsra_msgs`` definitions found (:func:`.typestore.repo_typestore`).
+    rosbags.highlevel.AnyReaderError, rosbags.rosbag2.ReaderError
+        A bag rosbags cannot open (no summary or footer, bad metadata), passed through.
+    """
     from rosbags.highlevel import AnyReader
     with AnyReader([path], default_typestore=repo_typestore()) as reader:
         custom = None
@@ -29,7 +49,26 @@ def read_with_anyreader(path: Path) -> tuple[dict, dict, Any, dict | None]:
 def read_mcap_stream(mcap_files: list[Path]) -> tuple[dict, dict, Any, bool]:
     """Raw messages per topic from possibly truncated MCAP files (non-seeking).
 
-    Returns ``(raws, msgtypes, typestore, truncated)``.
+    A read error past the file header, or a file without a footer, marks the result
+    truncated; the messages read up to there are kept. Schemas stored in the bag
+    (``ros2msg``) are registered in the typestore in preference to the repo's.
+
+    Parameters
+    ----------
+    mcap_files : list of Path
+        The bag's ``.mcap`` files, in order.
+
+    Returns
+    -------
+    tuple
+        ``(raws, msgtypes, typestore, truncated)``: topic -> list of CDR bytes, topic ->
+        type name, a typestore that decodes them, and whether any file was cut short.
+
+    Raises
+    ------
+    BagError
+        A file that does not start with the MCAP magic, or no ``rsra_msgs`` definitions
+        found (:func:`.typestore.repo_typestore`).
     """
     from mcap.records import Channel, Footer, Message, Schema
     from mcap.stream_reader import StreamReader
@@ -80,5 +119,16 @@ def read_mcap_stream(mcap_files: list[Path]) -> tuple[dict, dict, Any, bool]:
 
 
 def list_mcap_files(path: Path) -> list[Path]:
-    """The ``*.mcap`` files of a bag directory, sorted (a file path: itself)."""
+    """The ``*.mcap`` files of a bag directory, sorted (a file path: itself).
+
+    Parameters
+    ----------
+    path : Path
+        A bag directory or a file.
+
+    Returns
+    -------
+    list of Path
+        Sorted ``path/*.mcap`` for a directory (possibly empty), else ``[path]``.
+    """
     return sorted(path.glob('*.mcap')) if path.is_dir() else [path]

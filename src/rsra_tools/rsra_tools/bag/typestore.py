@@ -30,13 +30,41 @@ class BagError(Exception):
 # received-count metadata (shared with the recorder: ``custom_data`` of ``metadata.yaml``)
 
 def received_counts_custom_data(counts: Mapping[str, int]) -> tuple[str, str]:
-    """``(key, value)`` for rosbags' ``Writer.set_custom_data`` (values must be str)."""
+    """``(key, value)`` for rosbags' ``Writer.set_custom_data`` (values must be str).
+
+    Parameters
+    ----------
+    counts : mapping of str to int
+        Messages received per topic.
+
+    Returns
+    -------
+    (str, str)
+        :data:`RECEIVED_COUNTS_KEY` and the counts as a JSON object, keys sorted.
+
+    Raises
+    ------
+    ValueError, TypeError
+        A count ``int()`` does not convert.
+    """
     return RECEIVED_COUNTS_KEY, json.dumps({str(k): int(v) for k, v in counts.items()},
                                            sort_keys=True)
 
 
 def parse_received_counts(custom_data: Mapping[str, str] | None) -> dict[str, int] | None:
-    """Received counts from a bag's ``custom_data`` mapping, or None if absent/invalid."""
+    """Received counts from a bag's ``custom_data`` mapping, or None if absent or invalid.
+
+    Parameters
+    ----------
+    custom_data : mapping of str to str, or None
+        The bag metadata's custom data.
+
+    Returns
+    -------
+    dict of str to int, or None
+        Topic -> count; None when the key is missing or its value is not a JSON object of
+        integer-convertible counts (never raises for bad data).
+    """
     if not custom_data or RECEIVED_COUNTS_KEY not in custom_data:
         return None
     try:

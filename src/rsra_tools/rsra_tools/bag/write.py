@@ -106,11 +106,21 @@ class BagDirError(Exception):
 def stamp_ns_from_cdr(raw: bytes | memoryview) -> int:
     """Header stamp (or Clock value) [ns] of a serialized run message.
 
-    Every run topic's first field is a ``builtin_interfaces/Time`` (header
-    stamp, or ``clock`` for rosgraph_msgs/Clock), at offset 4 after the CDR
-    encapsulation header, in the byte order that header names
-    (:func:`rsra_common.cdr.header_stamp_ns`). Negative stamps, and messages in an
-    encapsulation :mod:`rsra_common.cdr` refuses, give 0 (they are still recorded).
+    Every run topic's first field is a ``builtin_interfaces/Time`` (header stamp, or
+    ``clock`` for rosgraph_msgs/Clock), at offset 4 after the CDR encapsulation header, in
+    the byte order that header names (:func:`rsra_common.cdr.header_stamp_ns`).
+
+    Parameters
+    ----------
+    raw : bytes or memoryview
+        One serialized message, encapsulation header included.
+
+    Returns
+    -------
+    int
+        The stamp [ns]; 0 for a negative or zero stamp and for an encapsulation
+        :mod:`rsra_common.cdr` refuses (such messages are still recorded; never raises
+        ``CdrError``).
     """
     try:
         ns = header_stamp_ns(raw)
@@ -120,10 +130,25 @@ def stamp_ns_from_cdr(raw: bytes | memoryview) -> int:
 
 
 def check_bag_dir(path: str | Path) -> Path:
-    """Refuse an existing non-empty directory (or a file); return the path.
+    """Refuse an existing non-empty directory (or a file) as a bag directory; return the path.
 
-    An existing empty directory is removed (rosbags' writer creates the
-    directory itself and refuses existing paths).
+    An existing empty directory is removed (rosbags' writer creates the directory itself
+    and refuses existing paths).
+
+    Parameters
+    ----------
+    path : str or Path
+        The bag directory to be written.
+
+    Returns
+    -------
+    Path
+        ``path``, which does not exist on return.
+
+    Raises
+    ------
+    BagDirError
+        ``path`` exists and is not a directory, or is a non-empty directory.
     """
     path = Path(path)
     if path.exists():
