@@ -36,7 +36,26 @@ def _need(raw, end, what):
 
 
 def truth_from_cdr(raw):
-    """TruthAccel -> ``(step, stamp_ns, sample_period_s, samples (M, 6))``."""
+    """The step, stamp and samples of a TruthAccel message.
+
+    Parameters
+    ----------
+    raw : bytes
+        One serialized ``rsra_msgs/TruthAccel`` message, encapsulation header included
+        (any encapsulation :func:`rsra_common.cdr.encoding` decodes).
+
+    Returns
+    -------
+    tuple
+        ``(step, stamp_ns, sample_period_s, samples)``: step (int), header stamp [ns],
+        sub-step sample period [s], samples ndarray (M, 6) float in ACCEL_FIELDS order.
+
+    Raises
+    ------
+    rsra_common.cdr.CdrError
+        An encapsulation ``encoding`` refuses, or a message too short for its fields.
+        Also when the six sample arrays differ in length.
+    """
     enc, stamp, off = _after_header(raw)
     off = enc.align(off, 8)
     _need(raw, off + 20, "TruthAccel")
@@ -58,7 +77,25 @@ def truth_from_cdr(raw):
 
 
 def rotor_from_cdr(raw):
-    """RotorState -> ``(step, stamp_ns, azimuth [rad], omega [rad/s], n_blades)``."""
+    """The step, stamp and rotor reference of a RotorState message.
+
+    Parameters
+    ----------
+    raw : bytes
+        One serialized ``rsra_msgs/RotorState`` message, encapsulation header included
+        (any encapsulation :func:`rsra_common.cdr.encoding` decodes).
+
+    Returns
+    -------
+    tuple
+        ``(step, stamp_ns, azimuth, omega, n_blades)``: step (int), header stamp [ns],
+        blade-1 azimuth [rad], rotor speed [rad/s], blade count (int).
+
+    Raises
+    ------
+    rsra_common.cdr.CdrError
+        An encapsulation ``encoding`` refuses, or a message too short for its fields.
+    """
     enc, stamp, off = _after_header(raw)
     off = enc.align(off, 8)
     _need(raw, off + 25, "RotorState")
@@ -68,7 +105,25 @@ def rotor_from_cdr(raw):
 
 
 def command_from_cdr(raw):
-    """SwashplateCommand -> ``(step, stamp_ns, u (4,) [rad])`` in COMMAND_FIELDS order."""
+    """The step, stamp and swashplate command of a SwashplateCommand message.
+
+    Parameters
+    ----------
+    raw : bytes
+        One serialized ``rsra_msgs/SwashplateCommand`` message, encapsulation header included
+        (any encapsulation :func:`rsra_common.cdr.encoding` decodes).
+
+    Returns
+    -------
+    tuple
+        ``(step, stamp_ns, u)``: step (int), header stamp [ns], ``u`` ndarray (4,) [rad]
+        in COMMAND_FIELDS order.
+
+    Raises
+    ------
+    rsra_common.cdr.CdrError
+        An encapsulation ``encoding`` refuses, or a message too short for its fields.
+    """
     enc, stamp, off = _after_header(raw)
     off = enc.align(off, 8)
     _need(raw, off + 12, "SwashplateCommand")
@@ -80,7 +135,24 @@ def command_from_cdr(raw):
 
 
 def enabled_from_cdr(raw):
-    """ControllerStatus -> ``(step, stamp_ns, enabled)``."""
+    """The step, stamp and ``enabled`` flag of a ControllerStatus message.
+
+    Parameters
+    ----------
+    raw : bytes
+        One serialized ``rsra_msgs/ControllerStatus`` message, encapsulation header included
+        (any encapsulation :func:`rsra_common.cdr.encoding` decodes).
+
+    Returns
+    -------
+    tuple
+        ``(step, stamp_ns, enabled)``: step (int), header stamp [ns], bool.
+
+    Raises
+    ------
+    rsra_common.cdr.CdrError
+        An encapsulation ``encoding`` refuses, or a message too short for its fields.
+    """
     enc, stamp, off = _after_header(raw)
     off = enc.align(off, 8)
     _need(raw, off + 12, "ControllerStatus")

@@ -98,18 +98,69 @@ class Derived:
 
     # -- inputs (each returns the messages it completed) ------------------------------------
     def rotor(self, t: float, azimuth: float, omega: float, n_blades: int) -> list:
-        """A RotorState sample."""
+        """Take a RotorState sample (the revolution clock); completes no message.
+
+        Parameters
+        ----------
+        t : float
+            Sample time [s].
+        azimuth : float
+            Blade-1 azimuth [rad].
+        omega : float
+            Rotor speed [rad/s]; a sample with ``omega <= 0`` or ``n_blades <= 0`` is ignored.
+        n_blades : int
+            Blade count N.
+
+        Returns
+        -------
+        list
+            Always empty.
+        """
         self.clock.set_rotor(t, azimuth, omega, n_blades)
         return []
 
     def controller(self, t: float, enabled: bool) -> list:
-        """A ControllerStatus sample; the first ``enabled`` sets the switch-on time."""
+        """Take a ControllerStatus sample; the first ``enabled`` one sets the switch-on time.
+
+        Parameters
+        ----------
+        t : float
+            Sample time [s].
+        enabled : bool
+            The controller's ``enabled`` flag.
+
+        Returns
+        -------
+        list
+            Always empty.
+        """
         if enabled and self.switch_on_s is None:
             self.switch_on_s = float(t)
         return []
 
     def sensed(self, step, t, accel) -> list:
-        """Accelerometer samples: ``step`` int or (n,), ``t`` [s] (n,), ``accel`` (n, 6)."""
+        """Take accelerometer samples; returns the messages they completed.
+
+        Parameters
+        ----------
+        step : int or array_like, shape (n,)
+            Step number(s); the last one becomes the current step.
+        t : float or array_like, shape (n,)
+            Sample times [s], increasing.
+        accel : array_like, shape (n, 6)
+            Accelerations in ACCEL_FIELDS order (ft/s^2, rad/s^2).
+
+        Returns
+        -------
+        list of (str, dict)
+            ``/rsra/live/nrev/sensed`` per completed revolution, and a ``/rsra/live/traces``
+            batch once ``trace_batch`` steps are buffered.
+
+        Raises
+        ------
+        ValueError
+            ``accel`` does not reshape to (n, 6) with n the number of steps.
+        """
         steps = np.atleast_1d(step)
         a = np.asarray(accel, float).reshape(len(steps), 6)
         tt = np.atleast_1d(np.asarray(t, float))
@@ -124,8 +175,33 @@ class Derived:
         return out
 
     def truth(self, step, t_step, samples, sample_period_s) -> list:
-        """Truth samples: ``step`` int or (n,), step times ``t_step`` [s] (n,), ``samples``
-        (n, M, 6) at ``t_k + (j + 1/2) sample_period_s`` (the analysis's truth series)."""
+        """Take truth samples; returns the ``/rsra/live/nrev/truth`` messages they completed.
+
+        Sample j of step k is placed at ``t_k + (j + 1/2) sample_period_s`` (the analysis's
+        truth series); the step means of p_dot, q_dot, w_dot go to the traces.
+
+        Parameters
+        ----------
+        step : int or array_like, shape (n,)
+            Step number(s).
+        t_step : float or array_like, shape (n,)
+            Step times t_k [s].
+        samples : array_like, shape (n, M, 6)
+            Sub-step accelerations in ACCEL_FIELDS order.
+        sample_period_s : float or array_like, shape (n,)
+            Sub-step period [s], broadcast over the steps.
+
+        Returns
+        -------
+        list of (str, dict)
+            One message per completed revolution.
+
+        Raises
+        ------
+        ValueError
+            ``samples`` does not reshape to (n, M, 6), or ``sample_period_s`` does not broadcast
+            to (n,).
+        """
         steps = np.atleast_1d(step)
         s = np.asarray(samples, float)
         s = s.reshape((len(steps),) + s.shape[-2:])
@@ -140,12 +216,41 @@ class Derived:
         return self._revs("truth", self.env["truth"].add(t, s.reshape(-1, 6)))
 
     def command(self, t, u) -> list:
-        """The controller's swashplate command(s): ``t`` [s] (n,), ``u`` (n, 4) [rad]."""
+        """Take the controller's swashplate command(s); returns the messages they completed.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Command times [s], increasing.
+        u : array_like, shape (n, 4)
+            Commands in COMMAND_FIELDS order [rad].
+
+        Returns
+        -------
+        list of (str, dict)
+            ``/rsra/live/command_nrev`` per completed revolution.
+
+        Raises
+        ------
+        ValueError
+            ``u`` does not reshape to (n, 4).
+        """
         tt = np.atleast_1d(np.asarray(t, float))
         return [self._command_msg(r) for r in self.cmd.add(tt, np.asarray(u, float).reshape(len(tt), 4))]
 
     def link(self, state: dict) -> list:
-        """The HIL link state (``--hil``), forwarded as given (a JSON-ready dict)."""
+        """The HIL link state (``--hil``), forwarded as given.
+
+        Parameters
+        ----------
+        state : dict
+            JSON-ready link state (copied, not checked).
+
+        Returns
+        -------
+        list of (str, dict)
+            The one ``/rsra/live/link`` message.
+        """
         return [(LINK, dict(state))]
 
     def flush(self) -> list:

@@ -62,13 +62,26 @@ class RevolutionClock:
     phase0: float = 0.0         # N psi_1 at t = 0 [rad] (phase only; amplitudes ignore it)
 
     def set_rotor(self, t: float, azimuth: float, omega: float, n_blades: int) -> None:
-        """Take a RotorState sample (``t`` [s], blade-1 ``azimuth`` [rad], ``omega`` [rad/s])."""
+        """Take a RotorState sample; one with ``omega <= 0`` or ``n_blades <= 0`` is ignored.
+
+        Parameters
+        ----------
+        t : float
+            Sample time [s].
+        azimuth : float
+            Blade-1 azimuth [rad]; sets the N/rev phase at t = 0.
+        omega : float
+            Rotor speed [rad/s].
+        n_blades : int
+            Blade count N.
+        """
         if omega > 0 and n_blades > 0:
             self.omega, self.n_blades = float(omega), int(n_blades)
             self.phase0 = n_blades * math.remainder(azimuth - omega * t, 2 * math.pi)
 
     @property
     def ready(self) -> bool:
+        """Whether a valid rotor sample (omega > 0, N > 0) has been taken."""
         return self.omega > 0 and self.n_blades > 0
 
     @property
@@ -108,8 +121,28 @@ class ChannelEnvelope:
         self._y = np.empty((self.capacity, self.m))
 
     def add(self, t, y) -> list[Revolution]:
-        """Append samples (``t`` shape (n,) [s] increasing, ``y`` shape (n, m)); returns the
-        revolutions they completed (usually none or one)."""
+        """Append samples and fit the revolutions they complete.
+
+        Nothing is kept before the clock is ready. A revolution with fewer than
+        :data:`MIN_SAMPLES` samples is passed over without a fit.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Sample times [s], increasing.
+        y : array_like, shape (n, m)
+            The m signals at those times.
+
+        Returns
+        -------
+        list of Revolution
+            The revolutions completed (usually none or one).
+
+        Raises
+        ------
+        ValueError
+            ``y`` does not reshape to (n, m).
+        """
         t = np.atleast_1d(np.asarray(t, float))
         y = np.asarray(y, float).reshape(len(t), self.m)
         if not self.clock.ready or len(t) == 0:

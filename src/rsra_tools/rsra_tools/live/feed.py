@@ -54,12 +54,41 @@ class FeedWriter:
         self.sent = self.dropped = 0
 
     def offer(self, topic: str, raw) -> None:
+        """Send one raw message of a streamed topic; never blocks (others are ignored).
+
+        A frame longer than ``PIPE_BUF``, a full pipe or a closed reader drops it and counts it
+        in ``dropped``.
+
+        Parameters
+        ----------
+        topic : str
+            The topic (one of :data:`TOPICS`, else nothing is sent).
+        raw : bytes
+            Its CDR bytes.
+
+        Raises
+        ------
+        OSError
+            A write error other than a full pipe or ``EPIPE``.
+        """
         i = _INDEX.get(topic)
         if i is None:
             return
         self._write(i, raw)
 
     def link(self, state_json: str) -> None:
+        """Send the HIL link state as a :data:`LINK` frame; never blocks (drops as :meth:`offer`).
+
+        Parameters
+        ----------
+        state_json : str
+            The state as JSON text.
+
+        Raises
+        ------
+        OSError
+            A write error other than a full pipe or ``EPIPE``.
+        """
         self._write(LINK, state_json.encode())
 
     def _write(self, i: int, raw) -> None:
@@ -78,16 +107,39 @@ class FeedWriter:
             self.dropped += 1
 
     def close(self) -> None:
+        """Close the pipe's writing end (the child then ends); again: nothing."""
         if self.fd >= 0:
             os.close(self.fd)
             self.fd = -1
 
 
 def spawn(cfg: dict, timeout_s: float = 20.0):
-    """Start the server process for ``cfg`` (host, port, http_port (None: no page),
-    duration_s, step_rate_hz, limits, nice, idle: SCHED_IDLE, default true); returns ``(process, FeedWriter)`` once it
-    serves. Raises ``PortInUse`` naming a port that is taken (checked here, before the
-    child starts), ``RuntimeError`` with the child's reason for any other failure."""
+    """Start the live server process for ``cfg`` and return once it serves.
+
+    The child (:func:`serve`) dies with its parent, runs at niceness ``nice`` and, with
+    ``idle``, at ``SCHED_IDLE``; the data pipe is asked for :data:`PIPE_BYTES`.
+
+    Parameters
+    ----------
+    cfg : dict
+        ``host``, ``port``, ``http_port`` (None or absent: no page), optional
+        ``duration_s``, ``step_rate_hz``, ``limits``, ``nice`` (default 10), ``idle``
+        (``SCHED_IDLE``, default true). Passed to the child as JSON.
+    timeout_s : float
+        Wait for the child's ``ready`` [s].
+
+    Returns
+    -------
+    (subprocess.Popen, FeedWriter)
+        The child and the writing end of its data pipe.
+
+    Raises
+    ------
+    rsra_tools.live.server.PortInUse
+        A port is out of range or taken (checked here, before the child starts).
+    RuntimeError
+        The child reported an error, or said nothing within ``timeout_s`` (it is killed).
+    """
     from rsra_tools.runs.orchestrate import die_with_parent
     from .server import check_ports
     http = cfg.get("http_port")
@@ -136,9 +188,21 @@ def spawn(cfg: dict, timeout_s: float = 20.0):
 
 
 def wake(pid: int) -> bool:
-    """Every thread of the server process back to SCHED_OTHER (its niceness kept), so that
-    it drains and stops promptly once its pipe closes: at SCHED_IDLE on a busy machine it
-    would wait for a free CPU, and the recorder waits for it. False if not permitted."""
+    """Every thread of the server process back to SCHED_OTHER (its niceness kept).
+
+    So that it drains and stops promptly once its pipe closes: at SCHED_IDLE on a busy
+    machine it would wait for a free CPU, and the recorder waits for it.
+
+    Parameters
+    ----------
+    pid : int
+        The server process.
+
+    Returns
+    -------
+    bool
+        False if the process's threads cannot be listed or any one not rescheduled.
+    """
     ok = True
     try:
         tids = [int(t) for t in os.listdir(f"/proc/{pid}/task")]
@@ -175,7 +239,28 @@ def _frames(buf: bytearray):
 
 
 def serve(data_fd: int, status_fd: int, cfg: dict) -> int:
-    """The child: start the server, say ``ready``, feed it from the pipe until end of file."""
+    """The child: start the server, say ``ready``, feed it from the pipe until end of file.
+
+    Derived-channel inputs are always offered, display-only topics only while a client
+    wants them; link frames go to ``link_text``. On exit it closes the server and logs its
+    counters and CPU time to stderr.
+
+    Parameters
+    ----------
+    data_fd : int
+        Reading end of the data pipe (frames of :class:`FeedWriter`).
+    status_fd : int
+        Writing end of the status pipe (``ready`` or ``error: <reason>``).
+    cfg : dict
+        As :func:`spawn`'s (``host``, ``port``, ``http_port``, ``duration_s``,
+        ``step_rate_hz``, ``limits``).
+
+    Returns
+    -------
+    int
+        0 after end of file; 2 when the server did not start (the error was written to
+        ``status_fd``, nothing raised).
+    """
     import logging
     from .server import DERIVED_INPUTS, LiveServer
     logging.basicConfig(level=logging.INFO, format="[live] %(message)s", stream=sys.stderr)

@@ -20,6 +20,19 @@ class StepFrames:
         self.T = self.store.types
 
     def frame(self, k: int) -> list:
+        """Step ``k`` of the run as the ``(topic, cdr)`` messages the node graph would publish.
+
+        Parameters
+        ----------
+        k : int
+            Step index (< ``run.steps``), stamped ``k * period_ns``.
+
+        Returns
+        -------
+        list of (str, bytes)
+            Accel, fuselage and rotor state, [SAS command], [vibration command and controller
+            status], applied command, [truth]: the bracketed ones when the run has them.
+        """
         run, T, ser = self.run, self.T, self.store.serialize_cdr
         ts = k * run.period_ns
         stamp = T["builtin_interfaces/msg/Time"](sec=ts // 1_000_000_000, nanosec=ts % 1_000_000_000)

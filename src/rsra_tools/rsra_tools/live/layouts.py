@@ -40,6 +40,7 @@ def _row(fl, *panels, direction="row"):
 
 
 def live_layout():
+    """The ``rsra_live.json`` layout: a live run or a bag (foxglove-sdk ``Layout``)."""
     import foxglove.layouts as fl
     S = fl.PlotSeries
     accel = [_plot(fl, f"{ax} [{'ft/s^2' if ax == 'w_dot' else 'rad/s^2'}] sensed / truth", [
@@ -105,6 +106,7 @@ def _stations_tab(fl):
 
 
 def compare_layout():
+    """The ``rsra_compare.json`` layout: runs ``/a`` and ``/b`` on shared axes."""
     import foxglove.layouts as fl
     S = fl.PlotSeries
 
@@ -127,6 +129,18 @@ def compare_layout():
 
 
 def write_layouts(directory) -> list[Path]:
+    """Write :data:`FILES` (the two layouts, as indented JSON) into ``directory``.
+
+    Parameters
+    ----------
+    directory : str or Path
+        Created (with parents) if missing; existing files are overwritten.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     out = []

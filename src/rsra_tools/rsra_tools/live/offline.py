@@ -39,8 +39,22 @@ _COPY_SCHEMAS = {
 
 
 def derived_messages(run, limits=None) -> list:
-    """``[(log_time_ns, topic, dict)]`` of the derived channels for a
-    :class:`rsra_tools.bag.read.RunData`, as the live server would have published them."""
+    """The derived channels of a recorded run, as the live server would have published them.
+
+    The run is fed in 50-ms slices in step order; traces are left out.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.read.RunData
+        With accel and rotor state topics (truth and vibration command optional).
+    limits : sequence of 4 float, optional
+        The controller's authority per channel [rad].
+
+    Returns
+    -------
+    list of (int, str, dict)
+        ``(log_time_ns, topic, message)`` in order.
+    """
     from rsra_tools.analysis import switch_on_time
     d = D.Derived(limits)
     rs = run.topics[interfaces.ROTOR_STATE]
@@ -80,15 +94,49 @@ def derived_messages(run, limits=None) -> list:
 
 
 def foxglove_path(bag, prefix: str = "") -> Path:
-    """``foxglove.mcap`` (``foxglove-a.mcap`` for prefix ``/a``) beside the bag directory
-    (or beside a bare ``.mcap`` file)."""
+    """``foxglove.mcap`` (``foxglove-a.mcap`` for prefix ``/a``) beside the bag.
+
+    Parameters
+    ----------
+    bag : path
+        A bag directory or a bare ``.mcap`` file.
+    prefix : str
+        Topic prefix (``""`` or like ``/a``); its slashes become dashes in the name.
+
+    Returns
+    -------
+    Path
+        In the bag's (resolved) parent directory.
+    """
     b = Path(bag)
     name = "foxglove" + (f"-{prefix.strip('/').replace('/', '-')}" if prefix else "") + ".mcap"
     return b.resolve().parent / name
 
 
 def write_foxglove_mcap(run, path, prefix: str = "", limits=None) -> Path:
-    """Write the derived channels (and, with ``prefix``, the per-step copies) to ``path``."""
+    """Write the derived channels (and, with ``prefix``, the per-step copies) to ``path``.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.read.RunData
+        As :func:`derived_messages`.
+    path : path
+        The MCAP file, overwritten if it exists.
+    prefix : str
+        ``""``, or a topic prefix like ``/a`` (then the accel and command copies too).
+    limits : sequence of 4 float, optional
+        The controller's authority per channel [rad].
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        A ``prefix`` that does not start with ``/`` or ends with ``/``.
+    """
     import foxglove
     if prefix and (not prefix.startswith("/") or prefix.endswith("/")):
         raise ValueError(f"prefix must look like /a, got {prefix!r}")

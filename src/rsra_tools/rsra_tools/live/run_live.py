@@ -20,6 +20,12 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 def add_arguments(parser) -> None:
+    """Add ``--live``, ``--live-port`` and ``--live-host`` to the run command's parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--live", action="store_true",
                         help="serve the run on a Foxglove WebSocket (and a dashboard page on the "
                              "next port) while it runs")
@@ -35,7 +41,19 @@ def _ports(args) -> dict:
 
 
 def check(args) -> None:
-    """Refuse (ConfigError naming the port) a live port that is out of range or taken."""
+    """Refuse a live port that is out of range or taken (before anything starts).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``live``, ``live_port``, ``live_host``; nothing is checked without ``live``.
+
+    Raises
+    ------
+    ConfigError
+        ``--live-port`` not in 1..65534 or it or the next port taken, or ``--live-host``
+        not bindable.
+    """
     if not getattr(args, "live", False):
         return
     from .server import PortInUse, check_ports
@@ -83,10 +101,27 @@ def authority(sc):
 
 
 def node_parameters(args, sc, params: dict, link_topic: str = "") -> dict:
-    """The live view's parameters, in the recorder's section of params.yaml (``live.*``):
-    the recorder hosts the server and feeds it the messages it records, so the view adds
-    no DDS reader (and no subscriber to wait for) to the graph. Returns the updated
-    ``rsra_recorder`` section."""
+    """The recorder's section of params.yaml with the live view's ``live.*`` parameters.
+
+    The recorder hosts the server and feeds it the messages it records, so the view adds
+    no DDS reader (and no subscriber to wait for) to the graph.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``live_host``, ``live_port`` (dashboard on the next), ``hil``.
+    sc : Scenario
+        Duration, step rate and the controller's authority.
+    params : dict
+        The params.yaml contents, with ``rsra_recorder.ros__parameters`` (not modified).
+    link_topic : str
+        ``--hil``: the link emulator's JSON state topic; ``""`` without.
+
+    Returns
+    -------
+    dict
+        ``{"rsra_recorder": {"ros__parameters": ...}}`` with ``live`` added.
+    """
     lim = authority(sc)
     rec = dict(params["rsra_recorder"]["ros__parameters"])
     rec["live"] = {
@@ -99,7 +134,20 @@ def node_parameters(args, sc, params: dict, link_topic: str = "") -> dict:
 
 
 def start_inproc(args, sc):
-    """The live server of an in-process run (``run_inproc(..., observer=server.follow)``)."""
+    """Start the live server of an in-process run (``run_inproc(..., observer=server.follow)``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``live_host`` and ``live_port`` (the dashboard on the next port).
+    sc : Scenario
+        Duration, step rate and the controller's authority.
+
+    Returns
+    -------
+    LiveServer
+        Started (the ports are not checked here: :func:`check` first).
+    """
     from .server import LiveServer
     return LiveServer(args.live_host, args.live_port, args.live_port + 1,
                       duration_s=sc.duration_s, step_rate_hz=sc.step_rate_hz,
@@ -112,11 +160,35 @@ def _counts(c: dict) -> str:
 
 
 def stop_inproc(server) -> str:
+    """Close an in-process run's live server.
+
+    Parameters
+    ----------
+    server : LiveServer
+        From :func:`start_inproc`.
+
+    Returns
+    -------
+    str
+        The counters line (``live: N frames in, ...``).
+    """
     return _counts(server.close())
 
 
 def report(out: Path) -> str:
-    """The live view's closing counters line (from the recorder's log), or a note."""
+    """The live view's closing counters line (from the recorder's log), or a note.
+
+    Parameters
+    ----------
+    out : Path
+        The run directory (``logs/recorder.log``, ``logs/live.log`` read if present).
+
+    Returns
+    -------
+    str
+        ``live: <counters>`` of the last ``live: stopped`` line, else
+        ``live: no counters logged``.
+    """
     lines: list = []
     for name in ("recorder.log", "live.log"):
         try:

@@ -240,10 +240,12 @@ class LiveServer:
 
     @property
     def ws_url(self) -> str:
+        """The WebSocket URL, ``ws://host:port``."""
         return f"ws://{self.host}:{self.port}"
 
     @property
     def dashboard_url(self) -> str | None:
+        """The dashboard page URL, or None without an HTTP port."""
         return None if self.http_port is None else f"http://{self.host}:{self.http_port}/"
 
     # -- feeding --------------------------------------------------------------------------
@@ -320,6 +322,7 @@ class LiveServer:
             ch.log(msg, log_time=log_time)
 
     def status(self) -> dict:
+        """The ``/rsra/live/status`` message (step, progress, counters, clients)."""
         d = self.derived
         dur = self.duration_s
         t_done = (d.step + 1) / self.rate if d.step >= 0 else 0.0
