@@ -50,9 +50,31 @@ def _limits(name: str, text: str):
 
 
 def declare_live(node, prefix: str = "", default_port: int = 8765) -> dict | None:
-    """Declare and check the live parameters on ``node``; None when ``port`` is 0 (off).
+    """Declare and check the live parameters on ``node`` (module docstring lists them).
 
-    Raises :class:`rsra_common.node_common.ParamError` naming the parameter."""
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The host node.
+    prefix : str
+        Prefix of every parameter name (the recorder's is ``live.``).
+    default_port : int
+        Default of ``port`` (0 leaves the view off by default).
+
+    Returns
+    -------
+    dict or None
+        None when ``port`` is 0; else ``host``, ``port``, ``http`` (dashboard port, or None:
+        no page), ``duration_s``, ``step_rate_hz``, ``limits`` (4 floats [rad] or None),
+        ``link_topic``, ``nice``, ``idle``.
+
+    Raises
+    ------
+    rsra_common.node_common.ParamError
+        Naming the parameter: a wrong type or a value out of range (``port`` 0..65535,
+        ``http_port`` -1..65535, ``duration_s`` >= 0, ``step_rate_hz`` > 0, ``nice``
+        0..19), or an ``authority_rad`` that is not blank nor four positive numbers.
+    """
     from rsra_common.node_common import declare
     p = prefix
     port = declare(node, p + "port", default_port, minimum=0, maximum=65535)
@@ -119,6 +141,16 @@ class LiveAttachment:
         _link_subscription(node, cfg, lambda m: self.server.link_text(m.data))
 
     def offer(self, topic: str, raw) -> None:
+        """The hot path: forward ``node``'s raw message to the server if its topic is taken now.
+
+        Parameters
+        ----------
+        topic : str
+            The message's topic (derived-channel inputs always; display-only topics while a
+            client wants them, as of the last :meth:`poll`).
+        raw : bytes
+            Its CDR bytes.
+        """
         if topic in self.taken:
             self.server.offer(topic, raw)
 
@@ -129,7 +161,18 @@ class LiveAttachment:
         return want
 
     def close(self, cpu_note: str = "") -> dict:
-        """Stop the server and log its closing counters line (``live: stopped: ...``)."""
+        """Stop the server and log its closing counters line (``live: stopped: ...``).
+
+        Parameters
+        ----------
+        cpu_note : str
+            Appended to the logged line.
+
+        Returns
+        -------
+        dict
+            The server's counters (:meth:`LiveServer.counters`).
+        """
         c = self.server.close()
         self._lg.info(f"live: stopped: {self.server.counters_text()}{cpu_note}")
         return c
@@ -156,10 +199,25 @@ class PipedLive:
         _link_subscription(node, cfg, lambda m: self.feed.link(m.data))
 
     def poll(self) -> set:
+        """No topics to refresh (every message goes down the pipe): an empty set."""
         return set()        # every message goes down the pipe; the server picks
 
     def close(self, cpu_note: str = "") -> dict:
-        """Close the pipe, wait for the server to drain and stop (it logs its counters)."""
+        """Close the pipe and wait for the server to drain and stop (it logs its counters).
+
+        The server is taken off ``SCHED_IDLE`` first; one not stopped within 15 s is killed
+        (logged).
+
+        Parameters
+        ----------
+        cpu_note : str
+            Appended to the logged ``live: feed closed`` line.
+
+        Returns
+        -------
+        dict
+            ``frames_sent`` and ``frames_dropped_pipe`` of the feed.
+        """
         import subprocess
         from rsra_tools.live.feed import wake
         sent, dropped = self.feed.sent, self.feed.dropped

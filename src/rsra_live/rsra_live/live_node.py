@@ -30,6 +30,19 @@ def _cpu_s() -> float:
 
 
 def main(args=None):
+    """Run the ``rsra_live`` node until SIGINT/SIGTERM.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        ROS arguments for ``rclpy.init`` (default: the process's).
+
+    Returns
+    -------
+    int
+        0 after a stop signal; 2 on a bad parameter (``port`` 0 included) or a port in use
+        (logged, not raised).
+    """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
