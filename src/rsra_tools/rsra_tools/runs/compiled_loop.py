@@ -112,10 +112,28 @@ def _sas_pack(sas) -> tuple:
 
 
 def azimuth_table(core, ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The azimuth-domain filters' matrices of steps 0 .. n - 1, precomputed: the published
-    azimuth does not depend on the state (no ramp), so neither do ``AzimuthCheck``'s
-    increments. Returns (index (n,) into the table, -1 where the check faults; table
-    (K, nf, 6) of ``azimuth_filter_matrices`` per distinct increment)."""
+    """The azimuth-domain filters' matrices of steps 0 .. n - 1, precomputed.
+
+    The published azimuth does not depend on the state (no ramp), so neither do
+    ``AzimuthCheck``'s increments: the plant's azimuth ``psi0 + omega k dt``, quantised as
+    the encoder does (``sensors.azimuth_counts_per_rev`` > 0), wrapped to [0, 2 pi), and
+    its increments checked against ``0.5 .. 1.5`` of the nominal one.
+
+    Parameters
+    ----------
+    core : rsra_sim.simulation.SimulatorCore
+        The built simulator (plant, settings).
+    ctrl : supervised controller
+        With an :class:`~vibration_controller.control_law.AzimuthFilterBank` law.
+    n : int
+        Steps of the run.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        ``index`` (n,) int64 into the table, -1 where the check faults (step 0 included);
+        ``table`` (K, nf, 6) of ``azimuth_filter_matrices`` per distinct increment.
+    """
     from vibration_controller.control_law import azimuth_filter_matrices
     p = core.plant
     k = np.arange(n, dtype=float)
@@ -238,8 +256,20 @@ class CompiledLoop:
                       int(pns))
 
     def run(self, k0: int, k1: int) -> tuple[int, int]:
-        """Steps ``k0 .. k1 - 1``: (next step, status), status 1 = the guard tripped at the
-        returned step (the core is left as ``SimulatorCore.apply`` leaves it before raising)."""
+        """Run steps ``k0 .. k1 - 1`` compiled, then sync the cores' Python-side state.
+
+        Parameters
+        ----------
+        k0, k1 : int
+            First step and end (exclusive).
+
+        Returns
+        -------
+        (int, int)
+            ``(next step, status)``: status 1 = the guard tripped at the returned step (the core
+            is left as ``SimulatorCore.apply`` leaves it before raising; ``core.k`` is one past
+            it); 0 = all ran.
+        """
         a = self._args
         k, status = (run_steps if self._linear else run_steps_be)(k0, k1, *a)
         core = self.core

@@ -73,7 +73,18 @@ class PortBusy(OSError):
 
 
 def netns_path(name: str) -> str:
-    """The file of a named namespace (``ip netns add NAME``), or ``name`` if it is a path."""
+    """The file of a named namespace (``ip netns add NAME``), or ``name`` if it is a path.
+
+    Parameters
+    ----------
+    name : str
+        A namespace name, or a path (any ``/`` in it).
+
+    Returns
+    -------
+    str
+        ``/run/netns/NAME`` or ``name`` unchanged.
+    """
     return name if "/" in name else os.path.join(NETNS_DIR, name)
 
 
@@ -158,6 +169,7 @@ class Forwarder:
         return s
 
     def describe(self) -> str:
+        """One line naming each forward: ``host:port -> target:port [in netns]`` (after :meth:`open`)."""
         where = f" in {self.netns}" if self.netns else ""
         return ", ".join(f"{self.listen_host}:{s.getsockname()[1]} -> {self.target_host}:{t}{where}"
                          for s, t in self._listeners)
@@ -334,6 +346,18 @@ class ForwardProcess:
     counters: dict[str, Any] | None = None
 
     def stop(self, timeout_s: float = 3.0) -> dict | None:
+        """End the forwarder (SIGTERM, SIGKILL after ``timeout_s``) and read its counters.
+
+        Parameters
+        ----------
+        timeout_s : float
+            Wait for its exit after SIGTERM [s].
+
+        Returns
+        -------
+        dict or None
+            The counters of its ``stopped: {json}`` log line, None if it printed none.
+        """
         if self.popen.poll() is None:
             self.popen.terminate()
             try:
@@ -348,6 +372,7 @@ class ForwardProcess:
         return self.counters
 
     def describe(self) -> dict:
+        """The forwarding for run.json ``hil.live_forward``: host, ports, pid, log, exit code, counters."""
         return {"listen_host": self.listen_host, "netns": self.netns,
                 "ports": [{"host_port": lp, "target": f"127.0.0.1:{tp}"}
                           for lp, tp in self.ports.items()],
@@ -367,10 +392,35 @@ def _read(path: Path) -> str:
 
 def start(listen_host: str, ports: dict, log: Path, netns: str | None = None,
           timeout_s: float = 10.0, max_connections: int = MAX_CONNECTIONS) -> ForwardProcess:
-    """Start the forwarder (dies with this process) and wait until it listens.
+    """Start the forwarder process (dies with this process) and wait until it listens.
 
-    ``ports``: ``{host port: port in the namespace}``. Raises :class:`PortBusy` (a port
-    taken meanwhile), RuntimeError (it could not start; its output is the message).
+    Parameters
+    ----------
+    listen_host : str
+        Host address to listen on.
+    ports : dict of int to int
+        Host port -> port in the namespace (at 127.0.0.1).
+    log : Path
+        The process's output file (parent directories created; overwritten).
+    netns : str, optional
+        Namespace name or path to connect from; None: this namespace.
+    timeout_s : float
+        Wait for ``ready:`` in the log [s].
+    max_connections : int
+        Concurrent connections accepted; more are closed at once and counted.
+
+    Returns
+    -------
+    ForwardProcess
+        Listening.
+
+    Raises
+    ------
+    PortBusy
+        A port was taken meanwhile (the process exited 2; its message).
+    RuntimeError
+        It exited otherwise, or was not ready within ``timeout_s`` (stopped; its output is
+        the message).
     """
     from rsra_tools.runs.orchestrate import spawn
     cmd = [sys.executable, "-m", "rsra_tools.runs.forward", "--listen-host", listen_host,

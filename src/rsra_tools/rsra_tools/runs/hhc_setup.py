@@ -14,9 +14,24 @@ __all__ = ["prepare_hhc", "hhc_references"]
 def prepare_hhc(to_stderr: bool, sc, out: Path):
     """The scenario with a checked T file copied into the run directory (``tmatrix.yaml``).
 
-    Without ``hhc.t_file`` the T is identified on the nominal plant (cached); on another
-    plant the T identified on the run's own is the design-time check reference. Progress
-    goes to stderr when ``to_stderr`` (``--json``).
+    Without ``hhc.t_file`` the T is identified on the nominal plant (cached); with
+    ``check_reference: model`` on another plant, the T identified on the run's own is the
+    design-time check reference. Building the HHC refuses a mismatched or non-convergent T
+    before any process starts.
+
+    Parameters
+    ----------
+    to_stderr : bool
+        Progress to stderr (``--json``) instead of stdout.
+    sc : Scenario
+        With ``hhc_settings``.
+    out : Path
+        The run directory.
+
+    Returns
+    -------
+    Scenario
+        ``sc`` with ``hhc.t_file`` the copy (and the check reference, if made).
 
     Raises
     ------
@@ -50,8 +65,22 @@ def prepare_hhc(to_stderr: bool, sc, out: Path):
 
 
 def hhc_references(s) -> dict:
-    """Which T each check of the HHC uses (run.json ``hhc.references``): the plant-derived
-    reference only before the run, unless ``check.online: oracle`` (a study, named)."""
+    """Which T each check of the HHC uses (run.json ``hhc.references``).
+
+    The plant-derived reference is used only before the run, unless ``check.online:
+    oracle`` (a study, named so).
+
+    Parameters
+    ----------
+    s : HhcSettings
+        ``identification``, ``check_online``, ``check_reference``.
+
+    Returns
+    -------
+    dict
+        ``design_time_check``, ``online_recheck`` (None without online identification),
+        ``plant_reference_online`` (bool) and a ``note``.
+    """
     online = s.identification == "online"
     oracle = online and s.check_online == "oracle" and s.check_reference != "none"
     return {"design_time_check": s.check_reference,

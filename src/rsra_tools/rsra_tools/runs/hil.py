@@ -55,7 +55,12 @@ _UNIT = {"": 1.0, "k": 1e3, "m": 1e6, "g": 1e9}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--hil``, ``--link-fault`` and ``--link-rate`` to ``rsra run``'s parser (one group)."""
+    """Add ``--hil``, ``--link-fault`` and ``--link-rate`` to ``rsra run``'s parser (one group).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     g = parser.add_argument_group("hardware in the loop across hosts (needs root)")
     g.add_argument("--hil", default="none", metavar="MODE",
                    help="none (default) | netns: rig and flight computer in two network "
@@ -142,6 +147,7 @@ class HilPlan:
 
     @property
     def netns(self) -> bool:
+        """Whether the mode is ``netns`` (two hosts)."""
         return self.mode == "netns"
 
 
@@ -260,8 +266,19 @@ class HilSession:
                  f"127.0.0.1:{port},{port + 1} in {rig_ns}")
 
     def env(self, base: Mapping[str, str]) -> dict[str, str]:
-        """The nodes' environment: ``base`` with the UDP-only profile and discovery beyond
-        localhost (a copy; ``base`` is not changed)."""
+        """The nodes' environment: ``base`` with the UDP-only profile and discovery beyond localhost.
+
+        Parameters
+        ----------
+        base : mapping of str to str
+            The environment to start from (copied, not changed).
+
+        Returns
+        -------
+        dict of str to str
+            With ``FASTDDS_DEFAULT_PROFILES_FILE`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``,
+            without ``ROS_STATIC_PEERS`` and ``RMW_FASTRTPS_USE_QOS_FROM_XML``.
+        """
         env = dict(base)
         env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(self.profile)
         env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"   # LOCALHOST would bind to lo only
@@ -270,11 +287,40 @@ class HilSession:
         return env
 
     def wrap(self, node_name: str) -> list[str]:
-        """The command prefix that runs node ``node_name`` on its host (rig or flight computer)."""
+        """The command prefix that runs node ``node_name`` on its host.
+
+        Parameters
+        ----------
+        node_name : str
+            A node of :data:`FC_NODES` (the flight computer), else the rig.
+
+        Returns
+        -------
+        list of str
+            ``ip netns exec NAME``.
+
+        Raises
+        ------
+        RuntimeError
+            Before :meth:`start`.
+        """
         return self._started().exec_prefix("fc" if node_name in FC_NODES else "rig")
 
     def tick(self, t_run_s: float) -> None:
-        """Called from the watch loop with the run time [s]: due link actions happen now."""
+        """Called from the watch loop with the run time: due link actions happen now.
+
+        The first call takes the link counters' baseline and fixes run time 0.
+
+        Parameters
+        ----------
+        t_run_s : float
+            Run time [s] (wall time since the simulator reported ``running``).
+
+        Raises
+        ------
+        RuntimeError
+            Before :meth:`start`, or an ``ip`` command that failed.
+        """
         link = self._started()
         if self._c0 is None:
             self._t0 = time.monotonic() - t_run_s      # before the counters' subprocesses
@@ -292,7 +338,19 @@ class HilSession:
             self._c1 = self.link.counters()
 
     def record(self, steps: int | None = None) -> dict[str, Any]:
-        """The run.json ``hil`` section (``steps``: the simulator's steps, for bytes per step)."""
+        """The run.json ``hil`` section.
+
+        Parameters
+        ----------
+        steps : int, optional
+            The simulator's steps, for bytes per step (none without).
+
+        Returns
+        -------
+        dict
+            ``mode`` alone before :meth:`start`; else the link, profile, fault, rate, tc, link
+            events, [``live_forward``], and the link counters over the run when measured.
+        """
         d: dict[str, Any] = {"mode": self.plan.mode}
         if self.link is None:
             return d

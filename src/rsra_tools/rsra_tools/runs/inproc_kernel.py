@@ -353,9 +353,35 @@ def _rows_applied(k, R2, truth, mean, A, X, any_decay):
 
 @njit(cache=True, nogil=True)
 def run_steps(k0, k1, P, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns):
-    """Steps ``k0 .. k1 - 1`` on the linear plant; returns (next step, status): status 1 =
-    the guard tripped on the step returned (its pre-apply rows written, as the Python loop
-    leaves them)."""
+    """Steps ``k0 .. k1 - 1`` of the in-process loop on the linear plant, compiled (numba).
+
+    Parameters
+    ----------
+    k0, k1 : int
+        First step and end (exclusive) of the chunk.
+    P, S, A, G, C, X, R : tuple
+        The packed state of each part: ``P`` the linear plant's,
+        ``S`` the sensors', ``A`` the accelerometer's (rng, noise, delay ring, head), ``G``
+        the SAS's, ``C`` the supervised controller's, ``X`` the actuation's, and ``R`` the
+        three groups of RunArrays rows (:class:`~rsra_tools.runs.compiled_loop.CompiledLoop`
+        packs them; the cores' own buffers, updated in place).
+    rec : bool
+        Whether to write the rows of ``R``.
+    has_sas, has_ctrl : bool
+        Whether the SAS and the controller take part.
+    fst : ndarray, shape (3,), float
+        Float state ``[SAS p_f, controller fade, last valid input stamp]``, updated in place.
+    ist : ndarray, shape (3,), int64
+        Int state ``[unused, controller was active, filters primed]``, updated in place.
+    pns : int
+        Step period [ns]: step k's control time is ``k * pns * 1e-9`` [s].
+
+    Returns
+    -------
+    (int, int)
+        ``(k, status)``: ``(k1, 0)`` when every step ran; ``(k, 1)`` when the plant's guard
+        tripped on step k (its pre-apply rows written, as the Python loop leaves them).
+    """
     cmd = np.zeros((2, X[0].shape[0]))
     have = np.array([has_sas, has_ctrl])
     for k in range(k0, k1):
@@ -371,7 +397,35 @@ def run_steps(k0, k1, P, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns
 
 @njit(cache=True, nogil=True)
 def run_steps_be(k0, k1, B, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns):
-    """:func:`run_steps` on the blade-element plant (``B``: its arrays)."""
+    """:func:`run_steps` on the blade-element plant (``B``: its arrays instead of ``P``).
+
+    Parameters
+    ----------
+    k0, k1 : int
+        First step and end (exclusive) of the chunk.
+    B, S, A, G, C, X, R : tuple
+        The packed state of each part: ``B`` the blade-element plant's,
+        ``S`` the sensors', ``A`` the accelerometer's (rng, noise, delay ring, head), ``G``
+        the SAS's, ``C`` the supervised controller's, ``X`` the actuation's, and ``R`` the
+        three groups of RunArrays rows (:class:`~rsra_tools.runs.compiled_loop.CompiledLoop`
+        packs them; the cores' own buffers, updated in place).
+    rec : bool
+        Whether to write the rows of ``R``.
+    has_sas, has_ctrl : bool
+        Whether the SAS and the controller take part.
+    fst : ndarray, shape (3,), float
+        Float state ``[SAS p_f, controller fade, last valid input stamp]``, updated in place.
+    ist : ndarray, shape (3,), int64
+        Int state ``[unused, controller was active, filters primed]``, updated in place.
+    pns : int
+        Step period [ns]: step k's control time is ``k * pns * 1e-9`` [s].
+
+    Returns
+    -------
+    (int, int)
+        ``(k, status)``: ``(k1, 0)`` when every step ran; ``(k, 1)`` when the plant's guard
+        tripped on step k (its pre-apply rows written, as the Python loop leaves them).
+    """
     cmd = np.zeros((2, X[0].shape[0]))
     have = np.array([has_sas, has_ctrl])
     for k in range(k0, k1):

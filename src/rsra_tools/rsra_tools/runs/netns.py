@@ -142,7 +142,17 @@ class HilLink:
     prefix_len: int = 30
 
     def exec_prefix(self, host: str) -> list[str]:
-        """``ip netns exec NAME`` for ``host`` ("rig" or "fc")."""
+        """``ip netns exec NAME`` for ``host``.
+
+        Parameters
+        ----------
+        host : str
+            ``"rig"``; anything else is the flight computer.
+
+        Returns
+        -------
+        list of str
+        """
         return ["ip", "netns", "exec", self.rig_ns if host == "rig" else self.fc_ns]
 
     def _sides(self) -> tuple[tuple[str, str], tuple[str, str]]:
@@ -150,7 +160,25 @@ class HilLink:
         return ((self.rig_ns, self.rig_if), (self.fc_ns, self.fc_if))
 
     def set_up(self, up: bool) -> float:
-        """Both veth ends up or down (the cable in or pulled); returns time.monotonic() after."""
+        """Both veth ends up or down (the cable in or pulled); the multicast route restored on up.
+
+        Parameters
+        ----------
+        up : bool
+            Up (True) or down.
+
+        Returns
+        -------
+        float
+            ``time.monotonic()`` after the change.
+
+        Raises
+        ------
+        RuntimeError
+            An ``ip`` command failed.
+        subprocess.TimeoutExpired
+            One took more than 10 s.
+        """
         state = "up" if up else "down"
         for ns, dev in self._sides():
             _run(["ip", "-n", ns, "link", "set", dev, state])
@@ -159,11 +187,28 @@ class HilLink:
         return time.monotonic()
 
     def set_rate(self, rate_bit_s: float) -> str:
-        """A token-bucket limit of ``rate_bit_s`` [bit/s] each way (``tc qdisc tbf``).
+        """A token-bucket limit of ``rate_bit_s`` each way (``tc qdisc tbf``).
 
-        Burst: 10 ms of the rate, at least one 1500-byte frame plus headroom; the queue holds
-        at most 20 ms of traffic (older packets are dropped, as a saturated link does).
-        Returns the tc arguments used (recorded in run.json).
+        Burst: 10 ms of the rate, at least 4096 bytes (one 1500-byte frame plus headroom); the
+        queue holds at most 20 ms of traffic (older packets are dropped, as a saturated link
+        does).
+
+        Parameters
+        ----------
+        rate_bit_s : float
+            Rate [bit/s] (truncated to an integer for tc).
+
+        Returns
+        -------
+        str
+            The tc arguments used (recorded in run.json).
+
+        Raises
+        ------
+        RuntimeError
+            A ``tc`` command failed.
+        subprocess.TimeoutExpired
+            One took more than 10 s.
         """
         burst = max(int(rate_bit_s / 8 * 0.010), 4096)
         args = ["tbf", "rate", f"{int(rate_bit_s)}bit", "burst", str(burst), "latency", "20ms"]
@@ -193,6 +238,7 @@ class HilLink:
         return {"transport": "UDPv4 (Fast DDS, shared memory off)", **asdict(self)}
 
     def exists(self) -> bool:
+        """Whether either namespace of the link still exists."""
         names = set(owned_namespaces())
         return self.rig_ns in names or self.fc_ns in names
 
@@ -245,7 +291,27 @@ def create() -> HilLink:
 
 
 def write_profile(link: HilLink, template: Path, dest: Path) -> Path:
-    """The shipped profile with this link's addresses, written to ``dest``."""
+    """The shipped Fast DDS profile with this link's addresses, written to ``dest``.
+
+    Parameters
+    ----------
+    link : HilLink
+        Its ``rig_addr`` and ``fc_addr`` replace ``@RIG_ADDR@`` and ``@FC_ADDR@``.
+    template : Path
+        The profile template.
+    dest : Path
+        Written (overwritten).
+
+    Returns
+    -------
+    Path
+        ``dest``.
+
+    Raises
+    ------
+    OSError
+        The template cannot be read or ``dest`` written.
+    """
     text = Path(template).read_text()
     dest.write_text(text.replace("@RIG_ADDR@", link.rig_addr).replace("@FC_ADDR@", link.fc_addr))
     return dest
@@ -255,7 +321,18 @@ def start_reaper(link: HilLink) -> subprocess.Popen:
     """A child that removes ``link``'s namespaces when this process dies (even SIGKILLed).
 
     It gets SIGTERM from the parent-death signal (or sees its parent change) and then
-    deletes the namespaces; stop it normally with ``terminate()`` after :meth:`remove`.
+    deletes the namespaces; stop it normally with ``terminate()`` after
+    :meth:`HilLink.remove`.
+
+    Parameters
+    ----------
+    link : HilLink
+        The namespaces to remove.
+
+    Returns
+    -------
+    subprocess.Popen
+        The reaper (``python -m rsra_tools.runs.netns reap``).
     """
     from rsra_tools.runs.orchestrate import spawn
     return spawn([sys.executable, "-m", "rsra_tools.runs.netns", "reap", str(os.getpid()),
