@@ -54,13 +54,26 @@ def die_with_parent(sig: int = signal.SIGTERM) -> None:
 
     Linux only (a no-op elsewhere). Start children from the main thread: the signal
     follows the creating *thread*, not the process.
+
+    Parameters
+    ----------
+    sig : int
+        The parent-death signal (``PR_SET_PDEATHSIG``).
     """
     if _PRCTL is not None:
         _PRCTL(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
 
 
 def spawn(cmd, **kwargs) -> subprocess.Popen:
-    """``subprocess.Popen`` in a new session that dies with this process (see module doc)."""
+    """``subprocess.Popen`` in a new session that dies with this process (see module doc).
+
+    Parameters
+    ----------
+    cmd : list of str
+    **kwargs
+        To ``Popen``; ``start_new_session`` defaults to True, on Linux ``preexec_fn`` to
+        :func:`die_with_parent`. ``Popen``'s errors (OSError) pass through.
+    """
     kwargs.setdefault("start_new_session", True)
     if sys.platform.startswith("linux"):
         kwargs.setdefault("preexec_fn", die_with_parent)
@@ -69,8 +82,20 @@ def spawn(cmd, **kwargs) -> subprocess.Popen:
 
 @contextlib.contextmanager
 def stop_signals(signals=(signal.SIGTERM, signal.SIGHUP)):
-    """Within the block, ``signals`` raise KeyboardInterrupt once (like Ctrl-C); later ones,
-    and a second Ctrl-C, are ignored so the bounded teardown in ``finally`` completes."""
+    """Within the block, ``signals`` and SIGINT raise KeyboardInterrupt once (like Ctrl-C).
+
+    Later ones, and a second Ctrl-C, are ignored so the bounded teardown in ``finally``
+    completes; old handlers restored on exit. Off the main thread: no change, yields None.
+
+    Parameters
+    ----------
+    signals : tuple of int
+
+    Yields
+    ------
+    list of int or None
+        The signal that fired, if any.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -101,7 +126,18 @@ class NodeDied(RuntimeError):
 
 
 def find_executable(package: str, executable: str) -> Path:
-    """Resolve ``package``/``executable`` as ``ros2 run`` does (AMENT_PREFIX_PATH)."""
+    """Resolve ``package``/``executable`` as ``ros2 run`` does (AMENT_PREFIX_PATH).
+
+    Parameters
+    ----------
+    package, executable : str
+        Looked up as ``PREFIX/lib/PACKAGE/EXECUTABLE``, first prefix first.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such executable file on AMENT_PREFIX_PATH.
+    """
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
         if not prefix:
             continue
@@ -180,13 +216,28 @@ def pick_domain_id() -> int:
 
 
 def release_domain_id(domain: int) -> None:
-    """Give back a domain id taken by :func:`pick_domain_id` (no-op if not held)."""
+    """Give back a domain id taken by :func:`pick_domain_id` (no-op if not held).
+
+    Parameters
+    ----------
+    domain : int
+    """
     fd = _HELD.pop(domain, None)
     if fd is not None:
         os.close(fd)
 
 
 def isolated_env(domain_id: int) -> dict:
+    """A copy of ``os.environ`` for a node graph of its own on DDS domain ``domain_id``.
+
+    Discovery on localhost only, Fast DDS by default, unbuffered output, no colour, one BLAS
+    thread unless set, the one-host profile (:func:`with_one_host_profile`).
+
+    Parameters
+    ----------
+    domain_id : int
+        ``ROS_DOMAIN_ID``.
+    """
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -251,9 +302,24 @@ class NodeProcess:
 
     @property
     def log_path(self) -> Path:
+        """The node's log file, ``log_dir/NAME.log``."""
         return Path(self.log_dir) / f"{self.name}.log"
 
     def start(self, env: dict) -> "NodeProcess":
+        """Start the node (wrapped by ``wrap``), output to :attr:`log_path`; returns ``self``.
+
+        ``rt_priority`` > 0: SCHED_FIFO, or normal priority where refused (``rt_note`` says).
+
+        Parameters
+        ----------
+        env : dict
+            The node's environment.
+
+        Raises
+        ------
+        FileNotFoundError
+            The executable is not on AMENT_PREFIX_PATH (:func:`find_executable`).
+        """
         exe = find_executable(self.package, self.executable)
         Path(self.log_dir).mkdir(parents=True, exist_ok=True)
         with open(self.log_path, "wb") as log:
@@ -269,12 +335,19 @@ class NodeProcess:
         return self
 
     def log_text(self) -> str:
+        """The node's log so far (empty when it cannot be read)."""
         try:
             return self.log_path.read_text(errors="replace")
         except OSError:
             return ""
 
     def tail(self, lines: int = 20) -> str:
+        """The last ``lines`` lines of the node's log, joined.
+
+        Parameters
+        ----------
+        lines : int
+        """
         return "\n".join(self.log_text().splitlines()[-lines:])
 
     @property
@@ -285,6 +358,7 @@ class NodeProcess:
         return self._reap() if self._exited() else None
 
     def alive(self) -> bool:
+        """Whether the node was started and its group leader has not exited."""
         return self.popen is not None and not self._exited()
 
     def _exited(self) -> bool:
@@ -321,7 +395,21 @@ class NodeProcess:
         return p.returncode
 
     def wait_for_log(self, pattern: str, timeout_s: float) -> None:
-        """Wait until ``pattern`` (regex) appears in the log; NodeDied if the node exits first."""
+        """Wait until ``pattern`` (regex, ``re.search``) appears in the log.
+
+        Parameters
+        ----------
+        pattern : str
+        timeout_s : float
+            Bound on the wait [s].
+
+        Raises
+        ------
+        NodeDied
+            The node exited first.
+        TimeoutError
+            Not found within ``timeout_s``.
+        """
         rx = re.compile(pattern)
         deadline = time.monotonic() + timeout_s
         while True:
@@ -346,7 +434,13 @@ class NodeProcess:
 
     def stop(self, timeout_s: float = 10.0) -> int | None:
         """SIGINT, wait, SIGTERM, wait, SIGKILL; the group's leftovers killed before the
-        leader is reaped; returns the exit code."""
+        leader is reaped; returns the exit code (None: never started).
+
+        Parameters
+        ----------
+        timeout_s : float
+            Wait after SIGINT [s] (2 s after SIGTERM and SIGKILL).
+        """
         if self.popen is None:
             return None
         for sig, wait in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
@@ -363,6 +457,13 @@ def stop_all(first, last=(), timeout_s: float = 8.0) -> None:
 
     ``last`` is for the recorder: it must see the producers' final messages. The whole
     stop takes at most ``2 * (timeout_s + 4)`` s and usually well under a second.
+
+    Parameters
+    ----------
+    first, last : iterable of NodeProcess or None
+        None and never-started entries are skipped.
+    timeout_s : float
+        Each group's shared bound after SIGINT [s].
     """
     for group in (first, last):
         group = [n for n in group if n is not None and n.popen is not None]
