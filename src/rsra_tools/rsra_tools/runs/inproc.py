@@ -67,8 +67,27 @@ class RunArrays:
 
 
 def build_cores(scenario, plant=None):
-    """Simulator core, SAS core (or None) and supervised controller (or None) for a scenario
-    (``plant``: a prebuilt plant for the core, default the scenario's)."""
+    """Simulator core, SAS core (or None) and supervised controller (or None) for a scenario.
+
+    The controller is the HHC's (``controller_type: hhc``) or the FS-LQR's, built from the
+    scenario's model file and settings at the step period ``1 / step_rate_hz``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A loaded scenario (:func:`~rsra_tools.runs.scenario.load_scenario`).
+    plant : optional
+        A prebuilt plant for the core; None: the scenario's.
+
+    Returns
+    -------
+    (SimulatorCore, Sas or None, controller or None)
+
+    Raises
+    ------
+    vibration_controller.hhc.TMatrixError
+        HHC: a T file the controller refuses (from ``build_hhc_controller``).
+    """
     from rsra_sim.sas import Sas
     from rsra_sim.simulation import SimulatorCore
     from vibration_controller.controller import build_controller
@@ -421,6 +440,27 @@ def write_bag(bag_dir: str | Path, run: RunArrays, clock_mode: str = "lockstep")
     The messages are the ones rosbags' per-message serialiser gives for the same values, in
     the same order (step by step: /clock, the sensor topics, the commands, the truth; then
     one SimulatorStatus), written as whole chunks from the arrays (:mod:`rsra_tools.bag.mcap_rows`).
+
+    Parameters
+    ----------
+    bag_dir : str or Path
+        The bag directory to create (must not exist).
+    run : RunArrays
+        A recorded run (``record=True``); its first ``run.steps`` rows are written.
+    clock_mode : str
+        Recorded as ``inproc-<clock_mode>`` in the SimulatorStatus.
+
+    Returns
+    -------
+    Path
+        ``bag_dir``.
+
+    Raises
+    ------
+    rosbags.rosbag2.WriterError
+        ``bag_dir`` exists already.
+    BagError
+        No ``rsra_msgs`` definitions found (:func:`rsra_tools.bag.read.repo_typestore`).
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rsra_common import interfaces

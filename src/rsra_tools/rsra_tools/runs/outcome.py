@@ -18,9 +18,24 @@ EPILOG = """exit codes:
 
 
 def closing(to_stderr: bool, result: dict, code: int, exit_data_lost: int = 3) -> int:
-    """Print the run's last lines (its real-time verdict, any data lost) and return its exit
-    code: ``code`` if not 0, else ``exit_data_lost`` when a per-step topic is short (see
-    :data:`EPILOG`). ``to_stderr``: stdout carries JSON (``--json``)."""
+    """Print the run's last lines (its real-time verdict, any data lost); return its exit code.
+
+    Parameters
+    ----------
+    to_stderr : bool
+        stdout carries JSON (``--json``): the lines go to stderr.
+    result : dict
+        The run's analysis result (``realtime``, ``completeness``).
+    code : int
+        The exit code so far.
+    exit_data_lost : int
+        The code for a per-step topic that is short (see :data:`EPILOG`).
+
+    Returns
+    -------
+    int
+        ``code`` if not 0; else ``exit_data_lost`` when a per-step topic is short, else 0.
+    """
     from rsra_tools.analysis.verdict import completeness_lines, is_short
     rt = result.get("realtime")
     if rt is not None:

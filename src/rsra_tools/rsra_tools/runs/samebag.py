@@ -59,7 +59,25 @@ def _fields_equal(a, b, skip, ma, mb) -> list[str]:
 
 
 def compare_bags(bag_a, bag_b) -> dict:
-    """``{"same": bool, "topics": {topic: {...}}}`` for two bags (see module doc)."""
+    """Whether two bags hold the same run, topic by topic (the rules of the module doc).
+
+    Parameters
+    ----------
+    bag_a, bag_b : path
+        The two bags (anything :func:`rsra_tools.bag.read.read_raw` reads).
+
+    Returns
+    -------
+    dict
+        ``{"same": bool, "topics": {topic: {"messages": [n_a, n_b], "same": bool,
+        "compared": how, ...}}}``: with ``why``, ``differing_fields``, ``distinct`` or
+        ``first_difference`` where they apply.
+
+    Raises
+    ------
+    BagError
+        A bag that cannot be read (:func:`~rsra_tools.bag.read.read_raw`, ``read_run``).
+    """
     from rsra_tools.bag.read import read_raw, read_run
     ra, ta, *_ = read_raw(bag_a)
     rb, tb, *_ = read_raw(bag_b)

@@ -119,6 +119,7 @@ class Scenario:
 
     @property
     def n_steps(self) -> int:
+        """Steps of the run, ``round(duration_s * step_rate_hz)``."""
         return int(round(self.duration_s * self.step_rate_hz))
 
 

@@ -28,17 +28,46 @@ class StationArrays:
     mean: np.ndarray
 
     def sense(self, k: int, frame) -> None:
-        """Step k's sensed stations (before the core applies step k)."""
+        """Step k's sensed stations (before the core applies step k).
+
+        Parameters
+        ----------
+        k : int
+            Step (row) index.
+        frame : SensorFrame
+            The sensors' frame of step k (its ``stations``, (3 S,) [ft/s^2]).
+        """
         self.accel[k] = frame.stations
 
     def record_truth(self, k: int, core) -> None:
-        """Step k's station truth (after the core applied step k)."""
+        """Step k's station truth (after the core applied step k).
+
+        Parameters
+        ----------
+        k : int
+            Step (row) index.
+        core : rsra_sim.simulation.SimulatorCore
+            Its ``stations.samples`` (M, 3 S) and ``stations.mean`` (3 S,) [ft/s^2].
+        """
         self.truth[k] = core.stations.samples
         self.mean[k] = core.stations.mean
 
 
 def station_arrays(core, rows: int) -> StationArrays | None:
-    """Buffers for ``rows`` steps of ``core``'s stations (None: elastic fuselage off)."""
+    """Zeroed buffers for ``rows`` steps of ``core``'s stations.
+
+    Parameters
+    ----------
+    core : rsra_sim.simulation.SimulatorCore
+        Its ``stations`` (None: elastic fuselage off).
+    rows : int
+        Steps to hold.
+
+    Returns
+    -------
+    StationArrays or None
+        ``accel`` (rows, 3 S), ``truth`` (rows, M, 3 S), ``mean`` (rows, 3 S); None when off.
+    """
     st = core.stations
     if st is None:
         return None
@@ -49,7 +78,17 @@ def station_arrays(core, rows: int) -> StationArrays | None:
 
 
 def station_topics(stations: StationArrays | None) -> dict:
-    """The station topics and their types of a run (none when off)."""
+    """The station topics and their types of a run.
+
+    Parameters
+    ----------
+    stations : StationArrays or None
+
+    Returns
+    -------
+    dict of str to str
+        ``interfaces.STATION_TOPICS``; empty when ``stations`` is None.
+    """
     from rsra_common import interfaces
     return {} if stations is None else dict(interfaces.STATION_TOPICS)
 
@@ -62,8 +101,26 @@ def _xyz(v: np.ndarray) -> dict:
 
 
 def station_messages(stations: StationArrays | None, period_ns: int, T, hdr) -> tuple:
-    """``(accel, truth)`` message rows ``(topic, template, columns(sl, head))`` (None each
-    when off): StationAccel after the sensors, StationTruth after the c.g. truth."""
+    """The StationAccel and StationTruth message rows of a run's bag (as the simulator node).
+
+    Parameters
+    ----------
+    stations : StationArrays or None
+        The run's station rows (None: off).
+    period_ns : int
+        Step period [ns] (the truth's ``sample_period_s = period / M``).
+    T : mapping
+        The typestore's types (``store.types``).
+    hdr : callable
+        ``hdr(frame_id)`` -> a Header template.
+
+    Returns
+    -------
+    tuple
+        ``(accel, truth)``, each ``(topic, template message, columns(sl, head))`` (columns
+        of the rows ``sl``, merged with the header columns ``head``); ``(None, None)`` when
+        off. StationAccel is written after the sensors, StationTruth after the c.g. truth.
+    """
     if stations is None:
         return None, None
     from rsra_common import interfaces
@@ -90,8 +147,17 @@ def station_messages(stations: StationArrays | None, period_ns: int, T, hdr) -> 
 
 
 def station_waits(scenario) -> list:
-    """The simulator's extra ``wait_for_subscribers`` entries of a node-graph run: the
-    recorder on each station topic when the elastic fuselage is on (none when off)."""
+    """The simulator's extra ``wait_for_subscribers`` entries of a node-graph run.
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    list of str
+        ``TOPIC:1`` per station topic (the recorder) with the elastic fuselage on; else empty.
+    """
     from rsra_common import interfaces
     if not scenario.simulator_settings.elastic_fuselage.enabled:
         return []
@@ -99,8 +165,18 @@ def station_waits(scenario) -> list:
 
 
 def station_recorder(scenario) -> dict:
-    """The recorder's extra parameters: its topic list with the station topics when the
-    elastic fuselage is on (none when off: the default list, today's bag)."""
+    """The recorder's extra parameters for the station topics.
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    dict
+        ``{"topics": run topics + station topics}`` with the elastic fuselage on; else
+        empty (the default list, the bag without stations).
+    """
     from rsra_common import interfaces
     if not scenario.simulator_settings.elastic_fuselage.enabled:
         return {}

@@ -22,6 +22,13 @@ RUNS = (("hover", 0.05), ("hover_blade_element", 0.02))
 
 
 def warm() -> float:
+    """Run :data:`RUNS` through both loops (compiled with and without rows, Python) in process.
+
+    Returns
+    -------
+    float
+        The wall time it took [s].
+    """
     from .inproc import run_inproc
     from .scenario import load_scenario
     t0 = time.monotonic()
