@@ -8,7 +8,7 @@ committed files equal what this module builds.
   w_dot sensed and truth (the truth mean over each step) through the switch-on, the
   swashplate commands, the N/rev envelopes per revolution with the level at switch-on, the
   controller's N/rev command amplitude, the controller flags, the live/simulator status;
-  a "stations" tab with the elastic fuselage's station accelerometers (issue 30).
+  a "stations" tab with the elastic fuselage's station accelerometers.
 * ``rsra_compare.json``: two runs side by side, each written by
   ``rsra analyze BAG --foxglove --foxglove-prefix /a`` (and ``/b``): their N/rev envelopes,
   accelerations and commands on shared axes.

@@ -1,6 +1,6 @@
 """The Python side of the compiled in-process loop: what it can serve, the cores' state packed
 into the arrays the kernels of :mod:`rsra_tools.runs.inproc_kernel` step, and the loop object
-:func:`rsra_tools.runs.inproc.run_inproc` drives in chunks (issue 29).
+:func:`rsra_tools.runs.inproc.run_inproc` drives in chunks.
 """
 from __future__ import annotations
 

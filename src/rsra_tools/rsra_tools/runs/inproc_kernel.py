@@ -1,5 +1,5 @@
 """The in-process loop as one compiled call: linear plant + sensors + actuation + SAS +
-supervised FS-LQR controller, step after step, without Python between them (issue 29).
+supervised FS-LQR controller, step after step, without Python between them.
 
 :func:`rsra_tools.runs.inproc.run_inproc` runs a scenario through here (the cores packed
 and driven by :class:`rsra_tools.runs.compiled_loop.CompiledLoop`) when
@@ -398,6 +398,9 @@ def run_steps(k0, k1, P, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns
 @njit(cache=True, nogil=True)
 def run_steps_be(k0, k1, B, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns):
     """:func:`run_steps` on the blade-element plant (``B``: its arrays instead of ``P``).
+
+    Not reached while :func:`~rsra_tools.runs.compiled_loop.unsupported` refuses the
+    blade-element plant (its compiled step is not bit-identical to the plant's own).
 
     Parameters
     ----------
