@@ -135,6 +135,10 @@ class LiveServer:
         The controller's authority per channel [rad].
     backlog : int
         Per-client message backlog of the WebSocket server.
+    queue_size : int
+        Frames a node may queue for the server thread (and at most QUEUE_BYTES).
+    name : str
+        Server name given to ``foxglove.start_server``.
     """
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8765, http_port: int | None = 8766, *,
