@@ -54,7 +54,7 @@ class FeedWriter:
         self.sent = self.dropped = 0
 
     def offer(self, topic: str, raw) -> None:
-        """Send one raw message of a streamed topic; never blocks (others are ignored).
+        """Send one raw message of a streamed topic; never blocks (other topics: ignored).
 
         A frame longer than ``PIPE_BUF``, a full pipe or a closed reader drops it and counts it
         in ``dropped``.
