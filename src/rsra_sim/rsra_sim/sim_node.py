@@ -65,7 +65,18 @@ CLOCK_MODES = ("lockstep", "realtime")
 
 
 class SimNode:
-    """Owns an rclpy Node; :meth:`run` is the whole life of the simulator."""
+    """Owns an rclpy Node; :meth:`run` is the whole life of the simulator.
+
+    Parameters
+    ----------
+    stop : stop flag
+        From ``install_stop_handlers``; a set flag ends the run (or the startup wait).
+
+    Raises
+    ------
+    ParamError
+        If a node parameter, the model file or the simulator settings it names is refused.
+    """
 
     def __init__(self, stop):
         from rclpy.node import Node
@@ -225,7 +236,14 @@ class SimNode:
 
     # -- the run --------------------------------------------------------------------------
     def run(self) -> int:
-        """Wait for the peers, run the clock loop, publish the final status; the exit code."""
+        """Wait for the peers, run the clock loop, publish the final status; the exit code.
+
+        Returns
+        -------
+        int
+            0 (finished or interrupted), ``EXIT_STARTUP`` (peers not ready within the
+            startup timeout) or ``EXIT_DIVERGED`` (final status sent with ``diverged``).
+        """
         self._create_entities()
         loop = self._make_loop()
         t_end = time.monotonic() + self.startup_timeout_s
@@ -266,6 +284,19 @@ class SimNode:
 
 
 def main(args=None):
+    """Entry point of ``rsra_simulator``: build the node, run it, shut rclpy down.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        ROS arguments for ``rclpy.init``.
+
+    Returns
+    -------
+    int
+        The exit code: ``EXIT_PARAM`` if a parameter is refused, else :meth:`SimNode.run`'s
+        (0 on Ctrl-C).
+    """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     stop = install_stop_handlers()

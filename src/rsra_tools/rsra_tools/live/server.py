@@ -135,6 +135,10 @@ class LiveServer:
         The controller's authority per channel [rad].
     backlog : int
         Per-client message backlog of the WebSocket server.
+    queue_size : int
+        Frames a node may queue for the server thread (and at most QUEUE_BYTES).
+    name : str
+        Server name given to ``foxglove.start_server``.
     """
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8765, http_port: int | None = 8766, *,
@@ -240,10 +244,12 @@ class LiveServer:
 
     @property
     def ws_url(self) -> str:
+        """The WebSocket URL, ``ws://host:port``."""
         return f"ws://{self.host}:{self.port}"
 
     @property
     def dashboard_url(self) -> str | None:
+        """The dashboard page URL, or None without an HTTP port."""
         return None if self.http_port is None else f"http://{self.host}:{self.http_port}/"
 
     # -- feeding --------------------------------------------------------------------------
@@ -320,6 +326,7 @@ class LiveServer:
             ch.log(msg, log_time=log_time)
 
     def status(self) -> dict:
+        """The ``/rsra/live/status`` message (step, progress, counters, clients)."""
         d = self.derived
         dur = self.duration_s
         t_done = (d.step + 1) / self.rate if d.step >= 0 else 0.0
