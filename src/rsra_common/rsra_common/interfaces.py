@@ -1,12 +1,10 @@
 """Topic names, types, QoS and message conversion: the one place that owns them.
 
-Names and type strings are plain data (usable by the rosbags-based tools with
-no rclpy); QoS profiles and conversions import rclpy / rsra_msgs lazily, so
-importing this module never needs a ROS installation.
+Names and type strings are plain data (usable by the rosbags-based tools with no rclpy); QoS
+profiles and conversions import rclpy / rsra_msgs lazily, so importing needs no ROS.
 
-Time: every stamp is simulation time derived from the integer step index,
-``stamp_ns = step * period_ns``, so stamps are exact integers and identical in
-the ROS graph and in the in-process runner.
+Time: every stamp is simulation time from the integer step index, ``stamp_ns = step *
+period_ns``: exact integers, identical in the ROS graph and in the in-process runner.
 """
 from __future__ import annotations
 
@@ -55,9 +53,8 @@ TOPICS = {
 #: Type of the truth topic.
 TRUTH_TYPE = TOPICS[TRUTH]
 
-#: The elastic fuselage's station accelerometers (issue 30) and their truth. Published and
-#: recorded only when the simulator's ``elastic_fuselage`` is enabled, so a run without it
-#: keeps today's topics (and bag) exactly.
+#: The elastic fuselage's station accelerometers and their truth: published and recorded
+#: only when the simulator's ``elastic_fuselage`` is on (a run without it has neither).
 STATION_ACCEL = "/rsra/fuselage/stations"
 STATION_TRUTH = "/rsra/truth/stations"
 STATION_TOPICS = {
@@ -96,7 +93,18 @@ CONTROL_NAMES = ("B1s", "theta_C", "A1s", "theta_TR")
 
 
 def period_ns(rate_hz: float) -> int:
-    """Integer step period [ns]; refuses rates whose period is not a whole nanosecond."""
+    """Integer step period [ns] of a step rate: ``round(1e9 / rate_hz)``.
+
+    Parameters
+    ----------
+    rate_hz : float
+        Step rate [Hz].
+
+    Raises
+    ------
+    ValueError
+        If ``rate_hz`` is not > 0, or its period is not a whole nanosecond (within 1e-6 ns).
+    """
     if not rate_hz > 0:
         raise ValueError(f"step rate must be > 0 Hz, got {rate_hz!r}")
     ns = round(1e9 / rate_hz)
@@ -106,27 +114,29 @@ def period_ns(rate_hz: float) -> int:
 
 
 def step_time_s(step: int, period: int) -> float:
-    """Simulation time of step ``step`` [s] for a period of ``period`` ns."""
+    """Simulation time [s] of a step: ``step * period * 1e-9``.
+
+    Parameters
+    ----------
+    step, period : int
+        Step index; step period [ns].
+    """
     return step * period * 1e-9
 
 
 # -- QoS ---------------------------------------------------------------------------------
 def qos(kind: str):
-    """QoS profile for a topic class.
+    """``rclpy.qos.QoSProfile`` (keep-last, volatile) for a topic class; imports rclpy.
 
-    ``"data"``: sensors, commands, status: reliable, keep-last 100, volatile.
-    Reliable because lockstep waits on every message; depth covers bursts.
-    ``"clock"``: reliable keep-last 10 (rclpy's own best-effort /clock
-    subscription matches it). ``"record"``: the recorder's subscriptions,
-    reliable keep-last 2000 so nothing is dropped while the writer flushes.
-    ``"stream"``: the simulator's per-step publications (sensors, applied command, /clock):
-    reliable keep-last 1000 on the writer, so a reader outside the lockstep loop (the
-    recorder, a test capture) that falls up to 1000 steps behind loses nothing (a reliable
-    keep-last writer overwrites samples a slow reader has not acknowledged). Matches
-    ``"data"`` and ``"record"`` readers (depth is not part of QoS matching).
-    ``"view"``: the live view's subscriptions, best-effort keep-last 1000: a reliable writer
-    never waits for a best-effort reader, so a slow viewer loses samples instead of holding
-    back the lockstep loop (the depth rides out 2 s of a starved viewer at 500 Hz).
+    Parameters
+    ----------
+    kind : str
+        ``"data"`` (sensors, commands, status; lockstep waits on each): reliable, depth 100.
+        ``"clock"``: reliable, depth 10. ``"record"`` (the recorder's readers): reliable, depth
+        2000. ``"stream"`` (the simulator's per-step writers): reliable, depth 1000, so a reader
+        up to 1000 steps behind loses nothing. ``"view"`` (live view readers): best-effort,
+        depth 1000, so a slow viewer loses samples instead of holding back the loop.
+        Any other ``kind`` raises ``KeyError``.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     depth = {"data": 100, "clock": 10, "record": 2000, "stream": 1000, "view": 1000}[kind]
@@ -138,29 +148,65 @@ def qos(kind: str):
 
 # -- conversion ---------------------------------------------------------------------------
 def fill_header(msg, stamp_ns: int, frame_id: str = "") -> None:
+    """Set ``msg.header`` in place: stamp (split into sec, nanosec) and frame id.
+
+    Parameters
+    ----------
+    msg : message with a ``header``
+    stamp_ns : int
+    frame_id : str
+    """
     msg.header.stamp.sec = int(stamp_ns // 1_000_000_000)
     msg.header.stamp.nanosec = int(stamp_ns % 1_000_000_000)
     msg.header.frame_id = frame_id
 
 
 def stamp_ns_of(msg) -> int:
+    """Header stamp of ``msg`` [ns] as an integer.
+
+    Parameters
+    ----------
+    msg : message with a ``header``
+    """
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 def stamp_s(msg) -> float:
-    """Header stamp [s] (simulation time)."""
+    """Header stamp [s] (simulation time).
+
+    Parameters
+    ----------
+    msg : message with a ``header``
+    """
     return stamp_ns_of(msg) * 1e-9
 
 
 def fill_accel(msg, step: int, stamp_ns: int, accel: np.ndarray) -> None:
-    """FuselageAccel from ``accel`` (6,) in :data:`ACCEL_FIELDS` order [ft/s^2, rad/s^2]."""
+    """Fill a FuselageAccel (frame ``pilot_station``) in place.
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.FuselageAccel
+    step, stamp_ns : int
+    accel : numpy.ndarray, shape (6,)
+        In :data:`ACCEL_FIELDS` order [ft/s^2 x3, rad/s^2 x3].
+    """
     fill_header(msg, stamp_ns, "pilot_station")
     msg.step = int(step)
     msg.u_dot, msg.v_dot, msg.w_dot, msg.p_dot, msg.q_dot, msg.r_dot = (float(v) for v in accel)
 
 
 def fill_station_accel(msg, step: int, stamp_ns: int, stations, values: np.ndarray) -> None:
-    """StationAccel from ``values`` (3 S,): x, y, z of station s at 3 s .. 3 s + 2 [ft/s^2]."""
+    """Fill a StationAccel (frame ``stations``) in place.
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.StationAccel
+    step, stamp_ns : int
+    stations : sequence of S str
+    values : array_like, shape (3 S,)
+        x, y, z of station s at 3 s .. 3 s + 2 [ft/s^2].
+    """
     from array import array
     fill_header(msg, stamp_ns, "stations")
     msg.step = int(step)
@@ -173,7 +219,17 @@ def fill_station_accel(msg, step: int, stamp_ns: int, stations, values: np.ndarr
 
 def fill_station_truth(msg, step: int, stamp_ns: int, stations, samples: np.ndarray,
                        mean: np.ndarray, sample_period_s: float) -> None:
-    """StationTruth from ``samples`` (M, 3 S) and ``mean`` (3 S,) [ft/s^2] (station-major)."""
+    """Fill a StationTruth (frame ``stations``) in place.
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.StationTruth
+    step, stamp_ns : int
+    stations : sequence of S str
+    samples, mean : array_like, shape (M, 3 S) and (3 S,)
+        Samples inside the step and their mean, station-major x, y, z [ft/s^2].
+    sample_period_s : float
+    """
     from array import array
     fill_header(msg, stamp_ns, "stations")
     msg.step = int(step)
@@ -189,6 +245,14 @@ def fill_station_truth(msg, step: int, stamp_ns: int, stations, samples: np.ndar
 
 
 def accel_array(msg, out: np.ndarray) -> np.ndarray:
+    """Write a FuselageAccel's (or TruthAccel's) accelerations into and return ``out``.
+
+    Parameters
+    ----------
+    msg : FuselageAccel or TruthAccel
+    out : numpy.ndarray, shape (6,)
+        Filled in :data:`ACCEL_FIELDS` order [ft/s^2, rad/s^2].
+    """
     out[0] = msg.u_dot
     out[1] = msg.v_dot
     out[2] = msg.w_dot
@@ -199,7 +263,15 @@ def accel_array(msg, out: np.ndarray) -> np.ndarray:
 
 
 def fill_fuselage_state(msg, step: int, stamp_ns: int, fuselage: np.ndarray) -> None:
-    """FuselageState from ``fuselage`` (9,) in message order (u, v, w, p, q, r, phi, theta, psi)."""
+    """Fill a FuselageState (frame ``body``) in place.
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.FuselageState
+    step, stamp_ns : int
+    fuselage : array_like, shape (9,)
+        Message order u, v, w, p, q, r, phi, theta, psi [ft/s, rad/s, rad].
+    """
     fill_header(msg, stamp_ns, "body")
     msg.step = int(step)
     (msg.u, msg.v, msg.w, msg.p, msg.q, msg.r, msg.phi, msg.theta,
@@ -207,7 +279,14 @@ def fill_fuselage_state(msg, step: int, stamp_ns: int, fuselage: np.ndarray) -> 
 
 
 def fuselage_array(msg, out: np.ndarray) -> np.ndarray:
-    """Fuselage state in model order (u, w, theta, q, v, phi, p, r)."""
+    """Write a FuselageState into and return ``out``, in model order (psi dropped).
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.FuselageState
+    out : numpy.ndarray, shape (8,)
+        Filled as :data:`FUSELAGE_MODEL_FIELDS` (u, w, theta, q, v, phi, p, r).
+    """
     out[0] = msg.u
     out[1] = msg.w
     out[2] = msg.theta
@@ -221,12 +300,23 @@ def fuselage_array(msg, out: np.ndarray) -> np.ndarray:
 
 def fill_rotor_state(msg, step: int, stamp_ns: int, azimuth: float, omega: float, n_blades: int,
                      blade_flap, blade_flap_rate, mbc, mbc_rate) -> None:
+    """Fill a RotorState (frame ``rotor``) in place; sequences as plain lists.
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.RotorState
+    step, stamp_ns : int
+    azimuth, omega : float
+        Rotor azimuth [rad] and speed [rad/s].
+    n_blades : int
+    blade_flap, blade_flap_rate, mbc, mbc_rate : array_like
+        Blade flap [rad] and rates [rad/s]; multi-blade coordinates and rates.
+    """
     fill_header(msg, stamp_ns, "rotor")
     msg.step = int(step)
     msg.azimuth = float(azimuth)
     msg.omega = float(omega)
     msg.n_blades = int(n_blades)
-    # Plain lists; the sim node uses the faster array("d", bytes) form on its hot path.
     msg.blade_flap = np.asarray(blade_flap, dtype=float).tolist()
     msg.blade_flap_rate = np.asarray(blade_flap_rate, dtype=float).tolist()
     msg.mbc = np.asarray(mbc, dtype=float).tolist()
@@ -234,7 +324,18 @@ def fill_rotor_state(msg, step: int, stamp_ns: int, azimuth: float, omega: float
 
 
 def rotor_mbc_array(msg, out: np.ndarray) -> np.ndarray:
-    """The model's rotor states (beta_0, beta_1c, beta_1s and rates) from a RotorState."""
+    """Write beta_0, beta_1c, beta_1s and their rates from a RotorState into and return ``out``.
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.RotorState
+    out : numpy.ndarray, shape (6,)
+
+    Raises
+    ------
+    ValueError
+        If ``mbc`` or ``mbc_rate`` has fewer than 3 entries.
+    """
     mbc = msg.mbc
     rate = msg.mbc_rate
     if len(mbc) < 3 or len(rate) < 3:
@@ -251,7 +352,17 @@ def rotor_mbc_array(msg, out: np.ndarray) -> np.ndarray:
 def fill_command(msg, step: int, stamp_ns: int, source: str, u: np.ndarray,
                  saturated: bool = False, rate_limited: bool = False,
                  stale_hold: bool = False) -> None:
-    """SwashplateCommand from ``u`` (4,) in the model's control order [rad]."""
+    """Fill a SwashplateCommand (frame ``swashplate``) in place.
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.SwashplateCommand
+    step, stamp_ns : int
+    source : str
+    u : array_like, shape (4,)
+        In :data:`CONTROL_NAMES` order [rad].
+    saturated, rate_limited, stale_hold : bool
+    """
     fill_header(msg, stamp_ns, "swashplate")
     msg.step = int(step)
     msg.source = source
@@ -262,6 +373,14 @@ def fill_command(msg, step: int, stamp_ns: int, source: str, u: np.ndarray,
 
 
 def command_array(msg, out: np.ndarray) -> np.ndarray:
+    """Write a SwashplateCommand's controls into and return ``out``.
+
+    Parameters
+    ----------
+    msg : rsra_msgs.msg.SwashplateCommand
+    out : numpy.ndarray, shape (4,)
+        Filled in :data:`COMMAND_FIELDS` order (b1s, theta_c, a1s, theta_tr) [rad].
+    """
     out[0] = msg.b1s
     out[1] = msg.theta_c
     out[2] = msg.a1s
@@ -270,11 +389,9 @@ def command_array(msg, out: np.ndarray) -> np.ndarray:
 
 
 # -- raw CDR fast paths (the controller's per-step inputs) -------------------------------
-# Decoding the two per-step sensor messages straight from the bytes avoids rclpy's message
-# conversion (~25 us each). Byte order and alignment come from the encapsulation header
-# (rsra_common.cdr: CDR and CDR2, either byte order); anything else, or a truncated message,
-# raises cdr.CdrError. tests/test_interfaces.py checks them against rclpy's deserializer
-# and against big-endian and CDR2 encodings of the same messages.
+# Straight from the bytes, skipping rclpy's conversion (~25 us each). Byte order and alignment
+# come from the encapsulation header (rsra_common.cdr: CDR, CDR2, either byte order); anything
+# else, or a truncated message, raises cdr.CdrError (checked in tests/test_interfaces.py).
 
 
 def _after_header(raw):
