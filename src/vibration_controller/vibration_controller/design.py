@@ -1,31 +1,21 @@
 """Frequency-shaped LQR design of an N/rev vibration controller (Gupta & Du Val 1981).
 
-The model ``x_dot = F x + G u`` is augmented with undamped second-order filters
-tuned to ``h * Omega`` (h = N for the paper's N/rev) on chosen fuselage
-acceleration channels ``a_c = F[c] x + G[c] u``::
+The model ``x_dot = F x + G u`` is augmented with undamped second-order filters tuned to
+``h * Omega`` (h = N for the paper's N/rev) on chosen fuselage acceleration channels
+``a_c = F[c] x + G[c] u``::
 
     z1_dot = z2
     z2_dot = -(h Omega)^2 z1 - 2 zeta (h Omega) z2 + g a_c
 
-and a standard LQR is solved on the augmented system with the state weight on
-the filter rates ``z2`` (the paper's Eq. 12) and the control weight ``R``.
-Because the filter input is a measured acceleration, which depends on ``u``,
-the augmented ``B`` gains rows too: ``B_aug = [G; g G[c]]``.
+and a standard LQR is solved on the augmented system with the state weight on the filter
+rates ``z2`` (the paper's Eq. 12) and the control weight ``R``. As the filter input is a
+measured acceleration, which depends on ``u``, ``B`` gains rows too: ``B_aug = [G; g G[c]]``.
 
-Resolution of the OCR'd ambiguities (evidence in ``docs/design-notes.md``):
-
-* Filter input scale ``g``. Eq. 7 prints ``(5 Omega)^2`` on the input. With the
-  appendix weights as printed, that scale (and ``g = 5 Omega``) drives the
-  filter roots to hundreds of 1/s and moves every fuselage root, contradicting
-  the paper's stated result. ``g = 1`` (the filter ``z1'' + (5 Omega)^2 z1 = a``)
-  reproduces both statements: filter-root time constants 0.09-0.17 s (the paper
-  tuned to 0.1-0.25 s) and a fuselage whose only change is that the unstable
-  roots are reflected into the left half plane. ``g = 1`` is therefore the
-  default (``filter_input_gain: unity``); the others remain selectable.
-* Sign convention: this module returns ``K`` for ``u = -K x``.
-
-All quantities are in the model's units (ft, s, rad); ``K`` maps augmented
-states to controls in rad.
+OCR'd ambiguities resolved (evidence in ``docs/design-notes.md``): the filter input scale
+defaults to ``g = 1`` (``filter_input_gain: unity``; others selectable), as the printed
+``(5 Omega)^2`` drives the filter roots to hundreds of 1/s while ``g = 1`` gives the paper's
+filter time constants and fuselage. ``K`` is for ``u = -K x``, in the model's units (ft, s,
+rad): it maps augmented states to controls in rad.
 """
 from __future__ import annotations
 
@@ -68,10 +58,9 @@ def _short(channel: str) -> str:
 
 
 def filter_state_names(spec: DesignSpec) -> list[str]:
-    """Names of the filter states in augmented order.
+    """Filter state names of ``spec : DesignSpec``, two per (harmonic, channel), harmonic-major.
 
-    The primary harmonic gives the paper's names ``z1w, z2w, z1q, ...``; further
-    harmonics are suffixed with their multiple, e.g. ``z1q_10``.
+    First harmonic: ``z1w, z2w, z1q, ...``; others suffixed by their multiple (``z1q_10``).
     """
     names = []
     for hi, h in enumerate(spec.harmonics):
@@ -116,11 +105,19 @@ class AugmentedModel:
 
     @property
     def n(self) -> int:
+        """Number of augmented states."""
         return self.A.shape[0]
 
 
 def augment(model: RotorcraftModel, spec: DesignSpec) -> AugmentedModel:
-    """Append the second-order N/rev filters of Eq. 7-8 to the model."""
+    """Append the second-order N/rev filters of Eq. 7-8 to ``model``.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+    spec : DesignSpec
+        One control weight per control and channels with an accel row, else DesignError.
+    """
     n, m = model.n_states, model.n_controls
     if len(spec.control_weights) != m:
         raise DesignError("design.control_weights",
@@ -173,13 +170,10 @@ def _dominant_states(vec: np.ndarray, names: list, count: int = 3) -> str:
 
 
 def _check_stabilizable_detectable(aug: AugmentedModel, rtol: float = 1e-9) -> None:
-    """Eigenvector (PBH) tests; the error names the offending mode and its states.
+    """PBH rank tests; the error names the offending mode and its states.
 
-    A stabilizing Riccati solution exists iff every mode with Re >= 0 can be
-    moved by the controls (stabilizability) and no mode on the imaginary axis
-    is invisible to the state weight. Unweighted *unstable* modes are allowed:
-    the LQR reflects them into the left half plane at least control cost,
-    which is exactly what the paper reports for the RSRA fuselage roots.
+    A stabilizing Riccati solution exists iff every Re >= 0 mode is controllable and no
+    imaginary-axis mode is unweighted; unweighted unstable modes are reflected (as in the paper).
     """
     A, B = aug.A, aug.B
     n = A.shape[0]
@@ -213,10 +207,15 @@ def _check_stabilizable_detectable(aug: AugmentedModel, rtol: float = 1e-9) -> N
 
 def classify_roots(eigvals: np.ndarray, eigvecs: np.ndarray, groups: dict,
                    left: np.ndarray | None = None) -> list[str]:
-    """Label each eigenvalue ``fuselage``, ``rotor`` or ``filter`` by modal participation.
+    """Label each eigenvalue with its state group of largest participation ``|w_ik v_ik|``.
 
-    Participation factors ``|w_ik v_ik|`` (left and right eigenvectors) are
-    independent of state units, unlike raw eigenvector entries.
+    Parameters
+    ----------
+    eigvals, eigvecs : ndarray, shape (N,) and (N, N)
+        Eigenvalues and right eigenvectors (columns).
+    groups : dict of str to index array
+    left : ndarray, shape (N, N), optional
+        Left eigenvectors; default ``inv(eigvecs).T``.
     """
     if left is None:
         left = np.linalg.inv(eigvecs).T
@@ -229,7 +228,15 @@ def classify_roots(eigvals: np.ndarray, eigvecs: np.ndarray, groups: dict,
 
 
 def feedback_mask(groups: dict, n: int, mode: str) -> np.ndarray:
-    """Boolean mask over the augmented states fed back in ``mode`` (see :data:`FEEDBACK_MODES`)."""
+    """Boolean mask (n,) of the augmented states fed back in ``mode`` (``servo`` always).
+
+    Parameters
+    ----------
+    groups : dict of str to index array
+    n : int
+    mode : str
+        A key of :data:`FEEDBACK_MODES`; any other raises DesignError.
+    """
     if mode not in FEEDBACK_MODES:
         raise DesignError("mode", f"unknown feedback mode {mode!r} (known: {', '.join(FEEDBACK_MODES)})")
     mask = np.zeros(n, dtype=bool)
@@ -239,7 +246,15 @@ def feedback_mask(groups: dict, n: int, mode: str) -> np.ndarray:
 
 
 def closed_loop_eigenvalues(aug: AugmentedModel, K: np.ndarray, mode: str = "full_state") -> np.ndarray:
-    """Eigenvalues of ``A - B K_mode`` with the gains of the unused state groups zeroed."""
+    """Eigenvalues of ``A - B K_mode``, gains of the states not fed back in ``mode`` zeroed.
+
+    Parameters
+    ----------
+    aug : AugmentedModel
+    K : ndarray, shape (m, n_aug)
+    mode : str
+        A key of :data:`FEEDBACK_MODES`; any other raises DesignError.
+    """
     Km = K * feedback_mask(aug.groups, aug.n, mode)[None, :]
     return np.linalg.eigvals(aug.A - aug.B @ Km)
 
@@ -286,10 +301,12 @@ class DesignResult:
 
     @property
     def state_names(self) -> list:
+        """Augmented state names (the columns of ``K``)."""
         return self.aug.state_names
 
     @property
     def control_names(self) -> list:
+        """Control names (the rows of ``K``)."""
         return list(self.aug.model.control_names)
 
     def to_dict(self) -> dict:
@@ -376,9 +393,16 @@ def design_lqr(model: RotorcraftModel, spec: DesignSpec) -> DesignResult:
 
 def spec_with_overrides(spec: DesignSpec, overrides: dict, prefix: str = "controller.design"
                         ) -> DesignSpec:
-    """``spec`` with ``overrides`` applied: ``channels`` (merged: a channel -> weight, e.g. the
-    tail-rotor channel ``{r_dot: 25.0, v_dot: 0.5}``; weight 0 removes a channel) and
-    ``control_weights`` (replaced). Anything else is refused, naming the key."""
+    """``spec`` with ``channels`` merged (weight 0 removes one), ``control_weights`` replaced.
+
+    Parameters
+    ----------
+    spec : DesignSpec
+    overrides : dict
+        Another key, a channel not in ``ACCEL_CHANNELS``, a weight not a number >= 0: DesignError.
+    prefix : str
+        Prefix of the field an error names.
+    """
     from dataclasses import replace
     unknown = set(overrides) - {"channels", "control_weights"}
     if unknown:
@@ -402,9 +426,13 @@ def spec_with_overrides(spec: DesignSpec, overrides: dict, prefix: str = "contro
 def servo_augmented_model(model: RotorcraftModel, wn_rad_s, zeta) -> RotorcraftModel:
     """The model in series with second-order servos ``s'' = wn^2 (u - s) - 2 zeta wn s'``.
 
-    States: the model's, then ``srv_<control>`` [rad] and ``srv_dot_<control>`` [rad/s] per
-    control. The plant sees the servo positions: ``x' = F x + G s``; the accelerations have no
-    direct feedthrough from ``u`` any more (their rows of the new G are zero).
+    Appends ``srv_<c>`` [rad], ``srv_dot_<c>`` [rad/s]; ``x' = F x + G s`` (no feedthrough).
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+    wn_rad_s, zeta : float or array_like, shape (m,)
+        Natural frequency [rad/s] and damping ratio, per control or one for all.
     """
     from dataclasses import replace
     n, m = model.n_states, model.n_controls
@@ -426,9 +454,18 @@ def servo_augmented_model(model: RotorcraftModel, wn_rad_s, zeta) -> RotorcraftM
 
 def design_with_overrides(model: RotorcraftModel, spec: DesignSpec, overrides: dict | None,
                           prefix: str = "controller.design") -> DesignResult:
-    """Design with the controller's ``design`` overrides: ``channels``, ``control_weights``
-    (see :func:`spec_with_overrides`) and ``servo: {natural_frequency_hz, damping}`` (design on
-    the servo-augmented plant, :func:`servo_augmented_model`)."""
+    """:func:`design_lqr` with ``channels``, ``control_weights`` and ``servo`` overrides.
+
+    Parameters
+    ----------
+    model : RotorcraftModel
+    spec : DesignSpec
+    overrides : dict or None
+        As :func:`spec_with_overrides`, plus ``servo: {natural_frequency_hz, damping}`` (numbers
+        > 0, else DesignError): design on the :func:`servo_augmented_model` plant.
+    prefix : str
+        Prefix of the field a DesignError names (design_lqr's also propagate).
+    """
     overrides = dict(overrides or {})
     servo = overrides.pop("servo", None)
     spec = spec_with_overrides(spec, overrides, prefix)
@@ -444,17 +481,19 @@ def design_with_overrides(model: RotorcraftModel, spec: DesignSpec, overrides: d
 
 
 def design_from_file(path: str | Path) -> DesignResult:
-    """Load a model file (``config/rsra_hover_model.yaml``) and design from its ``design`` section."""
+    """:func:`design_lqr` on the model file ``path : str or Path`` and its ``design`` section.
+
+    E.g. ``config/rsra_hover_model.yaml``; ConfigError if invalid (:func:`load_model`).
+    """
     model, spec = load_model(path)
     return design_lqr(model, spec)
 
 
 def filter_response(ratio: np.ndarray, zeta: float = 0.0) -> np.ndarray:
-    """Normalised frequency-shaped penalty filter ``H(j w) = w0 (j w) / (w0^2 - w^2 + 2 j zeta w0 w)``.
+    """Penalty filter ``H = w0 (j w) / (w0^2 - w^2 + 2 j zeta w0 w)`` at ``ratio = w / w0``.
 
-    ``ratio`` is ``w / w0`` (the paper's Fig. 1 abscissa ``omega / 5 Omega``).
-    ``|H|^2`` is the weight the cost puts on the channel at that frequency
-    (times ``1/a^2``); it is infinite at ``w = w0`` for the undamped filter.
+    ``ratio`` (array_like) is Fig. 1's ``omega / 5 Omega``; ``zeta`` (float) the damping.
+    ``|H|^2`` is the cost's weight there (times ``1/a^2``), infinite at 1 when undamped.
     """
     r = np.asarray(ratio, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
