@@ -56,6 +56,7 @@ STARTUP_KEYS = ("model_file", "controller_file", "gains_file", "step_rate_hz", "
 
 class ControllerNode(StepTriggered, Node):
 
+    """The FS-LQR vibration-controller node (the module docstring describes it)."""
     def __init__(self):
         super().__init__("vibration_controller", parameter_overrides=[
             Parameter("use_sim_time", Parameter.Type.BOOL, True)])
@@ -208,7 +209,18 @@ class ControllerNode(StepTriggered, Node):
             self.make_spinner(self._executor)
 
     def make_spinner(self, executor) -> SubscriptionSpinner:
-        """The lean wait set over the current sensor subscriptions (rebuilt on mode change)."""
+        """Build the lean wait set over the current sensor subscriptions (rebuilt on mode change).
+
+        Parameters
+        ----------
+        executor : rclpy.executors.Executor
+            The node's executor; kept, so a mode change can rebuild the spinner.
+
+        Returns
+        -------
+        rsra_common.fastspin.SubscriptionSpinner
+            Also set as ``self.spinner``.
+        """
         self._executor = executor
         subs = self._subs + [x for x in (self._fus_sub, self._applied_sub) if x is not None]
         self.spinner = SubscriptionSpinner(self, subs, executor)
@@ -269,6 +281,19 @@ class ControllerNode(StepTriggered, Node):
 
 
 def main(args=None):
+    """Entry point of ``ros2 run vibration_controller controller_node``.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        ROS arguments for ``rclpy.init``.
+
+    Returns
+    -------
+    int
+        Exit code: 0 on a stop, :data:`rsra_common.node_common.EXIT_PARAM` (2) if the node
+        refuses to start (StartupError, ConfigError or GainsError: a bad parameter or file).
+    """
     return run_node(ControllerNode, "vibration_controller",
                     (StartupError, ConfigError, GainsError), args)
 

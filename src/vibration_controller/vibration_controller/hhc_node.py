@@ -49,6 +49,7 @@ STARTUP_KEYS = ("model_file", "hhc_file", "overrides_yaml", "t_file", "step_rate
 
 class HhcNode(StepTriggered, Node):
 
+    """The T-matrix HHC vibration-controller node (the module docstring describes it)."""
     def __init__(self):
         super().__init__("hhc_controller", parameter_overrides=[
             Parameter("use_sim_time", Parameter.Type.BOOL, True)])
@@ -122,7 +123,17 @@ class HhcNode(StepTriggered, Node):
         return SetParametersResult(successful=True)
 
     def make_spinner(self, executor) -> SubscriptionSpinner:
-        """The lean wait set over the two sensor subscriptions."""
+        """Build the lean wait set over the two sensor subscriptions.
+
+        Parameters
+        ----------
+        executor : rclpy.executors.Executor
+
+        Returns
+        -------
+        rsra_common.fastspin.SubscriptionSpinner
+            Also set as ``self.spinner``.
+        """
         self.spinner = SubscriptionSpinner(self, self._subs, executor)
         return self.spinner
 
@@ -169,6 +180,19 @@ class HhcNode(StepTriggered, Node):
 
 
 def main(args=None):
+    """Entry point of ``ros2 run vibration_controller hhc_node``.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        ROS arguments for ``rclpy.init``.
+
+    Returns
+    -------
+    int
+        Exit code: 0 on a stop, :data:`rsra_common.node_common.EXIT_PARAM` (2) if the node
+        refuses to start (StartupError, ConfigError, TMatrixError or ValueError).
+    """
     return run_node(HhcNode, "hhc_controller",
                     (StartupError, ConfigError, TMatrixError, ValueError), args)
 

@@ -39,10 +39,23 @@ class StartupError(Exception):
 
 
 def declare_dynamic(node, name: str, default):
-    """Declare ``name`` with dynamic typing and return its value (arrays as lists).
+    """Declare parameter ``name`` with dynamic typing and return its value.
 
-    The values are validated (and named) by the node's own checks, so
-    ``-p switch_on_time_s:=2`` (an integer) is as good as 2.0.
+    The values are validated (and named) by the node's own checks, so ``-p
+    switch_on_time_s:=2`` (an integer) is as good as 2.0.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    name : str
+        Parameter name.
+    default : object
+        Value when not overridden; its type is not enforced.
+
+    Returns
+    -------
+    object
+        The value; a tuple or ``array.array`` (an array parameter) as a list.
     """
     from rcl_interfaces.msg import ParameterDescriptor
     value = node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
@@ -50,9 +63,29 @@ def declare_dynamic(node, name: str, default):
 
 
 def declare_clock(node) -> tuple[str, float, int]:
-    """``step_rate_hz``, ``clock_mode``, ``lockstep_grace_s``, ``outage_after_s``: declared,
-    checked, returned as ``(clock_mode, grace_s, period_ns)`` (the outage bound is set on
-    the node as ``_outage_s``); StartupError names a bad one."""
+    """Declare and check ``step_rate_hz``, ``clock_mode``, ``lockstep_grace_s``, ``outage_after_s``.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        Gets ``_outage_s`` [s] set to ``outage_after_s``.
+
+    Returns
+    -------
+    clock_mode : str
+        ``"lockstep"`` or ``"realtime"``.
+    grace_s : float
+        Lockstep grace [s].
+    period_ns : int
+        Step period [ns] (:func:`rsra_common.interfaces.period_ns`).
+
+    Raises
+    ------
+    StartupError
+        Naming the parameter: ``outage_after_s`` not a number in (0, 60], ``clock_mode`` not
+        one of the two, ``lockstep_grace_s`` not in (0, 10], or ``step_rate_hz`` not a rate
+        with a whole-nanosecond period.
+    """
     from rsra_common import interfaces
     rate = declare_dynamic(node, "step_rate_hz", 500.0)
     clock_mode = declare_dynamic(node, "clock_mode", "lockstep")
@@ -87,8 +120,21 @@ def declare_command_subscribers(node) -> int:
 
 
 def parameter_changes(params, startup_keys, runtime_keys):
-    """``{name: value}`` of the run-time parameters in a set-parameters request, or the
-    refusal (``SetParametersResult``) if it touches a start-up one."""
+    """The run-time parameters of a set-parameters request, or its refusal.
+
+    Parameters
+    ----------
+    params : iterable of rclpy.parameter.Parameter
+        The request's parameters.
+    startup_keys, runtime_keys : container of str
+        Names fixed at start-up, and names that may change at run time (others are ignored).
+
+    Returns
+    -------
+    dict or rcl_interfaces.msg.SetParametersResult
+        ``{name: value}`` (arrays as lists), or an unsuccessful result naming the first
+        start-up parameter the request touches.
+    """
     from rcl_interfaces.msg import SetParametersResult
     changes = {}
     for prm in params:
@@ -162,6 +208,7 @@ class StepTriggered:
 
     @property
     def refused_messages(self) -> int:
+        """Messages the CDR reader refused so far."""
         return self._refuse.count
 
     def _inputs_complete(self, k: int) -> bool:
@@ -226,7 +273,13 @@ class StepTriggered:
             self._grace_deadline = time.monotonic() + self._grace_s
 
     def spin_once(self, timeout_s: float) -> None:
-        """Take in messages for up to ``timeout_s``; run a pending step whose grace expired."""
+        """Take in messages for up to ``timeout_s``; run a pending step whose grace expired.
+
+        Parameters
+        ----------
+        timeout_s : float
+            Longest wait [s]; shortened to the pending step's grace deadline.
+        """
         if self._pending is not None and self._grace_deadline is not None:
             timeout_s = max(0.0, min(timeout_s, self._grace_deadline - time.monotonic()))
         self.spinner.spin_once(timeout_s)
@@ -265,12 +318,33 @@ class StepRing:
         self.stamps = [0] * self.depth
 
     def put(self, step: int, stamp_ns: int, values) -> None:
+        """Hold the inputs of step ``step`` (overwrites step ``step - depth``).
+
+        Parameters
+        ----------
+        step : int
+        stamp_ns : int
+            Stamp of the inputs [ns].
+        values : array_like, shape (width,)
+        """
         i = step % self.depth
         self.values[i] = values
         self.steps[i] = step
         self.stamps[i] = stamp_ns
 
     def get(self, k: int):
+        """The inputs of step ``k`` if held.
+
+        Parameters
+        ----------
+        k : int
+
+        Returns
+        -------
+        tuple of (ndarray, int) or None
+            ``(values, stamp_ns)`` (``values`` a view into the ring), or None if step ``k`` is
+            not held (never put, or overwritten).
+        """
         i = k % self.depth
         if self.steps[i] != k:
             return None
@@ -296,7 +370,22 @@ class Refusals:
 
 def fill_status(st, step: int, stamp_ns: int, mode: str, r, stale_events: int,
                 nonfinite_events: int) -> None:
-    """``rsra_msgs/ControllerStatus`` from a controller's step result ``r``."""
+    """Fill an ``rsra_msgs/ControllerStatus`` from a controller's step result, in place.
+
+    Parameters
+    ----------
+    st : rsra_msgs.msg.ControllerStatus
+    step : int
+    stamp_ns : int
+        Header stamp [ns] (empty frame id).
+    mode : str
+        Feedback mode.
+    r : step result
+        Its ``switched_on``, ``fade``, ``filter_states`` (float64 ndarray), ``saturated``,
+        ``rate_limited``, ``stale``, ``nonfinite_input`` and ``compute_time_us`` are copied.
+    stale_events, nonfinite_events : int
+        Counts so far.
+    """
     from rsra_common import interfaces
     interfaces.fill_header(st, stamp_ns)
     st.step = step
@@ -317,10 +406,30 @@ def run_node(make_node, name: str, refuse_start: tuple, args=None,
              exit_bad_parameter: int = EXIT_PARAM) -> int:
     """Run a controller node until SIGINT/SIGTERM/SIGHUP or its parent's death.
 
-    ``make_node()`` builds the node (exceptions in ``refuse_start`` are start-up refusals:
-    message on stderr, exit ``exit_bad_parameter``); the node's ``make_spinner(executor)``
-    builds its lean wait set and ``spin_once(timeout_s)`` runs it. Parameter services and the
-    sim-time clock are served between bursts, every 20 ms.
+    The node's ``make_spinner(executor)`` builds its lean wait set and ``spin_once(timeout_s)``
+    runs it (20-ms slices); parameter services and the sim-time clock are served between them,
+    every 20 ms. At exit the node's ``refused_messages`` are logged, the node destroyed and
+    rclpy shut down.
+
+    Parameters
+    ----------
+    make_node : callable
+        ``make_node()`` -> the node (called after ``rclpy.init``).
+    name : str
+        Name in the refusal message.
+    refuse_start : tuple of exception types
+        Exceptions from ``make_node`` (or the loop) that are start-up refusals: message
+        ``[name] refused to start: ...`` on stderr.
+    args : list of str, optional
+        ROS arguments for ``rclpy.init``.
+    exit_bad_parameter : int
+        Exit code of a start-up refusal.
+
+    Returns
+    -------
+    int
+        0 on a stop (signal, KeyboardInterrupt, external shutdown), ``exit_bad_parameter`` on a
+        refusal. Other exceptions propagate.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
