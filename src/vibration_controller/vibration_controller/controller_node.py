@@ -55,8 +55,8 @@ STARTUP_KEYS = ("model_file", "controller_file", "gains_file", "step_rate_hz", "
 
 
 class ControllerNode(StepTriggered, Node):
-
     """The FS-LQR vibration-controller node (the module docstring describes it)."""
+
     def __init__(self):
         super().__init__("vibration_controller", parameter_overrides=[
             Parameter("use_sim_time", Parameter.Type.BOOL, True)])

@@ -48,8 +48,8 @@ STARTUP_KEYS = ("model_file", "hhc_file", "overrides_yaml", "t_file", "step_rate
 
 
 class HhcNode(StepTriggered, Node):
-
     """The T-matrix HHC vibration-controller node (the module docstring describes it)."""
+
     def __init__(self):
         super().__init__("hhc_controller", parameter_overrides=[
             Parameter("use_sim_time", Parameter.Type.BOOL, True)])
