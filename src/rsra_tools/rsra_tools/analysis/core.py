@@ -27,7 +27,27 @@ SETTLE_TAU_AXES = ('p_dot', 'q_dot', 'w_dot')
 
 
 def judged_series(run, warnings, prefer_truth: bool = True):
-    """``(judged, sensed)`` series; judged is the truth channel when recorded."""
+    """The judged and the sensed acceleration series of a run.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    warnings : list of str
+        Appended with why the sensed channel is judged, when the truth was asked for but is
+        missing or unusable (and with :func:`.channels.truth_series`'s own warnings).
+    prefer_truth : bool
+        Judge on the truth channel when it is recorded and usable.
+
+    Returns
+    -------
+    judged, sensed : Series
+        ``judged`` is the truth series, or ``sensed`` itself.
+
+    Raises
+    ------
+    KeyError
+        If the run has no accelerometer topic (:func:`.channels.sensed_series`).
+    """
     sensed = sensed_series(run)
     truth = truth_series(run, warnings) if prefer_truth else None
     if truth is None and prefer_truth:
@@ -44,7 +64,32 @@ def _tau_series(series):
 
 
 def time_constants(run, series, t_on, w, ph0, warnings) -> dict:
-    """``{signal: tau [s] or None}`` of the N/rev approach to steady state after switch-on."""
+    """N/rev time constants of the approach to steady state after switch-on.
+
+    Fits p_dot, q_dot, w_dot of ``series`` (one sample per step) and the applied (or, without
+    it, the vibration) command's ``a1s``. A fit is kept only if the N/rev level changes by at
+    least 20 % and tau lies in (0.006, 19) s; each refusal is a warning, as is a tau longer
+    than a third of the run after switch-on.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    series : Series
+        The judged channel.
+    t_on : float or None
+        Switch-on [s]; None (open loop): no fit.
+    w : float
+        N/rev frequency [rad/s].
+    ph0 : float
+        Reference phase at ``t = 0`` [rad].
+    warnings : list of str
+        Appended with the refused fits.
+
+    Returns
+    -------
+    dict
+        ``{signal: tau [s] or None}`` for each of :data:`TAU_SIGNALS`.
+    """
     taus = dict.fromkeys(TAU_SIGNALS)
     if t_on is None:
         return taus
@@ -78,7 +123,7 @@ def analyze(run, *, before_s: float = 1.0, settle_s: float = 1.0, after_s: float
 
     Parameters
     ----------
-    run : rsra_tools.bag.read.RunData
+    run : rsra_tools.bag.containers.RunData
     before_s : float
         Nominal "before" window: the last ``before_s`` before switch-on [s],
         floored to whole revolutions (open loop: the last ``before_s`` of the run).
@@ -153,8 +198,27 @@ def analyze(run, *, before_s: float = 1.0, settle_s: float = 1.0, after_s: float
 
 
 def run_reference(run, before_s: float, warnings: list) -> tuple:
-    """``(omega [rad/s], n_blades, N/rev [rad/s], phase0 [rad], switch-on [s] or None)`` of
-    a run, with the warnings of an open loop or a missing controller status."""
+    """The rotor reference and switch-on time of a run.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    before_s : float
+        Only quoted in the open-loop warning [s].
+    warnings : list of str
+        Appended for an open loop (no switch-on) or a missing controller status.
+
+    Returns
+    -------
+    tuple
+        ``(omega [rad/s], n_blades, N/rev w = n_blades omega [rad/s], phase0 = n_blades psi0
+        [rad], switch-on [s] or None)``.
+
+    Raises
+    ------
+    KeyError, ValueError
+        From :func:`.channels.rotor_reference`: no RotorState, or no blade count or speed.
+    """
     omega, n_blades, psi0 = rotor_reference(run, warnings)
     t_on = switch_on_time(run)
     if CTRL_STATUS not in run.topics:
@@ -169,8 +233,28 @@ def run_reference(run, before_s: float, warnings: list) -> tuple:
 
 def settle_time(taus: dict, t_on, settle_s: float, settle_tau: float | None,
                 warnings: list) -> tuple[float, str | None]:
-    """``(settle [s], rule)``: ``settle_tau`` times the longest fitted time constant of
-    :data:`SETTLE_TAU_AXES` when asked and fitted, else ``settle_s`` (rule None: plain)."""
+    """The settle time between switch-on and the "after" window, and its rule.
+
+    Parameters
+    ----------
+    taus : dict
+        :func:`time_constants` output.
+    t_on : float or None
+        Switch-on [s]; None: ``settle_s``.
+    settle_s : float
+        Plain settle time [s], also the fallback.
+    settle_tau : float or None
+        Multiple of the longest fitted time constant of :data:`SETTLE_TAU_AXES`; None: plain.
+    warnings : list of str
+        Appended when ``settle_tau`` is asked but nothing was fitted.
+
+    Returns
+    -------
+    settle : float
+        [s].
+    rule : str or None
+        ``"<settle_tau> tau (tau = ... s)"``, or None for the plain ``settle_s``.
+    """
     if settle_tau is None or t_on is None:
         return settle_s, None
     fitted = [taus[a] for a in SETTLE_TAU_AXES if taus[a] is not None]
@@ -182,7 +266,25 @@ def settle_time(taus: dict, t_on, settle_s: float, settle_tau: float | None,
 
 
 def axis_levels(judged, sensed, win, w: float, ph0: float, warnings: list) -> dict:
-    """``{axis: levels}`` on the judged channel, each with the sensed channel's beside it."""
+    """N/rev levels per acceleration axis on the judged channel, the sensed channel's beside them.
+
+    Parameters
+    ----------
+    judged, sensed : Series
+    win : Windows
+        The fixed before/after windows (:func:`.windows.fixed_windows`).
+    w : float
+        N/rev frequency [rad/s].
+    ph0 : float
+        Reference phase at ``t = 0`` [rad].
+    warnings : list of str
+        Appended for each axis whose "before" level is at the noise floor.
+
+    Returns
+    -------
+    dict
+        ``{axis: entry}`` (:func:`.levels.channel_axes`), each with a ``sensed`` entry.
+    """
     axes = channel_axes(judged, win, w, ph0, AXES)
     side = axes if judged is sensed else channel_axes(sensed, win, w, ph0, AXES)
     for ax in AXES:
@@ -195,7 +297,25 @@ def axis_levels(judged, sensed, win, w: float, ph0: float, warnings: list) -> di
 
 
 def control_entries(run, win, w: float, ph0: float, warnings: list) -> dict:
-    """``{control: levels}`` of the applied command, the vibration controller's beside them."""
+    """N/rev levels of the controls: the applied command's, the vibration controller's beside.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    win : Windows
+    w : float
+        N/rev frequency [rad/s].
+    ph0 : float
+        Reference phase at ``t = 0`` [rad].
+    warnings : list of str
+        Appended when the applied command is not recorded.
+
+    Returns
+    -------
+    dict
+        ``{control: levels}`` for each of ``CONTROLS`` (levels None-valued without the applied
+        command), each with ``vibration_controller`` (None without that topic).
+    """
     applied = control_levels(run.topics[APPLIED], win, w, ph0) if APPLIED in run.topics else None
     vib = control_levels(run.topics[VIBRATION], win, w, ph0) if VIBRATION in run.topics else None
     if applied is None:
@@ -212,7 +332,30 @@ def control_entries(run, win, w: float, ph0: float, warnings: list) -> dict:
 
 def report(run, judged, sensed, win, axes: dict, controls: dict, taus: dict, t_on,
            omega: float, n_blades: int, warnings: list) -> dict:
-    """The JSON-ready result (see :func:`analyze`), with the run's facts."""
+    """The JSON-ready result (see :func:`analyze`) of the levels, with the run's facts.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    judged, sensed : Series
+    win : Windows
+    axes, controls : dict
+        :func:`axis_levels` and :func:`control_entries` output.
+    taus : dict
+        :func:`time_constants` output.
+    t_on : float or None
+        Switch-on [s]; None: open loop.
+    omega : float
+        Rotor speed [rad/s].
+    n_blades : int
+    warnings : list of str
+        Appended (truncated bag, simulator facts), then reported as ``warnings``.
+
+    Returns
+    -------
+    dict
+        Cleaned for JSON (:func:`.facts.clean`).
+    """
     sim = sim_facts(run, warnings)
     ctrl = controller_facts(run)
     if run.truncated:

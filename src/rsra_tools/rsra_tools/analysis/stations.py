@@ -1,5 +1,5 @@
-"""Vibration at every accelerometer station (issue 30): levels, attenuation and the stations
-that got worse.
+"""Vibration at every accelerometer station: levels, attenuation and the stations that got
+worse.
 
 The paper's closing caution: "vibration control at the pilot station [must] not increase
 vibration at other helicopter locations". Each station is a three-axis accelerometer (x, y, z
@@ -38,14 +38,19 @@ class StationSeries:
 
 
 def station_series(run, warnings: list) -> dict[str, StationSeries] | None:
-    """Every station's truth (``/rsra/truth/stations``) as series at the M part midpoints of
-    each step, or None when the run has no station truth.
+    """Every station's truth (``/rsra/truth/stations``) as series at the M part midpoints of each step.
 
     Parameters
     ----------
-    run : rsra_tools.bag.read.RunData
-    warnings : list
-        Receives a line when the topic is there but unusable.
+    run : rsra_tools.bag.containers.RunData
+    warnings : list of str
+        Appended when the topic is there but unusable (no station names, or samples not
+        ``(n, M S)``).
+
+    Returns
+    -------
+    dict of str to StationSeries, or None
+        Per station name, time-sorted samples; None without (usable) station truth.
     """
     from rsra_common.interfaces import STATION_TRUTH
     tr = run.topics.get(STATION_TRUTH)
@@ -72,8 +77,24 @@ def station_series(run, warnings: list) -> dict[str, StationSeries] | None:
 
 
 def run_stations(run, windows, w: float, phase0: float, warnings: list) -> dict | None:
-    """``analysis.json`` ``stations`` of a run (:func:`station_levels` on the station truth),
-    or None when it has none."""
+    """``analysis.json`` ``stations`` of a run: :func:`station_levels` on its station truth.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    windows : rsra_tools.analysis.windows.Windows
+    w : float
+        N/rev [rad/s].
+    phase0 : float
+        N times the reference azimuth [rad].
+    warnings : list of str
+        Appended by :func:`station_series`.
+
+    Returns
+    -------
+    dict or None
+        None when the run has no usable station truth.
+    """
     series = station_series(run, warnings)
     return None if series is None else station_levels(series, windows, w, phase0)
 
@@ -95,6 +116,11 @@ def station_levels(stations: Mapping[str, StationSeries], windows, w: float,
         N/rev [rad/s].
     phase0 : float
         N times the reference azimuth [rad] (the phase reference of the c.g. axes).
+
+    Returns
+    -------
+    dict
+        Per station and axis, the fields of :func:`.levels.axis_entry` [ft/s^2].
     """
     out = {}
     for name, s in stations.items():
@@ -120,8 +146,18 @@ def _verdict(entry: dict) -> str:
 
 
 def worse_stations(stations: Mapping[str, dict]) -> list[tuple[str, str, float]]:
-    """``(station, axis, change_db)`` of every axis whose N/rev rose at 95 % confidence;
-    ``change_db = -attenuation_db`` (> 0)."""
+    """Every station axis whose N/rev rose at 95 % confidence.
+
+    Parameters
+    ----------
+    stations : mapping name -> dict
+        :func:`station_levels` output (``analysis.json`` ``stations``).
+
+    Returns
+    -------
+    list of (str, str, float)
+        ``(station, axis, change_db)`` with ``change_db = -attenuation_db`` (> 0).
+    """
     return [(name, ax, -float(e["attenuation_db"]))
             for name, st in stations.items() for ax, e in st["axes"].items()
             if _verdict(e) == "worse"]
@@ -134,8 +170,20 @@ def _level(v, se) -> str:
 
 
 def station_table(stations: Mapping[str, dict]) -> list[str]:
-    """Markdown lines: one row per station axis (N/rev before and after [ft/s²], attenuation
-    [dB] with its 95 % interval or bound, verdict), then the stations that got worse."""
+    """Markdown table of the stations, then the line of the stations that got worse.
+
+    Parameters
+    ----------
+    stations : mapping name -> dict
+        :func:`station_levels` output; every station needs its x, y, z entries.
+
+    Returns
+    -------
+    list of str
+        One row per station axis: N/rev before and after [ft/s²] with standard errors,
+        attenuation [dB] with its 95 % interval or bound, verdict (worse, not significant,
+        better, unknown).
+    """
     from .report import attenuation_text     # (report imports the package; stations does not)
     lines = ["| station | axis | N/rev before [ft/s²] | N/rev after [ft/s²] | "
              "attenuation [dB] | verdict |", "|---|---|---|---|---|---|"]
