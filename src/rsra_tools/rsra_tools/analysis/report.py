@@ -45,7 +45,28 @@ def _display(ax_name, y):
 
 
 def plot_time_histories(run, result: dict, path: str | os.PathLike) -> Path:
-    """Figs. 4-6: roll, pitch, vertical acceleration and A1s vs time; returns the PNG path."""
+    """Figs. 4-6: roll, pitch, vertical acceleration and A1s against time, as a PNG.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+        Needs the accelerometer topic; A1s comes from the applied (else the vibration) command
+        and is left out without either; the truth is overlaid when judged on it.
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result (switch-on, windows, N/rev).
+    path : str or os.PathLike
+        Output PNG (its directory must exist).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    KeyError
+        If the run has no accelerometer topic.
+    """
     plt = _plt()
     acc = run.topics[ACCEL]
     cmd = run.topics.get(APPLIED) or run.topics.get(VIBRATION)
@@ -96,7 +117,23 @@ def plot_time_histories(run, result: dict, path: str | os.PathLike) -> Path:
 
 
 def plot_psds(run, result: dict, path: str | os.PathLike, psds: dict | None = None) -> Path:
-    """Fig. 10: PSD before/after per axis (pitch first), log scale; returns the PNG path."""
+    """Fig. 10: PSD before/after switch-on per axis (pitch first), log scale, as a PNG.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result.
+    path : str or os.PathLike
+        Output PNG (its directory must exist).
+    psds : dict, optional
+        :func:`rsra_tools.analysis.compute_psds` of the judged channel, if already computed.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     plt = _plt()
     psds = compute_psds(run, result) if psds is None else psds
     judged = result.get('judged_on', 'sensed')
@@ -143,8 +180,21 @@ def _f(v, fmt='{:.4g}'):
 
 
 def attenuation_text(entry: dict) -> str:
-    """``'25.9 [24.1, 27.8]'`` (point estimate and 95 % interval), ``'≥ 42.1 at 95 %'`` (after
-    level not distinguishable from zero: the one-sided bound) or ``'–'``."""
+    """An attenuation as text for the tables.
+
+    Parameters
+    ----------
+    entry : dict
+        An axis entry of the result (``attenuation_db``, ``attenuation_ci95_db``, ``bound``).
+
+    Returns
+    -------
+    str
+        ``'25.9 [24.1, 27.8]'`` (point estimate and 95 % interval), ``'≥ 42.1 at 95 %'`` (the
+        after level not distinguishable from zero: the one-sided bound), ``'–'`` (or ``'–
+        (before at floor)'``); an entry without an interval gives ``'25.9'`` or ``'≥ 25.9,
+        floor'``.
+    """
     att = entry.get('attenuation_db')
     if att is None:
         return '– (before at floor)' if entry.get('before_floor_limited') else '–'
@@ -163,8 +213,19 @@ def _level(v, se, k):
 
 
 def axes_table(result: dict) -> list[str]:
-    """Markdown rows of the per-axis levels (display units): judged channel, and the
-    sensed attenuation beside it when judged on truth."""
+    """Markdown rows of the per-axis levels in display units (deg/s² for the angular axes).
+
+    Parameters
+    ----------
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result.
+
+    Returns
+    -------
+    list of str
+        Header, rule and one row per axis: N/rev before and after, attenuation on the judged
+        channel, the sensed attenuation beside it when judged on truth, the 2N/rev levels.
+    """
     judged = result.get('judged_on', 'sensed')
     side = judged == 'truth'
     lines = [f'| axis | unit | N/rev before ({judged}) | N/rev after ({judged}) | '
@@ -186,7 +247,18 @@ def axes_table(result: dict) -> list[str]:
 
 
 def sensed_table(result: dict) -> list[str]:
-    """Markdown rows of the sensed channel's levels (beside a truth judgement)."""
+    """Markdown rows of the sensed channel's levels (shown beside a truth judgement).
+
+    Parameters
+    ----------
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result.
+
+    Returns
+    -------
+    list of str
+        Header, rule and one row per axis, with the noise-floor column.
+    """
     lines = ['| axis | unit | N/rev before (sensed) | N/rev after (sensed) | '
              'attenuation [dB] (sensed) | floor [dB] (sensed) |', '|---|---|---|---|---|---|']
     for name in AXES:
@@ -200,7 +272,18 @@ def sensed_table(result: dict) -> list[str]:
 
 
 def judgement_lines(result: dict) -> list[str]:
-    """What was judged on and the window definitions, as sentences."""
+    """What was judged on and how the windows were defined, as sentences.
+
+    Parameters
+    ----------
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result.
+
+    Returns
+    -------
+    list of str
+        One paragraph each: the channel, the windows, how to read levels and intervals.
+    """
     r = result
     w = r.get('windows') or {}
     rev = w.get('revolution_s')
@@ -235,6 +318,19 @@ def judgement_lines(result: dict) -> list[str]:
 
 
 def controls_table(result: dict) -> list[str]:
+    """Markdown rows of the swashplate N/rev amplitudes [deg].
+
+    Parameters
+    ----------
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result.
+
+    Returns
+    -------
+    list of str
+        Header, rule and one row per control: applied before and after, and the vibration
+        controller's own after.
+    """
     lines = ['| control | N/rev before [deg] | N/rev after [deg] | '
              'vibration controller N/rev after [deg] |', '|---|---|---|---|']
     for name in CONTROLS:
@@ -246,7 +342,19 @@ def controls_table(result: dict) -> list[str]:
 
 
 def command_age_line(result: dict) -> str:
-    """How late the applied commands were over the run (SimulatorStatus), or ''."""
+    """How late the applied commands were over the run (SimulatorStatus counts).
+
+    Parameters
+    ----------
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result.
+
+    Returns
+    -------
+    str
+        The counts of 0, 1 and 2+ steps late and the late share, or ``''`` when the
+        simulator facts lack any of them.
+    """
     sim = result.get('sim') or {}
     a = []
     for k in ('0', '1', '2plus'):
@@ -260,7 +368,22 @@ def command_age_line(result: dict) -> str:
 
 
 def markdown_report(result: dict, *, bag: str = '', plots: dict[str, str] | None = None) -> str:
-    """The Markdown report text; ``plots`` maps caption -> relative PNG path."""
+    """The Markdown report of an analysed run.
+
+    Parameters
+    ----------
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result.
+    bag : str
+        Bag name for the title (none if empty).
+    plots : dict of str to str, optional
+        Caption -> PNG path relative to the report.
+
+    Returns
+    -------
+    str
+        The report, ending in one newline.
+    """
     r = result
     out = [f'# rsra-hil run analysis{": " + bag if bag else ""}', '']
     out += header_lines(r)      # the real-time verdict and any data lost (.verdict)
@@ -319,7 +442,20 @@ def markdown_report(result: dict, *, bag: str = '', plots: dict[str, str] | None
 
 
 def write_plots(run, result: dict, plot_dir: str | os.PathLike) -> dict[str, Path]:
-    """Write both figures into ``plot_dir`` (created); returns caption -> path."""
+    """Write both figures into ``plot_dir`` (created if missing).
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+    result : dict
+        The :func:`rsra_tools.analysis.analyze` result.
+    plot_dir : str or os.PathLike
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        Caption -> ``time_histories.png`` and ``psd.png``.
+    """
     d = Path(plot_dir)
     d.mkdir(parents=True, exist_ok=True)
     return {'Time histories (Figs. 4-6)': plot_time_histories(run, result,
