@@ -47,11 +47,39 @@ EXIT_INTERNAL = 1
 
 
 def module_name(command):
+    """The module path of a subcommand.
+
+    Parameters
+    ----------
+    command : str
+        Subcommand name, e.g. ``'replay-check'``.
+
+    Returns
+    -------
+    str
+        ``'rsra_tools.commands.<command with dashes as underscores>'``.
+    """
     return 'rsra_tools.commands.' + command.replace('-', '_')
 
 
 def load_command(command):
-    """The commands.<name> module, or None if it does not exist (yet)."""
+    """Import the module of a subcommand.
+
+    Parameters
+    ----------
+    command : str
+        Subcommand name.
+
+    Returns
+    -------
+    module or None
+        ``rsra_tools.commands.<name>``, or None if that module does not exist (yet).
+
+    Raises
+    ------
+    ModuleNotFoundError
+        If the module exists but one it imports does not (other import errors propagate too).
+    """
     name = module_name(command)
     try:
         return importlib.import_module(name)
@@ -62,6 +90,20 @@ def load_command(command):
 
 
 def build_parser(argv):
+    """The ``rsra`` argument parser, with only the selected subcommand's options.
+
+    Parameters
+    ----------
+    argv : list of str
+        The command line (no program name); its first word not starting with ``-`` selects
+        the subcommand whose module is imported (:func:`load_command`) to add its options and
+        ``EPILOG``. The others get a bare parser, so ``rsra --help`` imports nothing.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Every subcommand sets ``_command`` and ``_module`` (None when not loaded).
+    """
     parser = argparse.ArgumentParser(
         prog='rsra',
         description='rsra-hil: Gupta & Du Val (1981) RSRA active vibration control '
@@ -88,6 +130,27 @@ def build_parser(argv):
 
 
 def main(argv=None):
+    """Run ``rsra`` on a command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The subcommand's exit code (None counts as 0); :data:`NOT_IMPLEMENTED` (2) for a listed
+        subcommand without a module; :data:`EXIT_INTERNAL` (1) for an exception the subcommand
+        did not handle (one line on stderr).
+
+    Raises
+    ------
+    SystemExit
+        From argparse: 2 for a usage error or unrecognised arguments, 0 for ``--help``.
+    Exception
+        The unhandled exception itself with ``--debug`` or ``RSRA_DEBUG`` set (not ``0``).
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
     args, extra = parser.parse_known_args(argv)
