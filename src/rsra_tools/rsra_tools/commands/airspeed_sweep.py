@@ -20,6 +20,18 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra airspeed-sweep`` options to ``parser``.
+
+    Options: ``--speeds A:B:STEP`` (airspeeds [kt], start:stop:step with stop included, or a
+    comma list; default ``0:140:10``), ``--scenario`` (base scenario, its trim speed replaced;
+    default ``forward_120kt_open_loop``), ``--duration S`` (simulated seconds per speed; default
+    the scenario's), ``--overrides YAML`` (mapping merged into every case's blade-element
+    parameters), ``--out DIR`` (default ``runs/airspeed_sweep``), ``--json``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--speeds", default="0:140:10", metavar="A:B:STEP",
                         help="airspeeds [kt]: start:stop:step (stop included) or a comma list "
                              "(default 0:140:10)")
@@ -36,6 +48,21 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    """Sweep the airspeeds, write ``DIR/airspeed_sweep.json`` and ``.png``, print the rows.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0 when at least one speed ran, 1 when none did, 2 (:data:`EXIT_BAD_INPUT`) for bad input
+        (a ConfigError or YAML error: bad ``--speeds``, ``--overrides`` not a YAML mapping,
+        ``--duration`` below 1 s, or one the sweep raises, e.g. for the scenario). Other
+        exceptions propagate (``rsra`` reports them, exit 1).
+    """
     import yaml
     from rsra_common.config import ConfigError
     from rsra_tools.studies.airspeed_sweep import parse_speeds, plot_sweep, sweep_airspeed

@@ -15,6 +15,16 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra compare-models`` arguments to ``parser``.
+
+    Arguments: ``models`` (two or more model files, the first the reference), ``--threshold``
+    (an entry is dominant if ``|a_ij| >= threshold * max_j |a_ij|`` of its row in the reference,
+    F and G separately; default 0.05), ``--json`` (one JSON object on stdout).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("models", nargs="+", metavar="MODEL.yaml",
                         help="model files; the first is the reference (at least two)")
     parser.add_argument("--threshold", type=float, default=0.05,
@@ -29,6 +39,20 @@ def _fmt(z) -> str:
 
 
 def format_table(d: dict) -> str:
+    """The text tables of a model comparison.
+
+    Parameters
+    ----------
+    d : dict
+        :func:`rsra_tools.studies.model_compare.compare_models` output (``models``,
+        ``threshold``, ``entries``, ``state_names``, ``row_errors``, ``eigenvalues``).
+
+    Returns
+    -------
+    str
+        Dominant entries with relative differences [%], row errors [%] and the eigenvalues of
+        each F [1/s] by group; no trailing newline.
+    """
     names = d["models"]
     w = max(12, *(len(n) for n in names))
     lines = [f"Dominant entries of {names[0]} (|a_ij| >= {d['threshold']:g} x row max, F and G "

@@ -12,6 +12,18 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser):
+    """Add the ``rsra design`` arguments to ``parser``.
+
+    Arguments: ``config`` (model file with a ``design`` section, e.g.
+    ``config/rsra_hover_model.yaml``), ``--json`` (one JSON object on stdout), ``--plots DIR``
+    (Fig. 1 and Fig. 3 style PNGs), ``--out GAINS`` (a gains file for the controller node),
+    ``--rate HZ`` (the control rate the gains file is for; default the simulator file's step
+    rate; the controller refuses it at another rate).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("config", help="model file with a design section, e.g. config/rsra_hover_model.yaml")
     parser.add_argument("--json", action="store_true", help="print one JSON object to stdout")
     parser.add_argument("--plots", metavar="DIR", help="write Fig. 1 and Fig. 3 style PNGs here")
@@ -28,6 +40,18 @@ def _fmt_roots(ev) -> str:
 
 
 def format_report(result) -> str:
+    """The text report of a design: model, weights, gain table, time constants, roots.
+
+    Parameters
+    ----------
+    result : vibration_controller.design.DesignResult
+
+    Returns
+    -------
+    str
+        Lines joined by newlines (no trailing newline); roots listed per group for the open
+        loop and the three closed-loop cases.
+    """
     lines = []
     model = result.aug.model
     spec = result.aug.spec
@@ -62,6 +86,19 @@ def format_report(result) -> str:
 
 
 def run(args) -> int:
+    """Design the controller from ``config``; print the report (or JSON), write gains and plots.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0 when designed; 2 (:data:`EXIT_BAD_INPUT`) for a bad model file or design
+        (ConfigError, DesignError), a ``--rate`` not > 0, or a gains file that cannot be written.
+    """
     from vibration_controller.design import DesignError, design_from_file
     from vibration_controller.gains import Gains
     try:

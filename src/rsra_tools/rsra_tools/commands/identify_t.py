@@ -20,6 +20,18 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra identify-t`` options to ``parser``.
+
+    Options: ``--scenario`` (name or YAML path; default ``hover``), ``--out FILE`` (T file;
+    default ``T.yaml``), ``--amplitude RAD`` (harmonic amplitude of each step; default 0.002),
+    ``--settle-revs N`` (default 2), ``--measure-revs N`` (default 2), ``--seed`` (noise seed),
+    ``--rate HZ`` (step rate), ``--nominal`` (identify on the nominal plant, no rotor
+    perturbation, as ``rsra run --controller hhc`` does), ``--json`` (print the T file as JSON).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--scenario", default="hover", help="scenario name or YAML path")
     parser.add_argument("--out", default="T.yaml", metavar="FILE", help="T file (default T.yaml)")
     parser.add_argument("--amplitude", type=float, default=0.002, metavar="RAD",
@@ -35,6 +47,20 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    """Identify the T matrix, save it to ``--out`` and print it (or its JSON).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0 when written; 2 (:data:`EXIT_BAD_INPUT`) for ``--settle-revs`` < 0 or
+        ``--measure-revs`` < 1, or a ConfigError / ValueError from the scenario or the
+        identification. Other exceptions propagate (``rsra`` reports them, exit 1).
+    """
     from rsra_tools.studies.t_matrix import identify_t, nominal_scenario
     from rsra_tools.runs.scenario import load_scenario
     try:

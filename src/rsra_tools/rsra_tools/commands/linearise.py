@@ -20,6 +20,19 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra linearise`` options to ``parser``.
+
+    Options: ``--speed-kt V`` (airspeed [kt]; default 0), ``--out MODEL.yaml`` (write the model),
+    ``--template MODEL`` (names, units and design section; default
+    ``config/rsra_hover_model.yaml``), ``--n-psi`` (azimuth samples per revolution; default 60),
+    ``--residualise STATE ...`` (plant states to condense instead of truncating), ``--file``
+    (blade-element YAML; default ``config/blade_element.yaml``), ``--overrides YAML`` (mapping
+    merged into the blade-element file), ``--json`` (one JSON object on stdout).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--speed-kt", type=float, default=0.0, metavar="V", help="airspeed [kt]")
     parser.add_argument("--out", metavar="MODEL.yaml", help="write the model here")
     parser.add_argument("--template", metavar="MODEL",
@@ -35,7 +48,33 @@ def add_arguments(parser) -> None:
 
 
 def model_from_linearisation(F, G, names, template_path, omega, n_blades, name, description):
-    """RotorcraftModel in the template's state order (the linearisation's names must match)."""
+    """A RotorcraftModel of a linearisation, in the template's state order.
+
+    Parameters
+    ----------
+    F, G : ndarray, shape (n, n) and (n, m)
+        The linearisation, states in the order of ``names``.
+    names : sequence of str
+        Its state names; must hold every state of the template.
+    template_path : str or Path
+        Model file giving the state order, names, units and control names.
+    omega : float
+        Rotor speed [rad/s].
+    n_blades : int
+    name, description : str
+        Of the new model.
+
+    Returns
+    -------
+    rsra_common.model.RotorcraftModel
+
+    Raises
+    ------
+    ConfigError
+        If the template does not load (:func:`rsra_common.model.load_model`).
+    ValueError
+        If a template state is missing from ``names``.
+    """
     from rsra_common.model import RotorcraftModel, load_model
     tm, _ = load_model(template_path)
     if tuple(names) != tuple(tm.state_names):
@@ -48,6 +87,20 @@ def model_from_linearisation(F, G, names, template_path, omega, n_blades, name, 
 
 
 def run(args) -> int:
+    """Linearise the blade-element plant at trim; write ``--out``, print the comparison or JSON.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0 when linearised (and written); 2 (:data:`EXIT_BAD_INPUT`) for ``--n-psi`` < 8,
+        ``--overrides`` not a YAML mapping, no blade-element plant, or a ConfigError,
+        ValueError, RuntimeError or YAML error from the trim, linearisation or template.
+    """
     from rsra_common.model_write import template_design, write_model
     from rsra_common.paths import config_dir
     from rsra_sim.linearise import BladePlantMissing, linearise_blade_element

@@ -31,6 +31,20 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra margins`` options to ``parser``.
+
+    Options: ``--scenario`` (name or YAML path; default ``hover_blade_element``),
+    ``--controller {fs_lqr,hhc}`` (default the scenario's), ``--json``, ``--out DIR``
+    (``margins.json``, ``margins.md``, plots), ``--no-table`` (damping and disk margins only),
+    ``--only NAME,...`` (perturbations to search; default all of
+    ``rsra_tools.stability.perturb.PERTURBATIONS``), ``--clock {lockstep,realtime}`` (the loop
+    the table is searched on; default lockstep), ``--airspeeds V,...`` (margins of the
+    scenario's gains and of gains designed at each airspeed [kt]).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--scenario", default="hover_blade_element",
                         help="scenario name or YAML path (default hover_blade_element)")
     parser.add_argument("--controller", choices=("fs_lqr", "hhc"),
@@ -62,6 +76,19 @@ def _names(text: str | None):
 
 
 def run(args) -> int:
+    """Assess the scenario's loop (or each airspeed's); print the report, write ``--out``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0 when assessed; 2 (:data:`EXIT_BAD_INPUT`) for an unknown ``--only`` perturbation, a
+        bad ``--airspeeds`` or a ConfigError / ValueError from the scenario or the assessment.
+    """
     from rsra_tools.stability.assess import assess, markdown
     try:
         names = _names(args.only)

@@ -15,6 +15,16 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra modes`` options to ``parser``.
+
+    Options: ``--out PNG`` (fan plot; default ``docs/figures/fan_plot.png``), ``--blade-file``
+    (blade-element YAML; default the shipped one), ``--structure-file`` (blade structure YAML;
+    default ``config/blade_structure.yaml``), ``--json`` (one JSON object on stdout).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--out", default="docs/figures/fan_plot.png", metavar="PNG",
                         help="fan plot image (default docs/figures/fan_plot.png)")
     parser.add_argument("--blade-file", default=None, help="blade-element YAML (default shipped)")
@@ -24,6 +34,19 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    """Solve the rotating modes, draw the fan plot, print the table at 100 % speed (or JSON).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0 when drawn; 2 (:data:`EXIT_BAD_INPUT`) for a bad config value (ConfigError, named).
+        Other exceptions propagate (``rsra`` reports them, exit 1).
+    """
     from pathlib import Path
 
     from rsra_common.config import ConfigError

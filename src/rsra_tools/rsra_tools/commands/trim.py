@@ -18,6 +18,16 @@ EXIT_NO_PLANT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra trim`` options to ``parser``.
+
+    Options: ``--speed-kt V`` (true airspeed [kt]; default 0, hover), ``--file`` (blade-element
+    YAML; default ``config/blade_element.yaml``), ``--overrides YAML`` (mapping merged into the
+    file), ``--json`` (one JSON object on stdout).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--speed-kt", type=float, default=0.0, metavar="V",
                         help="true airspeed [kt] (default 0: hover)")
     parser.add_argument("--file", default="", help="blade-element YAML (default config/blade_element.yaml)")
@@ -41,7 +51,19 @@ def _plain(v):
 
 
 def trim_dict(result) -> dict:
-    """The printable fields of a TrimResult."""
+    """The printable fields of a trim result.
+
+    Parameters
+    ----------
+    result : TrimResult or object
+        Its ``to_dict()`` if it has one, else its dataclass fields (or public attributes).
+
+    Returns
+    -------
+    dict
+        JSON-ready values (arrays as lists, numpy scalars as Python ones); without ``to_dict``,
+        fields that are other objects (the plant, solvers) are left out.
+    """
     if hasattr(result, "to_dict"):
         return _plain(result.to_dict())
     if dataclasses.is_dataclass(result):
@@ -52,6 +74,21 @@ def trim_dict(result) -> dict:
 
 
 def run(args) -> int:
+    """Trim the blade-element plant at ``--speed-kt`` and print the trim (or its JSON).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0 when trimmed; 2 (:data:`EXIT_BAD_INPUT`) for a speed outside [0, 200] kt,
+        ``--overrides`` not a YAML mapping, a bad file, or a trim that fails (ConfigError,
+        ValueError, RuntimeError, YAML error); 2 (:data:`EXIT_NO_PLANT`) without the
+        blade-element plant.
+    """
     if not 0.0 <= args.speed_kt <= 200.0:
         print(f"rsra trim: --speed-kt must be in [0, 200] kt, got {args.speed_kt:g}", file=sys.stderr)
         return EXIT_BAD_INPUT
