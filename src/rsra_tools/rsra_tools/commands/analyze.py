@@ -18,6 +18,23 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``rsra analyze`` arguments to ``parser``.
+
+    Arguments: ``bag`` (rosbag2 MCAP bag directory or ``.mcap`` file, or the run directory of
+    ``rsra run --out DIR``), ``--json`` (one JSON object on stdout, warnings on stderr),
+    ``--plots DIR`` (time-history and PSD PNGs), ``--report FILE`` (Markdown report; plots
+    beside it unless ``--plots``), ``--before S`` (default 1.0), ``--settle S`` (default 1.0),
+    ``--settle-tau K`` (settle = K times the longest fitted N/rev time constant; overrides
+    ``--settle``), ``--after S`` (default 1.0), ``--skip S`` (clip the "before" window to data
+    start + S; default 0), ``--run-window S`` (consecutive whole-run windows; default 5, 0:
+    none), ``--judge-on {truth,sensed}`` (default truth), ``--foxglove`` (the live view's
+    derived channels to ``foxglove.mcap`` beside the bag), ``--foxglove-prefix /A`` (with
+    ``--foxglove``: every topic under this prefix, to ``foxglove-A.mcap``).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument('bag', help='rosbag2 MCAP bag directory (or .mcap file), or the run '
                         'directory `rsra run --out DIR` wrote (its bag/)')
     parser.add_argument('--json', action='store_true',

@@ -43,6 +43,19 @@ from rsra_tools.console import say
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra bench`` options to ``parser``.
+
+    Options: ``--json``, ``--quick`` (short runs: a smoke test), ``--realtime-s S`` (real-time
+    run; default 30), ``--lockstep-s S`` (simulated duration of each lockstep run; default 10),
+    ``--skip-main-job`` (no ``rsra run`` timing), ``--skip-sweep``, ``--skip-hil`` (no
+    one-host-against-two comparison, which needs root), ``--skip-blade-element``,
+    ``--repeats N`` (default 3; ``--quick``: 1), ``--skip-live`` (no ``rsra run --live`` pair),
+    ``--live-only`` (only that pair).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quick", action="store_true", help="short runs (smoke test of the bench)")
     parser.add_argument("--realtime-s", type=float, default=30.0, metavar="S",

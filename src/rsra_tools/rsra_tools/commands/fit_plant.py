@@ -35,6 +35,22 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra fit-plant`` options to ``parser``.
+
+    Options: ``--target MODEL.yaml`` (target linear model; default
+    ``config/rsra_hover_model.yaml``), ``--bounds BOUNDS.yaml`` (parameters, bounds, sources;
+    default ``config/fit_plant_bounds.yaml``), ``--file BASE.yaml`` (blade-element file to start
+    from; default ``config/blade_element.yaml``), ``--out CALIBRATED.yaml``, ``--max-nfev``
+    (optimiser iterations; default 25), ``--evaluate`` (no fit: the base plant against the
+    target), ``--scenario`` (closed-loop check of the result; default ``hover_blade_element``,
+    ``''`` skips), ``--json REPORT.json``, ``--fg-only`` (F, G only in the objective),
+    ``--start CHECKPOINT.json`` (start from these values), ``--checkpoint CHECKPOINT.json``
+    (the best point so far, after each improvement).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--target", default="", metavar="MODEL.yaml",
                         help="target linear model (default config/rsra_hover_model.yaml; any "
                              "model file, e.g. one written by rsra identify)")

@@ -46,6 +46,16 @@ from rsra_tools.runs.outcome import EPILOG  # noqa: F401  (rsra run --help: the 
 
 
 def add_arguments(parser) -> None:
+    """Add ``--scenario`` (default hover), ``--duration S``, ``--clock``, ``--seed``, ``--rate HZ``,
+    ``--out DIR``, ``--controller``, ``--inproc``, ``--domain-id``, ``--no-analyze``, ``--json``,
+    ``--allow-low-margin``, ``--startup-timeout S`` (default 60), the hidden test fault
+    ``--fault-recorder-drop-every N``, then the HIL options (:func:`rsra_tools.runs.hil.add_arguments`)
+    and the live view's (:func:`rsra_tools.live.run_live.add_arguments`).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--scenario", default="hover",
                         help="scenario name under config/scenarios/ or a YAML path (default hover)")
     parser.add_argument("--duration", type=float, metavar="S", help="simulated time [s]")
