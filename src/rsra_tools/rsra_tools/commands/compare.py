@@ -30,6 +30,18 @@ METRICS = ([(f"att_db.{a}", f"N/rev {a} attenuation [dB]") for a in AXES]
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra compare`` arguments to ``parser``.
+
+    Arguments: ``runs`` (one or more run or sweep directories), ``--label NAME`` (repeatable:
+    one column label per RUN, in order; default from ``run.json``), ``--json``, ``--plots DIR``
+    (``compare.png`` and ``compare.md``), ``--allow-low-margin`` (compare runs flown below
+    ``loop_check.min_damping``; refused without it), ``--settle S`` (switch-on to each run's
+    1-s "after" window; default 1).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("runs", nargs="+", metavar="RUN", help="run or sweep directories")
     parser.add_argument("--label", action="append", metavar="NAME",
                         help="column label per RUN, in order (default from run.json)")
@@ -55,7 +67,33 @@ def _num(v):
 
 
 def run_column(path: Path, label: str | None, settle_s: float = 1.0) -> dict:
-    """One column from a run directory: analysed from its bag."""
+    """One column from a run directory, analysed afresh from its bag.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        A run directory (its ``bag/`` is read if present, else ``path`` itself as the bag);
+        ``run.json`` beside it, if any, gives the scenario, controller and loop check.
+    label : str or None
+        Column label; default ``<scenario>/<controller>``. Low-margin runs get
+        `` (LOW MARGIN)`` appended.
+    settle_s : float
+        Switch-on to the "after" window [s].
+
+    Returns
+    -------
+    dict
+        ``label``, ``source``, ``kind`` (``"run"``), ``controller``, ``n`` (1), ``row`` (the
+        :func:`rsra_tools.studies.judge.summary_row`, with ``controller`` and ``status``),
+        ``rows`` ([row]), ``low_margin`` (the loop check's banner or None).
+
+    Raises
+    ------
+    rsra_tools.bag.read.BagError
+        If the bag cannot be read (:func:`rsra_tools.bag.read.read_run`).
+    ValueError
+        From the analysis (:func:`rsra_tools.analysis.analyze`), e.g. no rotor speed.
+    """
     from rsra_tools.analysis import analyze
     from rsra_tools.bag.read import read_run
     from rsra_tools.studies.judge import summary_row
@@ -78,8 +116,18 @@ def run_column(path: Path, label: str | None, settle_s: float = 1.0) -> dict:
 
 
 def low_margin_lines(cols: list[dict]) -> list[str]:
-    """One line per column flown below ``loop_check.min_damping`` (``rsra run
-    --allow-low-margin``, or low-margin cases of a sweep)."""
+    """One line per column (or sweep controller) flown below ``loop_check.min_damping``.
+
+    Parameters
+    ----------
+    cols : list of dict
+        :func:`run_column` / :func:`sweep_columns` output.
+
+    Returns
+    -------
+    list of str
+        Run columns with their banner, then sweep columns with their count of low-margin cases.
+    """
     out = [f"{c['source']}: {c['low_margin']}" for c in cols if c.get("low_margin")]
     for c in cols:
         n = sum(1 for r in c.get("rows", []) if c["kind"] == "sweep" and r.get("low_margin"))
@@ -90,7 +138,25 @@ def low_margin_lines(cols: list[dict]) -> list[str]:
 
 
 def sweep_columns(path: Path) -> list[dict]:
-    """One column per controller of a sweep: median over its ok cases."""
+    """One column per controller of a sweep directory: median over its ok cases.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        A sweep directory holding ``results.csv``.
+
+    Returns
+    -------
+    list of dict
+        Sorted by controller (``"base"`` when none): ``label``, ``source``, ``kind``
+        (``"sweep"``), ``controller``, ``n`` (cases), ``row`` (the median of each of
+        :data:`METRICS`, None where no ok case has it), ``rows`` (every case, numbers parsed).
+
+    Raises
+    ------
+    OSError
+        If ``results.csv`` cannot be read.
+    """
     with open(path / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     groups: dict[str, list[dict[str, str]]] = {}
@@ -117,6 +183,18 @@ def sweep_columns(path: Path) -> list[dict]:
 
 
 def worst_by_controller(cols: list[dict]) -> dict:
+    """The worst case per controller over every case of the columns.
+
+    Parameters
+    ----------
+    cols : list of dict
+        :func:`run_column` / :func:`sweep_columns` output.
+
+    Returns
+    -------
+    dict
+        :func:`rsra_tools.studies.sweep_plots.worst_case` of all the columns' rows.
+    """
     from rsra_tools.studies.sweep_plots import worst_case
     rows = []
     for c in cols:
@@ -132,8 +210,21 @@ def _fmt(v):
 
 
 def interval_cell(row: dict, ax: str) -> str:
-    """The 95 % interval of a run's attenuation as the analysis states it: "[lo, hi]", or
-    "≥ lo (one-sided)" at the noise floor; "-" where the row has none (a sweep's median)."""
+    """The 95 % interval of a row's attenuation on one axis, as a table cell.
+
+    Parameters
+    ----------
+    row : dict
+        A column's row (``att_ci95_lo_db.<ax>``, ``att_ci95_hi_db.<ax>``, ``att_bound.<ax>``).
+    ax : str
+        Acceleration axis, e.g. ``"q_dot"``.
+
+    Returns
+    -------
+    str
+        ``"[lo, hi]"``, ``"≥ lo (one-sided)"`` at the noise floor, or ``"-"`` where the row has
+        none (a sweep's median).
+    """
     lo, hi = _num(row.get(f"att_ci95_lo_db.{ax}")), _num(row.get(f"att_ci95_hi_db.{ax}"))
     if lo is None:
         return "-"
@@ -143,6 +234,20 @@ def interval_cell(row: dict, ax: str) -> str:
 
 
 def table(cols: list[dict], wc: dict) -> str:
+    """The Markdown comparison table, then the worst case per controller.
+
+    Parameters
+    ----------
+    cols : list of dict
+        The columns, in order.
+    wc : dict
+        :func:`worst_by_controller` output.
+
+    Returns
+    -------
+    str
+        One row per metric of :data:`METRICS` (attenuations with their interval row).
+    """
     head = "| figure | " + " | ".join(c["label"] for c in cols) + " |"
     lines = [head, "|" + "---|" * (len(cols) + 1)]
     from rsra_tools.studies.judge import attenuation_cell
@@ -167,6 +272,21 @@ def table(cols: list[dict], wc: dict) -> str:
 
 
 def plot(cols: list[dict], wc: dict, path: Path) -> Path:
+    """Write ``compare.png``: attenuation, time to 90 % and the worst case per controller.
+
+    Parameters
+    ----------
+    cols : list of dict
+    wc : dict
+        :func:`worst_by_controller` output.
+    path : pathlib.Path
+        Output PNG (its directory must exist).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
