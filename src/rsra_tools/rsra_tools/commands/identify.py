@@ -28,6 +28,22 @@ __all__ = ["add_arguments", "run", "run_arrays", "identify_bag"]
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra identify`` arguments to ``parser``.
+
+    Arguments: ``bag`` (rosbag2 MCAP directory of an excited run, ``RUN/bag``), ``--out
+    MODEL.yaml``, ``--json``, ``--method {auto,discrete,mean}`` (default auto: discrete if the
+    data obey it to rounding, else mean), ``--truth-location X Y Z`` (the truth point from the
+    c.g. [ft, body axes], so its u, v, w step means are used too), ``--template MODEL`` (names,
+    units, design section; default ``config/rsra_hover_model.yaml``), ``--harmonics H`` (airload
+    regressors h = 1..H; default 12, 0: none), ``--max-condition C`` (refuse rows above it;
+    default 1e6), ``--name`` (default ``identified``), ``--structure MODEL.yaml`` (fit only that
+    model's nonzero F, G entries per row; implies ``--method mean``), ``--plots DIR``
+    (``ident_inputs.png``, ``ident_fit.png``).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("bag", help="rosbag2 MCAP directory of an excited run (RUN/bag)")
     parser.add_argument("--out", metavar="MODEL.yaml", help="write the identified model here")
     parser.add_argument("--json", action="store_true", help="print one JSON object to stdout")
@@ -85,9 +101,33 @@ def truth_at_cg(mean: np.ndarray, location) -> dict:
 
 
 def run_arrays(run, model, truth_location=None):
-    """States (K, 14), controls (K, 4), azimuth (K,), dt [s], omega, N, truth dict (state ->
-    step-mean derivative at the c.g., or None) and notes, on the longest run of consecutive
-    steps present in all topics."""
+    """The identification arrays of a run, on its longest run of steps present in all topics.
+
+    Parameters
+    ----------
+    run : rsra_tools.bag.containers.RunData
+        With FuselageState, RotorState and the applied command (the truth topic optional).
+    model : rsra_common.model.RotorcraftModel
+        The template: its ``state_names`` order the state columns.
+    truth_location : sequence of 3 float, optional
+        The truth point (x, y, z) from the c.g. [ft]; a truth ``frame_id`` ``cg`` needs none.
+        Without it only the truth's p, q, r means are used.
+
+    Returns
+    -------
+    tuple
+        ``(x (K, n_states), u (K, 4) [rad], azimuth (K,) [rad], dt [s], omega [rad/s],
+        n_blades, truth, notes)``: ``truth`` maps state -> step-mean derivative at the c.g.
+        (None without a truth topic covering every step); ``notes`` a list of str.
+
+    Raises
+    ------
+    rsra_tools.bag.read.BagError
+        If a needed topic is missing, fewer than two steps are common to them, the rotor has
+        fewer than 3 blades, or the RotorState stamps do not increase.
+    ConfigError
+        If a template state is not recorded in a run.
+    """
     from rsra_tools.bag.read import BagError
     need = (interfaces.FUSELAGE_STATE, interfaces.ROTOR_STATE, interfaces.CMD_APPLIED)
     missing = [t for t in need if t not in run.topics]
@@ -151,10 +191,42 @@ def run_arrays(run, model, truth_location=None):
 def identify_bag(bag, method: str = "auto", template: str | None = None,
                  harmonics: int = 12, max_condition: float = 1e6, name: str = "identified",
                  truth_location=None, structure: str | None = None):
-    """Read ``bag``, identify; returns ``(IdentResult, RotorcraftModel, design dict, notes)``.
+    """Read ``bag`` and identify F, G.
 
-    ``structure``: a model file whose nonzero F, G pattern gives each row's free entries (the
-    mean fit; with ``method='discrete'`` a ConfigError, since Ad is full whatever F's pattern).
+    Parameters
+    ----------
+    bag : str or Path
+        rosbag2 directory (or ``.mcap``) with FuselageState, RotorState, the applied command.
+    method : {'auto', 'discrete', 'mean'}
+        Fit (:func:`rsra_tools.studies.identification.identify`).
+    template : str, optional
+        Model file for names, units, design; default ``config/rsra_hover_model.yaml``.
+    harmonics : int
+        Airload regressors cos/sin(h psi) for h = 1..``harmonics``.
+    max_condition : float
+        Rows whose scaled regressors have a larger condition number are refused.
+    name : str
+        Name of the identified model.
+    truth_location : sequence of 3 float, optional
+        See :func:`run_arrays`.
+    structure : str, optional
+        A model file whose nonzero F, G pattern gives each row's free entries (forces the
+        mean fit).
+
+    Returns
+    -------
+    tuple
+        ``(IdentResult, RotorcraftModel, design dict of the template, notes)``.
+
+    Raises
+    ------
+    ConfigError
+        For ``structure`` with ``method='discrete'`` or with other states or controls than the
+        template, a model file that does not load, or from :func:`run_arrays`.
+    rsra_tools.bag.read.BagError
+        If the bag cannot be read or lacks what :func:`run_arrays` needs.
+    rsra_tools.studies.identification.IdentificationError
+        If rows are not identifiable (the run did not excite them).
     """
     from rsra_common.model import RotorcraftModel, load_model
     from rsra_common.model_write import template_design
