@@ -46,10 +46,24 @@ EXIT_OK, EXIT_DIFF, EXIT_BAD_INPUT = 0, 1, 2
 
 
 class CheckError(Exception):
+    """A replay check that cannot run (bad input); the message says why."""
+
     pass
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra replay-check`` arguments to ``parser``.
+
+    Arguments: ``bag`` (run directory with ``bag/`` and ``run.json``, or a rosbag2 bag),
+    ``--tol`` (largest allowed absolute difference [rad]; default 1e-12), ``--model FILE``,
+    ``--controller-config FILE``, ``--gains FILE``, ``--rate HZ`` (each default: the run record,
+    else ``config/rsra_hover_model.yaml``, ``config/controller.yaml``, gains designed from the
+    model, the recorded SimulatorStatus), ``--json`` (one JSON object).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument('bag', help='run directory (with bag/ and run.json) or rosbag2 bag')
     parser.add_argument('--tol', type=float, default=1e-12,
                         help='largest allowed absolute difference [rad] (default 1e-12)')
@@ -66,7 +80,24 @@ def add_arguments(parser) -> None:
 
 
 def locate(path: Path) -> tuple[Path, Path | None]:
-    """``(bag, run_json or None)`` for a run directory or a bag directory/file."""
+    """The bag and run record of a run directory or bag.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        A run directory holding ``bag/``, or a bag directory or file.
+
+    Returns
+    -------
+    bag : pathlib.Path
+    run_json : pathlib.Path or None
+        ``run.json`` beside the bag (or inside it), if any.
+
+    Raises
+    ------
+    CheckError
+        If ``path`` does not exist.
+    """
     if not path.exists():
         raise CheckError(f'bag not found: {path}')
     if path.is_dir() and (path / 'bag').is_dir():
@@ -80,7 +111,24 @@ def locate(path: Path) -> tuple[Path, Path | None]:
 
 
 def read_raw(bag: Path, topics) -> tuple[dict, dict, object, bool]:
-    """Raw CDR messages per topic (rosbags; stream reader for an unfinalized bag)."""
+    """The raw CDR messages per topic of a bag (stream reader for an unfinalized bag).
+
+    Parameters
+    ----------
+    bag : pathlib.Path
+    topics : iterable of str
+        Topics that must be present and non-empty.
+
+    Returns
+    -------
+    tuple
+        ``(raws {topic: [bytes]}, types {topic: type name}, rosbags typestore, truncated)``.
+
+    Raises
+    ------
+    CheckError
+        If the bag cannot be read, or a needed topic is missing or empty.
+    """
     from rsra_tools.bag import read as bagio
     try:
         raws, types, store, _custom, truncated, _warnings = bagio.read_raw(bag)
@@ -94,7 +142,33 @@ def read_raw(bag: Path, topics) -> tuple[dict, dict, object, bool]:
 
 
 def controller_setup(args, record: dict | None, raws, types, store):
-    """``(VibrationController, control_names, source description)``."""
+    """The control law built exactly as the controller node builds it.
+
+    Options override the run record, which overrides the ``config/`` defaults; the step rate
+    falls back to the first recorded SimulatorStatus.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``model``, ``controller_config``, ``gains``, ``rate`` of :func:`add_arguments`.
+    record : dict or None
+        The run record (``run.json``): ``model_file``, ``controller``, ``gains_file``,
+        ``step_rate_hz``.
+    raws, types, store
+        :func:`read_raw` output.
+
+    Returns
+    -------
+    tuple
+        ``(VibrationController, control names, source description)``.
+
+    Raises
+    ------
+    CheckError
+        If the step rate is unknown.
+    ConfigError, GainsError, OSError, ValueError
+        From loading the model, settings or gains, or a rate without a whole-ns period.
+    """
     from rsra_common.model import load_model
     from rsra_common.paths import config_path
     from dataclasses import replace
@@ -127,7 +201,25 @@ def controller_setup(args, record: dict | None, raws, types, store):
 
 
 def replay_check(ctrl, raws, types, store):
-    """Run the controller over the recorded inputs; ``(diffs per channel, facts)``."""
+    """Run the controller over the recorded inputs, as the node fed it.
+
+    One step per RotorState newer than the last, on the latest accelerations and fuselage
+    state of step <= k; a RotorState with fewer than 3 MBC coordinates feeds NaN.
+
+    Parameters
+    ----------
+    ctrl : vibration_controller.controller.VibrationController
+    raws, types, store
+        :func:`read_raw` output.
+
+    Returns
+    -------
+    diff : ndarray, shape (4,)
+        Largest ``|u_offline - u_recorded|`` per control [rad].
+    facts : dict
+        ``steps_computed``, ``commands_recorded``, ``compared``, ``max_abs_u_recorded``,
+        ``commands_without_step``, ``steps_without_command``.
+    """
     deser = store.deserialize_cdr
 
     def messages(topic):
