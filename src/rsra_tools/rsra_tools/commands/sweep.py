@@ -39,6 +39,19 @@ EXIT_BAD_INPUT = 2
 
 
 def add_arguments(parser) -> None:
+    """Add the ``rsra sweep`` arguments to ``parser``.
+
+    Arguments: ``spec`` (sweep spec YAML), ``--out DIR`` (default ``runs/sweeps/<spec>``),
+    ``--workers N`` (local pool size; default the cores), ``--scheduler tcp://HOST:PORT`` (a
+    Dask distributed scheduler), ``--connect-timeout S`` (default 5), ``--dry-run`` (validate
+    and list the cases), ``--write-bags`` (analyse each case through a written bag),
+    ``--no-plots``, ``--json`` (a JSON summary), ``--allow-low-margin`` (run cases damped below
+    ``loop_check.min_damping``; else rows with status ``refused``).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("spec", help="sweep spec (YAML)")
     parser.add_argument("--out", metavar="DIR",
                         help="sweep directory (default runs/sweeps/<spec>)")
@@ -77,6 +90,22 @@ class LocalExecutor:
         self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
 
     def run(self, fn, items, **kw):
+        """Submit ``fn(item, **kw)`` for every item; yield the results as they finish.
+
+        Parameters
+        ----------
+        fn : callable
+            Picklable (the workers are spawned processes).
+        items : iterable
+        **kw
+            Keyword arguments for every call.
+
+        Yields
+        ------
+        object
+            Each call's result, in completion order; a call's exception is raised here. On exit
+            (including an exception or a closed generator) the unfinished calls are cancelled.
+        """
         from concurrent.futures import as_completed
         futs = [self.pool.submit(fn, it, **kw) for it in items]
         try:
@@ -87,6 +116,7 @@ class LocalExecutor:
                 f.cancel()
 
     def close(self):
+        """Shut the pool down, cancelling the queued calls and waiting for the running ones."""
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -114,6 +144,22 @@ class DaskExecutor:
         self.address = address
 
     def run(self, fn, items, **kw):
+        """Submit ``fn(item, **kw)`` to the cluster for every item; yield the results as they finish.
+
+        Parameters
+        ----------
+        fn : callable
+        items : iterable of dict
+            Each with a ``hash`` (the task key is ``rsra-case-<hash>``).
+        **kw
+            Keyword arguments for every call.
+
+        Yields
+        ------
+        object
+            Each call's result, in completion order; a call's exception is raised here. On exit
+            the remaining futures are cancelled.
+        """
         from distributed import as_completed
         futs = [self.client.submit(fn, it, pure=False, key=f"rsra-case-{it['hash']}", **kw)
                 for it in items]
@@ -124,11 +170,25 @@ class DaskExecutor:
             self.client.cancel(futs)
 
     def close(self):
+        """Close the Dask client."""
         self.client.close()
 
 
 def write_table(rows: list[dict], out: Path) -> dict[str, Path]:
-    """``results.csv`` (always) and ``results.parquet`` (if pyarrow imports)."""
+    """Write the sweep's table: ``results.csv`` always, ``results.parquet`` if pyarrow imports.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One per case; the columns are every key, in first-seen order (None written as empty).
+    out : pathlib.Path
+        Existing sweep directory.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        ``csv`` and, with pyarrow, ``parquet``.
+    """
     import csv
     cols = []
     for r in rows:
