@@ -6,7 +6,21 @@ from pathlib import Path
 
 
 def bench_analysis(workdir: Path, duration_s: float) -> dict:
-    """``rsra analyze``'s core on a recorded-format run vs a plain rosbags read of it."""
+    """Time ``rsra analyze``'s core on a recorded-format run against a plain rosbags read of it.
+
+    Parameters
+    ----------
+    workdir : pathlib.Path
+        Existing directory; the hover run is written to ``workdir/analysis-bag``.
+    duration_s : float
+        Simulated duration of the in-process hover run [s].
+
+    Returns
+    -------
+    dict
+        ``duration_s``, ``messages`` (read), ``plain_read_s``, ``analyze_s`` (read and analyse)
+        [s] and ``ratio`` (``analyze_s / plain_read_s``).
+    """
     from rsra_tools.analysis import analyze
     from rsra_tools.bag.read import plain_read, read_run
     from rsra_tools.runs.inproc import run_inproc, write_bag

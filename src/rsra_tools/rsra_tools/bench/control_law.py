@@ -7,6 +7,22 @@ import numpy as np
 
 
 def bench_control_law(n: int = 20000, **settings) -> dict:
+    """Time ``n`` supervised FS-LQR controller steps on random inputs at 500 Hz.
+
+    The controller is designed from ``config/rsra_hover_model.yaml`` and switched on at 0 s.
+
+    Parameters
+    ----------
+    n : int
+        Steps timed.
+    **settings
+        ``ControllerSettings`` fields (e.g. ``mode``), besides ``switch_on_time_s``.
+
+    Returns
+    -------
+    dict
+        ``median_us`` and ``p99_us`` of one step [us].
+    """
     from rsra_common.model import load_model
     from rsra_common.paths import config_path
     from vibration_controller.controller import ControllerSettings, VibrationController

@@ -12,6 +12,27 @@ from rsra_common import interfaces
 
 
 def bench_pingpong(env: dict, count: int) -> dict:
+    """The rclpy ping-pong baseline: a ``pong`` process and a timed ``ping`` of ``count`` round trips.
+
+    Parameters
+    ----------
+    env : dict
+        Process environment (its ROS domain isolates the pair).
+    count : int
+        Timed round trips (after 200 warm-up).
+
+    Returns
+    -------
+    dict
+        The ping's JSON line: ``round_trips_per_s``, ``rtt_p50_us``, ``rtt_p99_us``, ``count``.
+
+    Raises
+    ------
+    RuntimeError
+        If the ping fails (the end of its stderr in the message).
+    subprocess.TimeoutExpired
+        If the ping takes over 300 s.
+    """
     from rsra_tools.runs.orchestrate import NodeProcess, die_with_parent, spawn
     pong = spawn([sys.executable, "-m", "rsra_tool_nodes.pingpong", "pong"], env=env,
                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -35,8 +56,37 @@ def bench_graph(env: dict, rate_hz: float, duration_s: float, clock: str, workdi
                 echo: bool = False, plant: str = "linear") -> dict:
     """Simulator + SAS + controller processes (no recorder); figures from the simulator's log.
 
-    ``echo``: a command echo (zero command per step) replaces the controller, which
-    measures the simulator and SAS shells alone (the issue-4 benchmark).
+    Parameters
+    ----------
+    env : dict
+        Process environment.
+    rate_hz : float
+        Step rate [Hz].
+    duration_s : float
+        Simulated duration [s].
+    clock : {'lockstep', 'realtime'}
+    workdir : pathlib.Path
+        Parent of the run's own directory (``<clock>-<rate>[-echo]-<plant>``, suffixed when
+        taken) with its parameters and logs.
+    echo : bool
+        A command echo (zero command per step) replaces the controller, so the simulator and
+        SAS shells are measured alone.
+    plant : str
+        Simulator plant (``"linear"`` or e.g. ``"blade_element"``).
+
+    Returns
+    -------
+    dict
+        ``steps``, ``wall_s``, ``steps_per_s``, ``rtf`` (simulated / wall); in real time also
+        ``deadline_misses``, ``missed_deadline_pct``, ``jitter_p50_us``, ``jitter_p99_us``,
+        ``jitter_max_us`` when logged.
+
+    Raises
+    ------
+    RuntimeError
+        If the simulator does not start or its log has no ``finished`` line.
+    subprocess.TimeoutExpired
+        If the simulator runs past ``20 duration_s + 120`` s wall.
     """
     import yaml
     from rsra_tools.runs.orchestrate import NodeProcess, stop_all

@@ -40,10 +40,27 @@ ROWS = (
 
 
 def pingpong(count: int, hil: bool) -> dict:
-    """FuselageAccel ping-pong p50/p99 [us]: one host (shared memory) or rig -> flight computer.
+    """FuselageAccel ping-pong round-trip times: one host (shared memory) or rig -> flight computer.
 
-    ``hil``: ping in the rig namespace, pong in the flight-computer namespace, the run's
-    UDP-only profile; the namespaces are removed before returning.
+    Parameters
+    ----------
+    count : int
+        Timed round trips.
+    hil : bool
+        Ping in the rig namespace, pong in the flight-computer namespace over the run's UDP-only
+        profile (the namespaces are removed before returning); else :func:`.graph.bench_pingpong`.
+
+    Returns
+    -------
+    dict
+        ``round_trips_per_s``, ``rtt_p50_us``, ``rtt_p99_us``, ``count``.
+
+    Raises
+    ------
+    rsra_tools.runs.netns.NetnsUnavailable
+        With ``hil`` and no network namespaces (no CAP_NET_ADMIN, no iproute2, not Linux).
+    RuntimeError
+        If the ping fails.
     """
     from rsra_common.paths import config_dir
     from rsra_tools.runs import netns
@@ -97,7 +114,25 @@ def _sim_log(out: Path) -> str:
 
 
 def bench_hil(tmp: Path, lockstep_s: float, realtime_s: float) -> dict:
-    """The figures above (see module doc); needs CAP_NET_ADMIN for the two-host half."""
+    """The :data:`ROWS` figures: four ``rsra run`` graphs and two ping-pongs.
+
+    Parameters
+    ----------
+    tmp : pathlib.Path
+        Existing directory for the runs.
+    lockstep_s, realtime_s : float
+        Simulated duration of the lockstep and the real-time runs [s].
+
+    Returns
+    -------
+    dict
+        Every key of :data:`ROWS`; a figure whose log line is missing is None.
+
+    Raises
+    ------
+    RuntimeError
+        If a run or a ping-pong fails (so the two-host half without CAP_NET_ADMIN).
+    """
     r: dict = {}
     for side, hil in (("shm", False), ("udp", True)):
         ls = _run(tmp, f"lockstep-{side}", "lockstep", lockstep_s, hil)

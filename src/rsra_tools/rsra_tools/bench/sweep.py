@@ -10,10 +10,33 @@ from typing import Any
 
 
 def bench_sweep(workdir: Path, samples: int = 4, duration_s: float = 4.0) -> dict:
-    """Cases/min of ``rsra sweep`` (linear plant) on the local pool and on a Dask cluster.
+    """Cases per minute of ``rsra sweep`` (linear plant) on the local pool and on a Dask cluster.
 
-    The HHC's T is identified before the timed sweeps (cached), so both executors time
-    the cases only.
+    The sweep crosses fs_lqr and hhc with ``samples`` uniform rotor-speed scales; the HHC's T is
+    identified (and cached under ``workdir/cache``) before the timed sweeps, so both executors
+    time the cases only. The Dask half runs on a two-worker ``distributed.LocalCluster``.
+
+    Parameters
+    ----------
+    workdir : pathlib.Path
+        Existing directory for the spec, the cache and both sweeps' outputs.
+    samples : int
+        Samples per controller (``2 * samples`` cases).
+    duration_s : float
+        Simulated duration of each case [s].
+
+    Returns
+    -------
+    dict
+        ``cases``, ``duration_s``, and per executor (``local``, ``dask``) its ``workers``,
+        ``wall_s`` and ``cases_per_min``.
+
+    Raises
+    ------
+    RuntimeError
+        If a sweep exits non-zero (the end of its stderr in the message).
+    subprocess.TimeoutExpired
+        If a sweep takes over 30 min.
     """
     import yaml
     spec = {"base": "hover", "duration_s": duration_s, "seed": 1, "samples": samples,
