@@ -8,7 +8,7 @@ cores: its own CPU is then the run's loss too). Each gives the simulator's own r
 factor (its "finished" log line: simulated time over the wall time of the stepping loop),
 and the ratios to the run without; and the CPU seconds of ``rsra run`` with all its node
 processes (their rusage, which a loaded machine inflates far less than the wall clock), the
-client's not included. The goals (issues 23, 29): the median ratio with the idle client >= 0.95
+client's not included. The goals: the median ratio with the idle client >= 0.95
 (``--live`` within 5 %), judged on at least 9 repeats, and at most 10 % extra CPU (stable
 enough to judge on fewer); the nice-10 figure is printed beside them.
 """
@@ -113,8 +113,33 @@ def _one(workdir: Path, duration_s: float, env: dict, live: bool,
 
 
 def bench_live_pair(workdir: Path, duration_s: float, env: dict) -> dict:
-    """One repeat: ``rsra run`` lockstep without, and with ``--live`` and a reading client
-    at SCHED_IDLE, then at nice 10."""
+    """One repeat: ``rsra run`` lockstep without ``--live``, with it, with it at a nice-10 client.
+
+    With ``--live`` a Foxglove client reads every channel, first at SCHED_IDLE, then at nice 10.
+
+    Parameters
+    ----------
+    workdir : pathlib.Path
+        Directory for the three runs (created if missing).
+    duration_s : float
+        Simulated duration of each run [s].
+    env : dict
+        Environment of the ``rsra run`` processes.
+
+    Returns
+    -------
+    dict
+        The simulator's real-time factors ``lockstep_run_rtf_500hz`` and
+        ``lockstep_run_live_rtf_500hz``, the ratios ``live_rtf_ratio_500hz`` and
+        ``live_rtf_ratio_shared_500hz`` (nice-10 client), ``live_client_messages``,
+        ``run_cpu_s`` and ``run_live_cpu_s`` (the run and its nodes, client excluded) [s] and
+        ``live_cpu_overhead_pct``.
+
+    Raises
+    ------
+    RuntimeError
+        If a run exits non-zero or prints no real-time factor.
+    """
     workdir.mkdir(parents=True, exist_ok=True)
     plain, _, cpu0 = _one(workdir, duration_s, env, live=False)
     live, n, cpu1 = _one(workdir, duration_s, env, live=True, policy="idle")

@@ -1,4 +1,4 @@
-"""``rsra run --inproc`` end to end, with its bag, as a user runs it (issue 29).
+"""``rsra run --inproc`` end to end, with its bag, as a user runs it.
 
 Two figures per repeat:
 
@@ -61,8 +61,23 @@ def _run_and_bag_cpu(duration_s: float, scenario: str) -> tuple[float, float]:
 
 
 def bag_share(long_s: float, short_s: float, scenario: str = "hover") -> float | None:
-    """The CPU ``write_bag`` adds from ``short_s`` to ``long_s`` [s] as a percentage of what
-    run + bag add (in this process; None when the difference is not positive)."""
+    """The CPU ``write_bag`` adds from ``short_s`` to ``long_s`` as a share of what run + bag add.
+
+    Measured in this process, after a 10-step run and bag that leave imports, typestore and
+    kernels out.
+
+    Parameters
+    ----------
+    long_s, short_s : float
+        Simulated durations of the two in-process runs [s].
+    scenario : str
+        Scenario name or YAML path.
+
+    Returns
+    -------
+    float or None
+        Percentage; None when run + bag add no CPU (not positive).
+    """
     _run_and_bag_cpu(0.02, scenario)              # imports, typestore, kernels: left out
     run_s, bag_s = _run_and_bag_cpu(short_s, scenario)
     run_l, bag_l = _run_and_bag_cpu(long_s, scenario)
@@ -72,7 +87,29 @@ def bag_share(long_s: float, short_s: float, scenario: str = "hover") -> float |
 
 def bench_run_inproc(workdir: Path, long_s: float, short_s: float,
                      scenario: str = "hover") -> dict:
-    """One repeat: the long-minus-short real-time factors and the bag's share."""
+    """One repeat: the long-minus-short real-time factors of ``rsra run --inproc`` and the bag's share.
+
+    Parameters
+    ----------
+    workdir : pathlib.Path
+        Directory for the two runs (created if missing; each removed after timing).
+    long_s, short_s : float
+        Simulated durations of the two runs [s].
+    scenario : str
+        Scenario name or YAML path.
+
+    Returns
+    -------
+    dict
+        ``run_inproc_rtf`` (added simulated over added wall seconds), ``run_inproc_cpu_rtf``
+        (over added CPU seconds), each None when the longer run added none, and
+        ``run_inproc_bag_pct`` (:func:`bag_share`).
+
+    Raises
+    ------
+    RuntimeError
+        If a run exits non-zero.
+    """
     import shutil
     workdir.mkdir(parents=True, exist_ok=True)
     n = len(list(workdir.glob("*")))

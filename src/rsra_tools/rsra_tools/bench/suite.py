@@ -22,7 +22,7 @@ from .live import bench_live_pair
 from .run_inproc import bench_run_inproc
 from .sweep import bench_sweep
 
-#: Goals on the medians (issue 29): (figure key, comparison, threshold, text).
+#: Goals on the medians: (figure key, comparison, threshold, text).
 GOALS = (("run_inproc_rtf", ">=", 100.0, "rsra run --inproc with its bag >= 100x real time"),
          ("run_inproc_bag_pct", "<=", 20.0, "the bag <= 20 % of rsra run --inproc's time"),
          ("inproc_rtf", ">=", 200.0, "in process (no bag) >= 200x real time at 500 Hz"),
@@ -178,8 +178,19 @@ def one_repeat(args, env, tmp: Path, quick: bool, lock_s: float, rt_s: float) ->
 
 
 def summarize(repeats: list[dict]) -> dict:
-    """Per figure: median, min, max over the repeats (None and non-numbers, e.g. which loop
-    ran, skipped: the repeats keep them)."""
+    """Per figure: median, min and max over the repeats.
+
+    Parameters
+    ----------
+    repeats : list of dict
+        :func:`one_repeat` outputs (at least one); the first gives the figure keys.
+
+    Returns
+    -------
+    dict
+        ``{figure: {median, min, max, n}}`` over the numeric values; None and non-numbers (e.g.
+        which loop ran) are skipped (the repeats keep them), a figure with none left out.
+    """
     out = {}
     for key in repeats[0]:
         vals = [r[key] for r in repeats
@@ -191,8 +202,21 @@ def summarize(repeats: list[dict]) -> dict:
 
 
 def goal_status(summary: dict, args=None) -> list[dict]:
-    """Each goal on its figure's median; a figure not measured is left out, and a goal on a
-    noisy ratio (:data:`MIN_REPEATS`) is not judged on fewer repeats (``met`` None)."""
+    """Each goal of :data:`GOALS` judged on its figure's median.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`summarize` output.
+    args : argparse.Namespace, optional
+        Unused.
+
+    Returns
+    -------
+    list of dict
+        ``goal`` (text), ``figure``, ``median``, ``met`` (bool; None with a ``note`` for a noisy
+        ratio of :data:`MIN_REPEATS` on fewer repeats); a figure not measured is left out.
+    """
     res = []
     for key, op, thr, text in GOALS:
         st = summary.get(key)
