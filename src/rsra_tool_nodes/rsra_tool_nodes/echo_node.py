@@ -17,6 +17,18 @@ import sys
 
 
 def main(args=None):
+    """Entry point of ``ros2 run rsra_tool_nodes echo_node``: answer each RotorState with a zero command.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        ROS arguments for ``rclpy.init`` (e.g. ``-p source:=...``).
+
+    Returns
+    -------
+    int
+        0 once stopped (SIGINT/SIGTERM/SIGHUP or the parent's death).
+    """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node

@@ -83,7 +83,24 @@ _STOP = object()
 
 
 def msg_type_class(type_name: str):
-    """``'rsra_msgs/msg/FuselageAccel'`` -> the rclpy message class."""
+    """The rclpy message class of a type name.
+
+    Parameters
+    ----------
+    type_name : str
+        ``'<package>/msg/<Name>'``, e.g. ``'rsra_msgs/msg/FuselageAccel'``.
+
+    Returns
+    -------
+    type
+
+    Raises
+    ------
+    ValueError
+        If ``type_name`` does not have three ``/``-separated parts.
+    ImportError, AttributeError
+        If the package's ``msg`` module or the class does not exist.
+    """
     pkg, _, name = type_name.split('/')
     return getattr(importlib.import_module(f'{pkg}.msg'), name)
 
@@ -93,6 +110,7 @@ _ANY_NUMBER = ParameterDescriptor(dynamic_typing=True)
 
 
 class RecorderNode(Node):
+    """The recorder node (the module docstring gives its parameters and behaviour)."""
 
     def __init__(self):
         super().__init__('rsra_recorder')
@@ -156,9 +174,19 @@ class RecorderNode(Node):
             interfaces.qos('record'), raw=True))
 
     def wait_and_subscribe(self, stopped) -> bool:
-        """Wait for ``wait_for_publishers`` (bounded), subscribe the rest, log ``ready``.
+        """Wait for ``wait_for_publishers`` (bounded), subscribe the other topics, log ``ready``.
 
-        ``stopped()`` true (a stop signal) ends the wait early; returns False then.
+        Past ``wait_for_publishers_timeout_s`` it warns with what is missing and subscribes anyway.
+
+        Parameters
+        ----------
+        stopped : callable
+            ``stopped()`` true (a stop signal) ends the wait early, before subscribing.
+
+        Returns
+        -------
+        bool
+            False if stopped during the wait, else True.
         """
         by_topic = {sub.topic_name: sub for sub in self._subs}
         deadline = time.monotonic() + self.wait_timeout_s
@@ -227,7 +255,15 @@ class RecorderNode(Node):
         return sum(sub.get_publisher_count() for sub in self._subs)
 
     def drain(self, fast, bound_s: float) -> None:
-        """After a stop signal: record on until every producer has gone, at most ``bound_s``."""
+        """After a stop signal: record on until every producer has gone, at most ``bound_s``.
+
+        Parameters
+        ----------
+        fast : rsra_common.fastspin.SubscriptionSpinner
+            The recording spinner (spun in 20-ms slices).
+        bound_s : float
+            Longest wait [s]; <= 0 returns at once. A warning when producers are still there.
+        """
         if bound_s <= 0.0 or not self._subs:
             return
         t0 = time.monotonic()
@@ -242,7 +278,7 @@ class RecorderNode(Node):
                                       f'recorded topics still there after {bound_s:g} s')
 
     def finalize(self):
-        """Stop the writer thread after the queue is drained; write summary and metadata."""
+        """Stop the writer thread after the queue is drained, write summary and metadata; True unless the writer failed."""
         for sub in self._subs:
             self.destroy_subscription(sub)
         self._subs = []
@@ -302,6 +338,19 @@ def _sigterm(signum, frame):
 
 
 def main(args=None):
+    """Entry point of ``ros2 run rsra_tool_nodes recorder``: record until stopped, then finalize.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        ROS arguments for ``rclpy.init``.
+
+    Returns
+    -------
+    int
+        0 with the bag finalized (also when stopped before ``ready``); 1 when the bag writer
+        failed; 2 when a parameter or the bag directory is refused (no bag written).
+    """
     for sig in STOP_SIGNALS:  # SIGINT even if started with it ignored (shell &)
         signal.signal(sig, _sigterm)
     watch_parent()  # the parent died (even SIGKILLed): finalize the bag and go
