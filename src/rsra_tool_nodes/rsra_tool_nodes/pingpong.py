@@ -24,6 +24,13 @@ def _executor():
 
 
 def pong() -> int:
+    """Echo ``/rsra_bench/ping`` to ``/rsra_bench/pong`` until SIGINT/SIGTERM/SIGHUP or the parent's death.
+
+    Returns
+    -------
+    int
+        0.
+    """
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
@@ -54,6 +61,28 @@ def pong() -> int:
 
 
 def ping(count: int, warmup: int = 200, discovery_timeout_s: float = 20.0) -> dict:
+    """Time ``count`` FuselageAccel round trips through a running :func:`pong`, one at a time.
+
+    Parameters
+    ----------
+    count : int
+        Timed round trips (>= 1).
+    warmup : int
+        Untimed round trips first.
+    discovery_timeout_s : float
+        Bound on matching the pong both ways and on its first answer [s].
+
+    Returns
+    -------
+    dict
+        ``round_trips_per_s``, ``rtt_p50_us``, ``rtt_p99_us``, ``count``.
+
+    Raises
+    ------
+    RuntimeError
+        If the pong is not discovered or does not answer in time, or a round trip takes over
+        5 s (lost).
+    """
     import rclpy
     from rclpy.node import Node
     from rsra_msgs.msg import FuselageAccel
@@ -99,6 +128,25 @@ def ping(count: int, warmup: int = 200, discovery_timeout_s: float = 20.0) -> di
 
 
 def main(argv=None) -> int:
+    """``python -m rsra_tool_nodes.pingpong {ping,pong} [--count N]``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0 (``ping`` prints its JSON line first).
+
+    Raises
+    ------
+    SystemExit
+        From argparse, for a bad command line (2).
+    RuntimeError
+        From :func:`ping`.
+    """
     ap = argparse.ArgumentParser(prog="python -m rsra_tool_nodes.pingpong")
     ap.add_argument("role", choices=("ping", "pong"))
     ap.add_argument("--count", type=int, default=5000)

@@ -53,11 +53,37 @@ _ANY_NUMBER = ParameterDescriptor(dynamic_typing=True)
 
 
 class ReplayError(Exception):
+    """A replay that cannot start (no bag, a bad parameter or bag); the message says why."""
+
     pass
 
 
 def load_messages(bag, topics):
-    """``[(stamp_ns, order, topic, raw)]`` sorted, ``msgtypes``, ``truncated``."""
+    """The recorded messages of ``topics`` in replay order.
+
+    Parameters
+    ----------
+    bag : str or Path
+        rosbag2 bag directory or ``.mcap`` (a truncated one is read as far as it goes).
+    topics : sequence of str
+        Topics to replay; their order breaks stamp ties (``/clock`` first by default).
+
+    Returns
+    -------
+    msgs : list of (int, int, str, bytes)
+        ``(stamp_ns, topic order, topic, raw CDR)``, sorted by stamp then topic order, the
+        recorded order kept within a topic.
+    msgtypes : dict
+        Topic -> type name.
+    truncated : bool
+    missing : list of str
+        Topics of ``topics`` with no message.
+
+    Raises
+    ------
+    ReplayError
+        If the bag cannot be read, or has none of the topics.
+    """
     from pathlib import Path
 
     from rsra_tools.bag import read as bagio
@@ -77,6 +103,7 @@ def load_messages(bag, topics):
 
 
 class ReplayNode(Node):
+    """The replay node (the module docstring gives its parameters)."""
 
     def __init__(self, bag_arg=None):
         super().__init__('rsra_replay')
@@ -116,6 +143,20 @@ class ReplayNode(Node):
                                f'(rate {self.rate:g})')
 
     def wait_for_subscribers(self, executor):
+        """Wait for a subscriber on every sensor topic, then ``settle_s`` more.
+
+        Bounded by ``wait_for_subscribers_s``; past it a warning, and the replay starts anyway.
+
+        Parameters
+        ----------
+        executor : rclpy.executors.Executor
+            Spun (50-ms slices) while waiting.
+
+        Returns
+        -------
+        bool
+            True when every sensor topic had a subscriber, False on the timeout.
+        """
         timeout = float(self.get_parameter('wait_for_subscribers_s').value)
         sensors = [self.pubs[t] for t in self.topics if t in interfaces.SENSOR_TOPICS]
         deadline = time.monotonic() + timeout
@@ -133,6 +174,7 @@ class ReplayNode(Node):
         return True
 
     def play(self):
+        """Publish every message at the recorded timing over ``rate`` (0: at once); the count published."""
         pubs = self.pubs
         rate = self.rate
         n = 0
@@ -161,6 +203,20 @@ def _sigterm(signum, frame):
 
 
 def main(args=None):
+    """Entry point of ``ros2 run rsra_tool_nodes replay [BAG]``: replay the bag, then exit.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line, program name first (default ``sys.argv``); its first non-ROS,
+        non-option argument is the bag unless the ``bag`` parameter is set.
+
+    Returns
+    -------
+    int
+        0 when the bag is done (or on a stop signal), 2 when the replay is refused
+        (:class:`ReplayError`: no bag, a bad ``rate`` or ``topics``, an unreadable bag).
+    """
     from rsra_common.procwatch import STOP_SIGNALS, watch_parent
     for sig in STOP_SIGNALS:
         signal.signal(sig, _sigterm)
