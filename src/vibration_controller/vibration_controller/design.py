@@ -1,8 +1,7 @@
 """Frequency-shaped LQR design of an N/rev vibration controller (Gupta & Du Val 1981).
 
-The model ``x_dot = F x + G u`` is augmented with undamped second-order filters tuned to
-``h * Omega`` (h = N for the paper's N/rev) on chosen fuselage acceleration channels
-``a_c = F[c] x + G[c] u``::
+The model ``x_dot = F x + G u`` gets undamped second-order filters at ``h * Omega`` (h = N
+for the paper's N/rev) on chosen fuselage acceleration channels ``a_c = F[c] x + G[c] u``::
 
     z1_dot = z2
     z2_dot = -(h Omega)^2 z1 - 2 zeta (h Omega) z2 + g a_c
@@ -11,11 +10,10 @@ and a standard LQR is solved on the augmented system with the state weight on th
 rates ``z2`` (the paper's Eq. 12) and the control weight ``R``. As the filter input is a
 measured acceleration, which depends on ``u``, ``B`` gains rows too: ``B_aug = [G; g G[c]]``.
 
-OCR'd ambiguities resolved (evidence in ``docs/design-notes.md``): the filter input scale
-defaults to ``g = 1`` (``filter_input_gain: unity``; others selectable), as the printed
-``(5 Omega)^2`` drives the filter roots to hundreds of 1/s while ``g = 1`` gives the paper's
-filter time constants and fuselage. ``K`` is for ``u = -K x``, in the model's units (ft, s,
-rad): it maps augmented states to controls in rad.
+OCR'd ambiguities resolved (evidence in ``docs/design-notes.md``): ``g = 1`` by default
+(``filter_input_gain: unity``; others selectable), as the printed ``(5 Omega)^2`` drives the
+filter roots to hundreds of 1/s while ``g = 1`` gives the paper's filter time constants and
+fuselage. ``K`` is for ``u = -K x`` in the model's units (ft, s; controls in rad).
 """
 from __future__ import annotations
 
@@ -39,8 +37,7 @@ __all__ = [
 #: Name prefixes of the servo states of a servo-augmented model: position, rate.
 SERVO_PREFIX = ("srv_", "srv_dot_")
 
-#: Feedback modes of the controller and the state groups each one feeds back.
-from rsra_common.feedback import FEEDBACK_MODES  # noqa: E402 - the one mode table
+from rsra_common.feedback import FEEDBACK_MODES  # noqa: E402 - mode -> fed-back state groups
 
 
 class DesignError(ValueError):
@@ -58,9 +55,12 @@ def _short(channel: str) -> str:
 
 
 def filter_state_names(spec: DesignSpec) -> list[str]:
-    """Filter state names of ``spec : DesignSpec``, two per (harmonic, channel), harmonic-major.
+    """Filter state names, two per (harmonic, channel), harmonic-major.
 
-    First harmonic: ``z1w, z2w, z1q, ...``; others suffixed by their multiple (``z1q_10``).
+    Parameters
+    ----------
+    spec : DesignSpec
+        First harmonic ``z1w, z2w, z1q, ...``; others suffixed by their multiple (``z1q_10``).
     """
     names = []
     for hi, h in enumerate(spec.harmonics):
@@ -170,10 +170,8 @@ def _dominant_states(vec: np.ndarray, names: list, count: int = 3) -> str:
 
 
 def _check_stabilizable_detectable(aug: AugmentedModel, rtol: float = 1e-9) -> None:
-    """PBH rank tests; the error names the offending mode and its states.
-
-    A stabilizing Riccati solution exists iff every Re >= 0 mode is controllable and no
-    imaginary-axis mode is unweighted; unweighted unstable modes are reflected (as in the paper).
+    """PBH rank tests, the error naming the mode: a stabilizing Riccati solution needs every
+    Re >= 0 mode controllable, none unweighted on the imaginary axis (unweighted unstable: fine).
     """
     A, B = aug.A, aug.B
     n = A.shape[0]
@@ -190,8 +188,7 @@ def _check_stabilizable_detectable(aug: AugmentedModel, rtol: float = 1e-9) -> N
         seen.append(lam)
         where = (f"mode {lam.real:+.4g}{lam.imag:+.4g}j (mostly "
                  f"{_dominant_states(right[:, i], aug.state_names)})")
-        # Rank tests (not eigenvector tests), so repeated eigenvalues such as
-        # several filters tuned to the same frequency are judged correctly.
+        # Rank tests, not eigenvector ones: repeated eigenvalues (filters at one frequency) hold.
         ctrl = np.linalg.svd(np.hstack([lam * np.eye(n) - A, B]), compute_uv=False)
         if ctrl[-1] <= rtol * a_norm:
             raise DesignError("design", f"not stabilizable: {where} cannot be moved by any control")
@@ -281,9 +278,8 @@ class DesignResult:
     P : ndarray, shape (n_aug, n_aug)
         Riccati solution.
     roots : dict[str, RootSet]
-        ``open_loop``, ``closed_loop``, ``no_rotor_feedback`` (fuselage + filter
-        gains), ``no_fuselage_feedback`` (rotor + filter gains: the paper's
-        simulation setup, fuselage left to a SAS).
+        ``open_loop``, ``closed_loop``, ``no_rotor_feedback`` (fuselage + filter gains),
+        ``no_fuselage_feedback`` (rotor + filter: the paper's simulation, fuselage to a SAS).
     filter_time_constants_s : ndarray
         ``-1/Re(lambda)`` of the closed-loop filter roots, one per filter pair [s].
     solve_time_s : float
@@ -426,11 +422,10 @@ def spec_with_overrides(spec: DesignSpec, overrides: dict, prefix: str = "contro
 def servo_augmented_model(model: RotorcraftModel, wn_rad_s, zeta) -> RotorcraftModel:
     """The model in series with second-order servos ``s'' = wn^2 (u - s) - 2 zeta wn s'``.
 
-    Appends ``srv_<c>`` [rad], ``srv_dot_<c>`` [rad/s]; ``x' = F x + G s`` (no feedthrough).
-
     Parameters
     ----------
     model : RotorcraftModel
+        Gets ``srv_<c>`` [rad], ``srv_dot_<c>`` [rad/s]; ``x' = F x + G s`` (no feedthrough).
     wn_rad_s, zeta : float or array_like, shape (m,)
         Natural frequency [rad/s] and damping ratio, per control or one for all.
     """
@@ -481,19 +476,24 @@ def design_with_overrides(model: RotorcraftModel, spec: DesignSpec, overrides: d
 
 
 def design_from_file(path: str | Path) -> DesignResult:
-    """:func:`design_lqr` on the model file ``path : str or Path`` and its ``design`` section.
+    """:func:`design_lqr` on a model file's ``design`` section (ConfigError if invalid).
 
-    E.g. ``config/rsra_hover_model.yaml``; ConfigError if invalid (:func:`load_model`).
+    Parameters
+    ----------
+    path : str or Path
     """
     model, spec = load_model(path)
     return design_lqr(model, spec)
 
 
 def filter_response(ratio: np.ndarray, zeta: float = 0.0) -> np.ndarray:
-    """Penalty filter ``H = w0 (j w) / (w0^2 - w^2 + 2 j zeta w0 w)`` at ``ratio = w / w0``.
+    """Penalty filter ``H = w0 (j w) / (w0^2 - w^2 + 2 j zeta w0 w)``; ``|H|^2`` weighs the channel.
 
-    ``ratio`` (array_like) is Fig. 1's ``omega / 5 Omega``; ``zeta`` (float) the damping.
-    ``|H|^2`` is the cost's weight there (times ``1/a^2``), infinite at 1 when undamped.
+    Parameters
+    ----------
+    ratio : array_like
+        ``w / w0`` (Fig. 1's ``omega / 5 Omega``); ``|H|`` is infinite at 1 when undamped.
+    zeta : float
     """
     r = np.asarray(ratio, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
