@@ -85,6 +85,8 @@ def bench_graph(env: dict, rate_hz: float, duration_s: float, clock: str, workdi
     ------
     RuntimeError
         If the simulator does not start or its log has no ``finished`` line.
+    NodeDied, TimeoutError
+        If a peer dies or is not ``ready`` within 60 s (:mod:`rsra_tools.runs.orchestrate`).
     subprocess.TimeoutExpired
         If the simulator runs past ``20 duration_s + 120`` s wall.
     """
