@@ -18,7 +18,9 @@
   <!-- pip-only (no rosdep key): mcap, mcap-ros2-support, rosbags (bags), control (design, via vibration_controller). Install with
        python3 -m pip install mcap mcap-ros2-support rosbags control  (versions: requirements.lock)
        and foxglove-sdk for the live view (rsra_tools.live, the live view of rsra run),
-       websockets for its benchmark client (rsra_tools.bench.live) -->
+       websockets for its benchmark client (rsra_tools.bench.live),
+       numba for the compiled in-process loop (rsra_tools.runs.inproc_kernel; pip-only on Kilted:
+       rosdep's python3-numba key resolves on Ubuntu bionic/focal only, not noble) -->
 
   <test_depend>python3-pytest</test_depend>
 
