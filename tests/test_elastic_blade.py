@@ -13,6 +13,7 @@ beam modes, checked against independent results, never against the kernel itself
 from __future__ import annotations
 
 import hashlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,9 +27,11 @@ from rsra_sim.blade_element.packing import (_A, _CD0, _CD1, _CD2, _CZ, _DYN, _G,
 from rsra_sim.blade_element.params import load_blade_element_params
 
 N = 5
-#: sha256 of the rigid kernel's numbers (:func:`_rigid_digest`), recorded from the code
-#: before the term split and the elastic path (2026-12-22, this machine's numba build).
-RIGID_DIGEST = "9afaf79967f3a1f9b7616dc200b83937cd56d4638ba4c70497bdeafde21a60aa"
+#: sha256 of the rigid kernel's numbers (:func:`_rigid_digest`), recorded from the kernel
+#: without fastmath (2026-12-22): with fastmath its last bits depended on numba's compile
+#: path (a cold compile, a cache load, or the kernel compiled inside the in-process loop),
+#: so a digest recorded on one clone failed on another; without it they agree (below).
+RIGID_DIGEST = "6e78cc9ed7ffd11d023564d473a94e10e1a1e206c88f43dd579a6aec8587e9d5"
 ELASTIC = {"elastic": {"flap_modes": 2, "lag_modes": 1, "damping_ratio": 0.0}}
 
 
@@ -66,11 +69,33 @@ def _rigid_digest() -> str:
 def test_rigid_kernel_unchanged():
     """The rigid kernel gives, to the bit, the numbers of the code before the elastic path
     (40 derivative calls on random states in each kernel mode, lag on and off, and a 200-step
-    march). Mutation: the term split of ``derivative`` into numba functions (fastmath
-    reassociates: 1e-13 relative) fails it, as does any change of its arithmetic. The digest
-    is that of the kernels as ``scripts/setup.sh`` compiles and caches them (numba's compile
-    context can move the last bits: docs/notes/flexible.md, section 5)."""
+    march). Mutation: any change of its arithmetic fails it (tried: the airfoil's cd2 term
+    scaled by 1.0000001)."""
     assert _rigid_digest() == RIGID_DIGEST
+
+
+def _plant_digest() -> str:
+    """sha256 of 50 steps of the blade-element plant's truth samples (in process, open loop)."""
+    from rsra_tools.runs.inproc import run_inproc
+    from rsra_tools.runs.scenario import load_scenario
+    run = run_inproc(load_scenario("hover_blade_element_open_loop"), n_steps=50, loop="python")
+    return hashlib.sha256(np.ascontiguousarray(run.truth_samples).tobytes()).hexdigest()
+
+
+def test_the_plant_does_not_depend_on_the_compile_path(tmp_path):
+    """50 steps of the blade-element plant give the same bits from the kernels as cached at
+    setup and from a cold compile in a fresh process with an empty numba cache. Mutation:
+    ``fastmath=True`` back on the blade-element kernels fails it (measured: the truth samples
+    then differ in the last bit between a cold compile and a cache load)."""
+    import os
+    import subprocess
+    import sys
+    code = ("import sys; sys.path.insert(0, {!r}); import test_elastic_blade as t; "
+            "print(t._plant_digest())").format(str(Path(__file__).parent))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=600, check=True)
+    assert out.stdout.strip().splitlines()[-1] == _plant_digest()
 
 
 def test_elastic_block_without_modes_is_the_rigid_plant():

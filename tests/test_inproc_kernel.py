@@ -18,7 +18,9 @@ from rsra_tools.runs.scenario import load_scenario
 #: (its compiled step rounds differently in the last bit: see compiled_loop.unsupported).
 SCENARIOS = ("hover", "hover_open_loop", "hover_filter_only", "hover_full_state",
              "hover_time_filters", "hover_ideal_sensors", "hover_sensor_delay",
-             "hover_tail_rotor", "hover_omega_m5pct_azimuth", "hover_rotor_perturbed")
+             "hover_tail_rotor", "hover_omega_m5pct_azimuth", "hover_rotor_perturbed",
+             "hover_blade_element_linearised_gains", "hover_blade_element_lag",
+             "hover_blade_element_robust")
 
 
 def _fields(r) -> dict:
@@ -92,8 +94,7 @@ def test_compiled_loop_diverges_as_the_python_loop():
 
 @pytest.mark.parametrize("name,why", [("hover_no_rotor_sensors", "estimator"),
                                       ("hover_pilot_station", "off the c.g."),
-                                      ("hover_omega_ramp", "ramp"),
-                                      ("hover_blade_element_lag", "blade-element")])
+                                      ("hover_omega_ramp", "ramp")])
 def test_unsupported_runs_python(name, why):
     """What the compiled loop does not serve runs the Python loop ("auto"), which says why;
     "compiled" refuses."""

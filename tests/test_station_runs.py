@@ -14,12 +14,14 @@ import pytest
 from conftest import REPO
 
 RSRA = [sys.executable, "-m", "rsra_tools.cli"]
-#: sha256 of the in-process bags of main before the elastic fuselage existed (7c58c7f), with
-#: the wall time zeroed: hover 0.5 s (linear, the default plant), hover_blade_element 0.1 s.
+#: sha256 of the in-process bags with the elastic fuselage off, the wall time zeroed: hover
+#: 0.5 s (linear, the default plant; main before the elastic fuselage existed, 7c58c7f) and
+#: hover_blade_element 0.1 s (re-recorded once the blade-element kernels dropped fastmath,
+#: whose last bits depended on numba's compile path).
 REFERENCE_BAGS = {
     ("hover", 0.5): "585ab09a353d9efb1197a2b12db7f2c7c3625244f4bef323e858b07938faff5f",
     ("hover_blade_element", 0.1):
-        "e8cfe22db1d363cb08330b8e4ab66e04527b0663a212ccf3f5f7b900c1812f06",
+        "52e10ee5411b2ea2af5c80cd83d46e0e4df3a851ad8ea5da9069414e6a4c02c9",
 }
 FLEX_LINEAR = "description: linear hover with the elastic fuselage\nduration_s: 1.5\n" \
               "seed: 3\nclock_mode: lockstep\nsimulator: {elastic_fuselage: {enabled: true}}\n"

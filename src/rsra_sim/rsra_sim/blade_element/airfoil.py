@@ -8,7 +8,7 @@ from numba import njit
 __all__ = ["airfoil"]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def airfoil(alpha, a, a_st, blend, cd0, cd1, cd2):
     """NACA 0012-class polar: (c_l, c_d) at angle of attack alpha [rad] (any value).
 

@@ -42,12 +42,12 @@ _M0 = 128.0 / (75.0 * math.pi)
 _M1 = 16.0 / (45.0 * math.pi)
 
 
-@njit(cache=True, inline="always", fastmath=True)
+@njit(cache=True, inline="always")
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _solve6(A, b):
     """Gaussian elimination with partial pivoting, A (6, 6) and b (6,) overwritten; b = x."""
     n = 6
@@ -80,7 +80,7 @@ def _solve6(A, b):
         b[c] = s / A[c, c]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
     """dy = f(t, y, uc); aux (NAUX,) diagnostics; W scratch of ``packing.scratch_size(N)``.
 

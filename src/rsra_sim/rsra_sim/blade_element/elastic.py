@@ -44,7 +44,7 @@ from .terms import _add_body_mass, _fuselage_loads, _inflow, _wake_harmonics
 __all__ = ["derivative_elastic"]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _cholesky_solve(M, X, nb, ncol):
     """M (nb, nb) symmetric positive definite, overwritten by its Cholesky factor; X (nb, ncol)
     overwritten by ``M^-1 X``."""
@@ -72,7 +72,7 @@ def _cholesky_solve(M, X, nb, ncol):
             X[i, c] = s / M[i, i]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _point_deflection(P, base, nf, nz, qv, E):
     """Elastic deflection at a structural point: (s, m ds, w, w_t, v, v_t, u, u_t, u_tt known
     part); the foreshortening gradients ``dG q`` into qv[2E:3E]. qv = (q (E), q_t (E), .)."""
@@ -105,7 +105,7 @@ def _point_deflection(P, base, nf, nz, qv, E):
     return s, mw, w, wd, v, vd, u, ud, udd
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _point_motion(fr, om, wv, gv, dfl, Jd, P, base, nf, nz, qv, E, dz, lag):
     """Position rho and known absolute acceleration a - g (all but V', omega' and the blade
     DOFs' second derivatives) of a structural point; its DOF directions ``J_d`` into Jd."""
@@ -162,7 +162,7 @@ def _point_motion(fr, om, wv, gv, dfl, Jd, P, base, nf, nz, qv, E, dz, lag):
     return rx, ry, rz, ax, ay, az
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _elastic_inertia(P, fr, om, wv, gv, qv, E, nf, nz, nb, dz, lag, Jd, FM, Mb, QC, rmS):
     """Inertial and gravity loads of the elastic blade by quadrature over its points:
     FM[0:6] the force and moment about the c.g. of ``-m (a - g)``, QC[:, 0] the generalised
@@ -219,7 +219,7 @@ def _elastic_inertia(P, fr, om, wv, gv, qv, E, nf, nz, nb, dz, lag, Jd, FM, Mb, 
             Mb[c, d] = Mb[d, c]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _elastic_frame(y, i, N, lag, psi1, Om, e, hx, hy, hz):
     """Blade i's rigid frame (as :mod:`.dynamics`): (cps, sps, be, ze, zd, fr) with fr =
     (cos beta, sin beta, e_R (x, y), e_T (x, y), its turn rate, beta', hinge H (3), its
@@ -241,7 +241,7 @@ def _elastic_frame(y, i, N, lag, psi1, Om, e, hx, hy, hz):
     return cps, sps, be, ze, zd, fr
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _elastic_restoring(P, QC, lag, be, bd, ze, zd):
     """Hinge terms of the generalised forces: flap spring and damper, lag spring and
     hydraulic damper (its moment held at the blow-off limit, if any)."""
@@ -254,7 +254,7 @@ def _elastic_restoring(P, QC, lag, be, bd, ze, zd):
         QC[1, 0] += -P[_KZ] * ze - mz
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _modal_stiffness(P, QC, qv, E, dz, n_seg):
     """``- K q - C q_t`` (modal bending stiffness and structural damping) on the elastic
     generalised forces."""
@@ -268,7 +268,7 @@ def _modal_stiffness(P, QC, qv, E, dz, n_seg):
         QC[dz + c, 0] += f
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _elastic_eliminate(mode, N, nb, W, wo, bs, A6, rhs, zb, aux):
     """Blade accelerations by the Schur complement: per blade ``X = Mb^-1 [Q, C]``, the
     fuselage block ``A6 - sum C^T X_C`` and ``rhs - sum C^T X_Q`` solved for zb (free
@@ -313,7 +313,7 @@ def _elastic_eliminate(mode, N, nb, W, wo, bs, A6, rhs, zb, aux):
             aux[9 + a] = rhs[a]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _elastic_rates(y, dy, aux, W, wo, bs, N, nb, dz, E, lag, FR):
     """Rows of dy of the blade DOFs (angle rates = the rate states, rate rates = the solved
     accelerations) and the hub loads aux[0:6] = FR minus the inertia of the solved blade
@@ -338,7 +338,7 @@ def _elastic_rates(y, dy, aux, W, wo, bs, N, nb, dz, E, lag, FR):
                 aux[a] -= QC[d, 1 + a] * X[d, 0]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _elastic_blade(P, seg, harm, y, uc, i, N, lag, E, nf, nz, nb, dz, W, o, psi1, vel, gv, wv,
                    rotor):
     """All the terms of blade i (inertial, aerodynamic, hinge, elastic) into its W block at
@@ -372,7 +372,7 @@ def _elastic_blade(P, seg, harm, y, uc, i, N, lag, E, nf, nz, nb, dz, W, o, psi1
     return rotor
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def derivative_elastic(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
     """dy = f(t, y, uc) of the plant with elastic blades (same contract as
     :func:`.dynamics.derivative`; W of ``packing.scratch_size(N, E, lag)``).

@@ -18,7 +18,7 @@ from .packing import _A, _ABL, _AST, _C, _CD0, _CD1, _CD2, _E, _NQP, _OM, _R, _R
 __all__ = ["elastic_aero"]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _segment_deflection(P, base, nf, nz, qv, E):
     """Deflections, their rates and slopes at an aerodynamic segment:
     (w, w_t, w', v, v_t, v')."""
@@ -36,7 +36,7 @@ def _segment_deflection(P, base, nf, nz, qv, E):
     return w, wd, ws, v, vd, vs
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def elastic_aero(P, seg, vel, infl, lh, th_i, fr, qv, E, nf, nz, dz, lag, FM, QC, rotor):
     """Aerodynamic loads of the elastic blade (strip theory at the deflected, turned
     sections): force and moment about the c.g. added to FM, generalised forces ``f . J_d``
@@ -90,7 +90,7 @@ def elastic_aero(P, seg, vel, infl, lh, th_i, fr, qv, E, nf, nz, dz, lag, FM, QC
     return Qrot, CT, Fs, Fc
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _aero_project(FM, QC, rx, ry, rz, fx, fy, fz, s, w, v, cb, sb, bx, by, bz, nx, ny, nz_,
                   lx, ly, eRx, eRy, P, base, nf, E, dz, lag):
     """A segment force f at rho: its load about the c.g. and its generalised forces

@@ -35,7 +35,7 @@ def kernels_of(P):
     return sys.modules[__name__]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def rk4_step(t, y, uc, h, P, seg, harm, bdd, k1, k2, k3, k4, yt, aux, ax, W):
     """One classical RK4 step of length h from (t, y), y updated in place, uc held.
 
@@ -56,7 +56,7 @@ def rk4_step(t, y, uc, h, P, seg, harm, bdd, k1, k2, k3, k4, yt, aux, ax, W):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def rk4_steps(t0, y, uc, h, nsub, P, seg, harm, samples, aux, W, knots):
     """``nsub`` RK4 sub-steps of length h from t0, y updated in place, uc held.
 
@@ -81,7 +81,7 @@ def rk4_steps(t0, y, uc, h, nsub, P, seg, harm, samples, aux, W, knots):
             samples[j, i] = k1[i]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def truth_samples(samples, knots, y_end, dy_end, h, truth):
     """The truth channel (M, 6) from ``nsub`` sub-steps, M a multiple of nsub.
 
@@ -111,7 +111,7 @@ def truth_samples(samples, knots, y_end, dy_end, h, truth):
                 prev = nxt
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def march_rev(t0, y, uc, h, nsteps, P, seg, harm, samples, auxs, W, ys):
     """``nsteps`` RK4 steps of h from t0 (y in place): per step start the derivative
     (samples), the diagnostics (auxs) and the state (ys), shapes (nsteps, .)."""
@@ -131,7 +131,7 @@ def march_rev(t0, y, uc, h, nsteps, P, seg, harm, samples, auxs, W, ys):
             samples[j, i] = k1[i]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def plant_step(t, dt, psi_start, y, y_prev, uc, nsub, P, seg, harm, samples, aux, W, mean,
                want_acc, acc, x, mbc, mrate, ref, mbc_ref, s1, s2, s3, knots, t_end, dy_end,
                truth):
@@ -157,7 +157,7 @@ def plant_step(t, dt, psi_start, y, y_prev, uc, nsub, P, seg, harm, samples, aux
     model_states(psi_start + Om * dt, y, y, False, N, Om, ref, mbc_ref, x, mbc, mrate, s3)
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def state_derivative(t, psi, y, uc, P, seg, harm, bdd, dy, aux, W, ref, mbc_ref, out, s1, s2,
                      s3):
     """Model-state derivative (14,) at (t, y) with the controls uc, into out."""

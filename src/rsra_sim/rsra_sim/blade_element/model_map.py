@@ -28,7 +28,7 @@ def _col(h, even_last, i, N, psi):
     return math.sin(-h * psi)
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def mbc_from_blades(psi1, N, Om, beta, bdot, bdd, use_bdd, m, md, mdd):
     """MBC coordinates m, rates md (and accelerations mdd if use_bdd) of N blades.
 
@@ -104,7 +104,7 @@ def mbc_from_blades(psi1, N, Om, beta, bdot, bdd, use_bdd, m, md, mdd):
             mdd[j] = wj * s2
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def model_states(psi1, y, dy, use_dy, N, Om, ref, mbc_ref, x, mbc, mrate, mtmp):
     """The paper's 14 model states (use_dy False) or their derivative (use_dy True).
 

@@ -17,7 +17,7 @@ from .packing import (_DYN, _FX, _FY, _FZ, _HX, _HY, _HZ, _IXX, _IXZ, _IYY, _IZZ
 __all__ = ["_fuselage_loads", "_add_body_mass", "_wake_harmonics", "_inflow"]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _fuselage_loads(P, rhs, u, v, w, p, q, r, gx, gy, gz, wvx, wvy, wvz, ltr, thTR):
     """External loads on the fuselage (gravity, drag, tail rotor) and its own inertia terms
     (``- M_f omega x V``, ``- omega x I omega``) into rhs (6,). Returns (T_tail, mu_TR^2,
@@ -52,7 +52,7 @@ def _fuselage_loads(P, rhs, u, v, w, p, q, r, gx, gy, gz, wvx, wvy, wvz, ltr, th
     return Tt, CTt, mu2t, lamt
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _add_body_mass(A6, rmx, rmy, rmz, Sxx, Syy, Szz, Sxy, Sxz, Syz):
     """Add a body's first moment ``rm = int m rho`` and second moments ``S = int m rho rho^T``
     (about the c.g.) to A6: ``-[rm]x`` upper right, ``[rm]x`` lower left and the inertia
@@ -81,7 +81,7 @@ def _add_body_mass(A6, rmx, rmy, rmz, Sxx, Syy, Szz, Sxy, Sxz, Syz):
     A6[5, 4] -= Syz
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _wake_harmonics(harm, cw, sw, hs):
     """Prescribed higher-harmonic inflow amplitude at wake azimuth (cos, sin) = (cw, sw):
     ``hs sum_h [c_h cos h psi_w + s_h sin h psi_w]``, harmonics by repeated complex
@@ -102,7 +102,7 @@ def _wake_harmonics(harm, cw, sw, hs):
     return lh
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _inflow(P, dy, aux, N, u, v, w, p, q, r, l0, ls, lc, ltr, CT, Fs, Fc, Qrot, Tt, CTt,
             mu2t, lamt):
     """Pitt-Peters inflow with wake skew (hub frame, no sideslip orientation), the tail-rotor

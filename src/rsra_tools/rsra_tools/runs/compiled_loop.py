@@ -43,8 +43,7 @@ def unsupported(core, sas, ctrl, intake=None) -> str:
         # from the plant's own step after the kernel's issue-30 changes (tests/
         # test_inproc_kernel.py caught it): until the two are one compiled entry again, the
         # blade-element plant runs the Python loop, bit for bit the node graph's.
-        (isinstance(core.plant, BladeElementPlant),
-         "the blade-element plant (its compiled step is not bit-identical to the plant's)"),
+
         (type(core.plant) not in (LinearPlant, BladeElementPlant),
          f"plant {type(core.plant).__name__}"),
         (getattr(core.plant, "omega_ramp", None) is not None, "a rotor-speed ramp"),

@@ -399,8 +399,8 @@ def run_steps(k0, k1, P, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns
 def run_steps_be(k0, k1, B, S, A, G, C, X, R, rec, has_sas, has_ctrl, fst, ist, pns):
     """:func:`run_steps` on the blade-element plant (``B``: its arrays instead of ``P``).
 
-    Not reached while :func:`~rsra_tools.runs.compiled_loop.unsupported` refuses the
-    blade-element plant (its compiled step is not bit-identical to the plant's own).
+    Bit-identical to the plant's own step because its kernels run without fastmath (with it,
+    the kernel compiled inside this loop rounded the last bit differently).
 
     Parameters
     ----------
