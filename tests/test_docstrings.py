@@ -7,9 +7,8 @@ starting with ``_``) of the packages under ``src/``:
   function is documented (a contract that names a parameter the function does not take, or
   leaves one out, is wrong: mutation, delete one documented parameter, e.g. ``psi1`` from
   ``rsra_common.mbc.blade_azimuths``, and this fails naming it);
-* in the packages whose contracts are complete (``CONTRACT_PACKAGES``), every public function
-  with arguments has a ``Parameters`` section (mutation: remove the section of
-  ``mbc.mbc_names`` and this fails).
+* every public function with arguments has a ``Parameters`` section, but in the files of
+  ``NOT_YET`` (mutation: remove the section of ``mbc.mbc_names`` and this fails).
 """
 from __future__ import annotations
 
@@ -22,19 +21,31 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Module trees whose public functions all carry numpydoc Parameters (relative to src/).
 CONTRACT_PACKAGES = (
     "rsra_common/rsra_common",
+    "rsra_sim/rsra_sim",
     "vibration_controller/vibration_controller",
-    "rsra_tools/rsra_tools/analysis",
+    "rsra_tools/rsra_tools",
+    "rsra_tool_nodes/rsra_tool_nodes",
+    "rsra_live/rsra_live",
 )
-#: Files of those trees not yet given contracts (another change owns them): keep it short.
+#: Files not yet given full contracts: the numba kernels (their arguments are packed arrays,
+#: documented in packing.py and the module docstrings), and modules at the 500-line cap
+#: whose contracts need the module split first. Keep it short; the test below fails when a
+#: listed file no longer needs to be here.
 NOT_YET = {
-    "rsra_common/rsra_common/interfaces.py",
-    "rsra_tools/rsra_tools/analysis/core.py",
-    "rsra_tools/rsra_tools/analysis/stations.py",
-    "rsra_tools/rsra_tools/analysis/report.py",
-    "vibration_controller/vibration_controller/design.py",
-    "vibration_controller/vibration_controller/node_shell.py",
-    "vibration_controller/vibration_controller/controller_node.py",
-    "vibration_controller/vibration_controller/hhc_node.py",
+    "rsra_sim/rsra_sim/blade_element/airfoil.py",
+    "rsra_sim/rsra_sim/blade_element/dynamics.py",
+    "rsra_sim/rsra_sim/blade_element/elastic.py",
+    "rsra_sim/rsra_sim/blade_element/elastic_aero.py",
+    "rsra_sim/rsra_sim/blade_element/kernel.py",
+    "rsra_sim/rsra_sim/blade_element/kernel_elastic.py",
+    "rsra_sim/rsra_sim/blade_element/terms.py",
+    "rsra_sim/rsra_sim/linearise.py",
+    "rsra_sim/rsra_sim/link.py",
+    "rsra_sim/rsra_sim/plant.py",
+    "rsra_sim/rsra_sim/sim_loops.py",
+    "rsra_tools/rsra_tools/live/server.py",
+    "rsra_tools/rsra_tools/stability/closed_loop.py",
+    "rsra_tools/rsra_tools/studies/fit_plant.py",
 }
 _SECTION = re.compile(r"^\s*Parameters\s*\n\s*-{10}\s*\n(.*?)(?:\n\s*\n\s*[A-Z][a-z]+\s*\n\s*-{3,}|\Z)",
                       re.S | re.M)
@@ -110,14 +121,24 @@ def test_documented_parameters_match_the_signature() -> None:
     assert not wrong, "\n".join(wrong)
 
 
-def test_contract_packages_document_every_parameter() -> None:
-    undocumented = []
+def _undocumented() -> dict[str, list[str]]:
+    """``{file under src/: [public functions with arguments and no Parameters section]}``."""
+    out: dict[str, list[str]] = {}
     for tree_dir in CONTRACT_PACKAGES:
         for path in sorted((ROOT / "src" / tree_dir).rglob("*.py")):
             rel = str(path.relative_to(ROOT / "src"))
-            if rel in NOT_YET:
-                continue
             for fn in _public(ast.parse(path.read_text())):
                 if _arguments(fn) and _documented(ast.get_docstring(fn) or "") is None:
-                    undocumented.append(f"{rel}:{fn.lineno} {fn.name}")
-    assert not undocumented, "no Parameters section:\n" + "\n".join(undocumented)
+                    out.setdefault(rel, []).append(f"{fn.lineno} {fn.name}")
+    return out
+
+
+def test_contract_packages_document_every_parameter() -> None:
+    missing = {f: fns for f, fns in _undocumented().items() if f not in NOT_YET}
+    assert not missing, "no Parameters section: " + repr(missing)
+
+
+def test_every_not_yet_file_still_lacks_a_contract() -> None:
+    """The NOT_YET list stays short and true (mutation: list a finished file: fails)."""
+    done = sorted(NOT_YET - set(_undocumented()))
+    assert not done, f"remove from NOT_YET (now documented): {done}"
