@@ -30,21 +30,16 @@ import math
 from numba import njit
 
 from .airfoil import airfoil
-from .packing import (_A, _ABL, _AST, _C, _CB, _CD0, _CD1, _CD2, _CZ, _DPH, _DYN, _E, _FX, _FY,
+from .packing import (_A, _ABL, _AST, _C, _CB, _CD0, _CD1, _CD2, _CZ, _DPH, _E, _FX, _FY,
                       _FZ, _G, _HS, _HX, _HY, _HZ, _IB, _IXX, _IXZ, _IYY, _IZZ, _KB, _KZ, _LAG,
                       _MB, _MF, _MODE, _MZMAX, _N, _OM, _PSI0, _R, _RHO, _SB, _TRA, _TRO, _TRR,
                       _TRS, _TRX, _TRY, _TRZ, _TW, MODE_FREE, MODE_PRESCRIBED, W_FIXED,
                       W_PER_BLADE)
 
+from .terms import _M0, _M1, _cross, _inflow  # noqa: F401  (_M0, _M1, _cross: kernels import them here)
+
 __all__ = ["derivative", "airfoil"]   # airfoil re-exported from .airfoil
 
-_M0 = 128.0 / (75.0 * math.pi)
-_M1 = 16.0 / (45.0 * math.pi)
-
-
-@njit(cache=True, inline="always")
-def _cross(ax, ay, az, bx, by, bz):
-    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
 @njit(cache=True, error_model="numpy")
@@ -450,49 +445,6 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
         dy[ib + i] = y[ib + N + i]
         if lag:
             dy[iz + i] = y[iz + N + i]
-    # ---- [inflow] Pitt-Peters with wake skew (hub frame, no sideslip orientation) ----
-    ks = P[_RHO] * math.pi * R * R * OR * OR
-    CT /= ks
-    Fs /= ks
-    Fc /= ks
-    wh = _cross(p, q, r, hx, hy, hz)
-    Vhx, Vhy, Vhz = u + wh[0], v + wh[1], w + wh[2]
-    mu = math.sqrt(Vhx * Vhx + Vhy * Vhy) / OR
-    lamt_m = l0 - Vhz / OR
-    vT = math.sqrt(mu * mu + lamt_m * lamt_m)
-    if vT < 1e-4:
-        vT = 1e-4
-    vm = (mu * mu + lamt_m * (lamt_m + l0)) / vT
-    if vm < 1e-4:
-        vm = 1e-4
-    if P[_DYN] != 0.0:
-        chi = math.atan2(mu, abs(lamt_m))
-        X = math.tan(0.5 * chi)
-        cc = math.cos(chi)
-        # lambda = Lm F, Lm = [[1/(2 vT), 0, -k X/vm], [0, 4/(vm (1+cc)), 0],
-        #                      [k X/vT, 0, 4 cc/(vm (1+cc))]], k = 15 pi/64
-        kk = 15.0 * math.pi / 64.0
-        a11 = 0.5 / vT
-        a13 = -kk * X / vm
-        a31 = kk * X / vT
-        a33 = 4.0 * cc / (vm * (1.0 + cc))
-        a22 = 4.0 / (vm * (1.0 + cc))
-        det = a11 * a33 - a13 * a31
-        i11, i13, i31, i33 = a33 / det, -a13 / det, -a31 / det, a11 / det
-        dy[9 + 2 * N] = Om / _M0 * (CT - (i11 * l0 + i13 * lc))
-        dy[10 + 2 * N] = Om / _M1 * (Fs - ls / a22)
-        dy[11 + 2 * N] = Om / _M1 * (Fc - (i31 * l0 + i33 * lc))
-    else:
-        dy[9 + 2 * N] = 0.0
-        dy[10 + 2 * N] = 0.0
-        dy[11 + 2 * N] = 0.0
-    vTt = math.sqrt(mu2t + lamt * lamt)
-    if vTt < 1e-4:
-        vTt = 1e-4
-    dy[12 + 2 * N] = P[_TRO] / _M0 * (CTt - 2.0 * ltr * vTt)
-    aux[6] = CT
-    aux[7] = Qrot
-    aux[8] = Tt
-    aux[15] = lamt_m
-    aux[16] = Fs
-    aux[17] = Fc
+    # ---- [inflow] Pitt-Peters with wake skew, the tail-rotor inflow (terms._inflow) ----
+    _inflow(P, dy, aux, N, u, v, w, p, q, r, l0, ls, lc, ltr, CT, Fs, Fc, Qrot, Tt, CTt,
+            mu2t, lamt)

@@ -10,11 +10,20 @@ import math
 
 from numba import njit
 
-from .dynamics import _M0, _M1, _cross
 from .packing import (_DYN, _FX, _FY, _FZ, _HX, _HY, _HZ, _IXX, _IXZ, _IYY, _IZZ, _MF, _OM, _R,
                       _RHO, _TRA, _TRO, _TRR, _TRS, _TRX, _TRY, _TRZ)
 
 __all__ = ["_fuselage_loads", "_add_body_mass", "_wake_harmonics", "_inflow"]
+
+
+_M0 = 128.0 / (75.0 * math.pi)      # Pitt-Peters apparent-mass factors
+_M1 = 16.0 / (45.0 * math.pi)
+
+
+@njit(cache=True, inline="always")
+def _cross(ax, ay, az, bx, by, bz):
+    """The cross product of (ax, ay, az) and (bx, by, bz), as a tuple."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
 @njit(cache=True, error_model="numpy")
