@@ -30,13 +30,11 @@ import math
 from numba import njit
 
 from .airfoil import airfoil
-from .packing import (_A, _ABL, _AST, _C, _CB, _CD0, _CD1, _CD2, _CZ, _DPH, _E, _FX, _FY,
-                      _FZ, _G, _HS, _HX, _HY, _HZ, _IB, _IXX, _IXZ, _IYY, _IZZ, _KB, _KZ, _LAG,
-                      _MB, _MF, _MODE, _MZMAX, _N, _OM, _PSI0, _R, _RHO, _SB, _TRA, _TRO, _TRR,
-                      _TRS, _TRX, _TRY, _TRZ, _TW, MODE_FREE, MODE_PRESCRIBED, W_FIXED,
+from .packing import (_A, _ABL, _AST, _C, _CB, _CD0, _CD1, _CD2, _CZ, _DPH, _E, _G, _HS, _HX, _HY, _HZ, _IB, _IXX, _IXZ, _IYY, _IZZ, _KB, _KZ, _LAG,
+                      _MB, _MF, _MODE, _MZMAX, _N, _OM, _PSI0, _R, _RHO, _SB, _TW, MODE_FREE, MODE_PRESCRIBED, W_FIXED,
                       W_PER_BLADE)
 
-from .terms import _M0, _M1, _cross, _inflow  # noqa: F401  (_M0, _M1, _cross: kernels import them here)
+from .terms import _M0, _M1, _cross, _fuselage_loads, _inflow  # noqa: F401  (_M0, _M1, _cross: kernels import them here)
 
 __all__ = ["derivative", "airfoil"]   # airfoil re-exported from .airfoil
 
@@ -342,34 +340,9 @@ def derivative(t, y, uc, P, seg, harm, bdd_in, dy, aux, W):
         A6[5, 3] -= Sxz
         A6[4, 5] -= Syz
         A6[5, 4] -= Syz
-    # ---- [fuselage] external loads: gravity, drag, tail rotor ----
-    Mf = P[_MF]
-    Vm = math.sqrt(u * u + v * v + w * w)
-    hq = 0.5 * rho * Vm
-    FEx = Mf * gx - hq * P[_FX] * u
-    FEy = Mf * gy - hq * P[_FY] * v
-    FEz = Mf * gz - hq * P[_FZ] * w
-    trx, try_, trz = P[_TRX], P[_TRY], P[_TRZ]
-    wt = _cross(p, q, r, trx, try_, trz)
-    ORt = P[_TRO] * P[_TRR]
-    mu2t = ((u + wt[0]) ** 2 + (w + wt[2]) ** 2) / (ORt * ORt)
-    lamt = ltr + (v + wt[1]) / ORt
-    CTt = 0.5 * P[_TRS] * P[_TRA] * (thTR * (1.0 / 3.0 + 0.5 * mu2t) - 0.5 * lamt)
-    Tt = rho * math.pi * P[_TRR] ** 2 * ORt * ORt * CTt
-    FEy += Tt
-    mt = _cross(trx, try_, trz, 0.0, Tt, 0.0)
-    # fuselage inertia terms omega x I omega, -M_f omega x V
-    Ixx, Iyy, Izz, Ixz = P[_IXX], P[_IYY], P[_IZZ], P[_IXZ]
-    Hwx = Ixx * p - Ixz * r
-    Hwy = Iyy * q
-    Hwz = Izz * r - Ixz * p
-    gyr = _cross(p, q, r, Hwx, Hwy, Hwz)
-    rhs[0] = FEx - Mf * wvx
-    rhs[1] = FEy - Mf * wvy
-    rhs[2] = FEz - Mf * wvz
-    rhs[3] = mt[0] - gyr[0]
-    rhs[4] = mt[1] - gyr[1]
-    rhs[5] = mt[2] - gyr[2]
+    # ---- [fuselage] external loads: gravity, drag, tail rotor; its inertia terms ----
+    Tt, CTt, mu2t, lamt = _fuselage_loads(P, rhs, u, v, w, p, q, r, gx, gy, gz, wvx, wvy, wvz,
+                                          ltr, thTR)
     FRx, FRy, FRz, MRx, MRy, MRz = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     for i in range(N):
         FRx += Fk[i, 0]
